@@ -1,0 +1,13 @@
+include(${PROJECT_SOURCE_DIR}/cmake/CoopnavFlags.cmake)
+find_package(CLI11 REQUIRED)
+
+# One small main per CLI: apps/<tool>.cpp -> coopnav-<tool>.
+file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(src IN LISTS app_sources)
+  get_filename_component(tool ${src} NAME_WE)
+  add_executable(coopnav-${tool} ${src})
+  coopnav_target_flags(coopnav-${tool})
+  target_link_libraries(coopnav-${tool} PRIVATE coopnav CLI11::CLI11 nlohmann_json::nlohmann_json)
+  target_include_directories(coopnav-${tool} PRIVATE ${PROJECT_SOURCE_DIR}/libcoopnav/src)
+  install(TARGETS coopnav-${tool} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endforeach()

@@ -1,0 +1,13 @@
+# Compile flags for the project's own targets. Applied per target, never globally.
+function(coopnav_target_flags target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wno-unused-parameter)
+  if(COOPNAV_NATIVE)
+    target_compile_options(${target} PRIVATE -march=native)
+  elseif(COOPNAV_ARCH)
+    target_compile_options(${target} PRIVATE -march=${COOPNAV_ARCH})
+  endif()
+  if(COOPNAV_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=${COOPNAV_SANITIZE} -fno-omit-frame-pointer)
+    target_link_options(${target} PRIVATE -fsanitize=${COOPNAV_SANITIZE})
+  endif()
+endfunction()

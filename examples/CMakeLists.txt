@@ -1,0 +1,8 @@
+include(${PROJECT_SOURCE_DIR}/cmake/CoopnavFlags.cmake)
+file(GLOB example_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(src IN LISTS example_sources)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(example_${name} ${src})
+  coopnav_target_flags(example_${name})
+  target_link_libraries(example_${name} PRIVATE coopnav)
+endforeach()

@@ -1,0 +1,50 @@
+include(${PROJECT_SOURCE_DIR}/cmake/CoopnavFlags.cmake)
+
+# Every module lives in src/<module>/; new files are picked up without editing this list.
+file(GLOB_RECURSE coopnav_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+
+# Built-in scenarios compiled into the library.
+file(GLOB scenario_json CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/data/scenarios/*.json)
+set(embedded_cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_scenarios.cpp)
+add_custom_command(
+  OUTPUT ${embedded_cpp}
+  COMMAND ${CMAKE_COMMAND} -DSCENARIO_DIR=${PROJECT_SOURCE_DIR}/data/scenarios -DOUTPUT=${embedded_cpp}
+          -P ${PROJECT_SOURCE_DIR}/cmake/EmbedScenarios.cmake
+  DEPENDS ${scenario_json} ${PROJECT_SOURCE_DIR}/cmake/EmbedScenarios.cmake
+  COMMENT "Embedding built-in scenarios")
+
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/core/version.hpp.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/coopnav_version_gen.hpp @ONLY)
+
+add_library(coopnav ${coopnav_sources} ${embedded_cpp})
+add_library(coopnav::coopnav ALIAS coopnav)
+coopnav_target_flags(coopnav)
+target_include_directories(coopnav
+  PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE
+    ${CMAKE_CURRENT_SOURCE_DIR}/src
+    ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(coopnav
+  PUBLIC Eigen3::Eigen Threads::Threads
+  PRIVATE fcl nlohmann_json::nlohmann_json)
+target_compile_features(coopnav PUBLIC cxx_std_17)
+set_target_properties(coopnav PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+
+# ---- install / export ------------------------------------------------------------------------
+include(CMakePackageConfigHelpers)
+install(TARGETS coopnav EXPORT coopnavTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/coopnav DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT coopnavTargets NAMESPACE coopnav:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/coopnav)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/coopnavConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/coopnavConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/coopnav)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/coopnavConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/coopnavConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/coopnavConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/coopnav)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/coopnav)

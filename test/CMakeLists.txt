@@ -1,0 +1,34 @@
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
+include(${PROJECT_SOURCE_DIR}/cmake/CoopnavFlags.cmake)
+
+# One Catch2 main shared by every test program.
+add_library(coopnav_catch_main OBJECT catch_main.cpp)
+target_link_libraries(coopnav_catch_main PUBLIC Catch2::Catch2)
+
+# One test program per module: test/<module>/*_test.cpp -> coopnav_test_<module>.
+file(GLOB module_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir IN LISTS module_dirs)
+  if(IS_DIRECTORY ${dir})
+    get_filename_component(module ${dir} NAME)
+    file(GLOB sources CONFIGURE_DEPENDS ${dir}/*_test.cpp)
+    if(sources)
+      add_executable(coopnav_test_${module} ${sources})
+      coopnav_target_flags(coopnav_test_${module})
+      target_link_libraries(coopnav_test_${module} PRIVATE coopnav coopnav_catch_main
+                            nlohmann_json::nlohmann_json fcl)
+      # Tests may reach internal headers (src/) to test internals directly.
+      target_include_directories(coopnav_test_${module} PRIVATE ${PROJECT_SOURCE_DIR}/libcoopnav/src
+                                 ${CMAKE_CURRENT_SOURCE_DIR})
+      target_compile_definitions(coopnav_test_${module} PRIVATE
+        COOPNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COOPNAV_BINARY_DIR="${PROJECT_BINARY_DIR}")
+      catch_discover_tests(coopnav_test_${module} TEST_PREFIX "${module}:"
+                           PROPERTIES TIMEOUT 600)
+    endif()
+  endif()
+endforeach()
+
+# Extra test scripts (consumer build against the installed package, CLI checks).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scripts.cmake)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/scripts.cmake)
+endif()
