@@ -1,0 +1,33 @@
+// Simulator configuration (S1-S4). Every default is the spec's; data/configs/*.json override
+// them through the "sim" section (see ParseSimConfig in world.hpp).
+#pragma once
+
+namespace coopnav {
+
+struct UavConfig {
+  double radius = 0.3;        // m, collision sphere
+  double v_max_xy = 2.0;      // m/s, scale of action components 0 and 1
+  double v_max_z = 1.0;       // m/s, scale of action component 2
+  double tau_v = 0.3;         // s, first-order velocity lag
+  double takeoff_z = 1.8;     // m, altitude at reset (and of goals)
+  double r_goal = 2.0;        // m, arrival radius
+  double r_near = 3.0;        // m, near-goal radius
+};
+
+struct LidarConfig {
+  int num_rays = 500;          // rays per revolution (one revolution per step)
+  double range = 12.0;         // m
+  double mount_height = 0.1;   // m above the UAV centre
+  int num_sectors = 8;         // equal angular sectors
+  double noise_sigma = 0.0;    // m, Gaussian range noise
+  double dropout = 0.0;        // probability a ray returns no hit
+};
+
+struct SimConfig {
+  double dt = 0.1;                      // s, control step
+  UavConfig uav;
+  LidarConfig lidar;
+  bool terminate_on_collision = false;  // S2: collisions do not end the episode by default
+};
+
+}  // namespace coopnav

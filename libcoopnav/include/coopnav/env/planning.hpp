@@ -1,0 +1,45 @@
+// A* on an occupancy grid of the static scene at flight altitude (S5 validation, SPL, tests).
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <vector>
+
+#include "coopnav/env/scenario.hpp"
+
+namespace coopnav {
+
+struct GridPath {
+  std::vector<Eigen::Vector2d> points;  // cell centres from start to goal, metres
+  double length = 0.0;                  // metres, along the points (start and goal included)
+};
+
+// The free space at altitude `z` for a disc of `inflate` metres: a cell is blocked when its
+// centre is closer than `inflate` to a static obstacle or to the boundary.
+class OccupancyGrid {
+ public:
+  OccupancyGrid(const Scenario& scenario, double z, double inflate, double cell = 0.2);
+
+  int nx() const { return nx_; }
+  int ny() const { return ny_; }
+  double cell() const { return cell_; }
+  bool Blocked(int ix, int iy) const { return blocked_[static_cast<std::size_t>(iy) * nx_ + ix] != 0; }
+  bool BlockedAt(const Eigen::Vector2d& p) const;
+  Eigen::Vector2i CellOf(const Eigen::Vector2d& p) const;
+  Eigen::Vector2d CenterOf(int ix, int iy) const;
+
+  // 8-connected A* (octile heuristic, no corner cutting); nullopt if no path.
+  std::optional<GridPath> ShortestPath(const Eigen::Vector2d& start, const Eigen::Vector2d& goal) const;
+
+ private:
+  Eigen::Vector2d origin_;
+  double cell_;
+  int nx_, ny_;
+  std::vector<char> blocked_;
+};
+
+// Signed distance in the horizontal plane at altitude z from p to the nearest static obstacle
+// or boundary wall (negative inside). Used by the grid and by tests.
+double StaticDistance2D(const Scenario& scenario, const Eigen::Vector2d& p, double z);
+
+}  // namespace coopnav
