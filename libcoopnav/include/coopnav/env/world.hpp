@@ -26,11 +26,14 @@ enum class CollisionType : int { kStatic = 0, kAgent = 1, kDynamic = 2 };
 inline constexpr int kNumCollisionTypes = 3;
 const char* ToString(CollisionType type);
 
+using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
 class CollisionWorld;  // FCL lives behind this (src/env/collision_world.hpp)
 class RayCaster;       // the LiDAR's acceleration structure (src/env/lidar.cpp)
 
 // Everything that changes during an episode. Arrays are indexed by agent.
 struct WorldState {
+  bool started = false;        // false until the first Reset
   int step = 0;                // steps taken since reset
   bool done = false;           // all arrived, horizon reached, or a collision ended it
   bool truncated = false;      // done because the horizon T = max_steps was reached
@@ -53,8 +56,8 @@ struct WorldState {
 
   // LiDAR of the current state: per agent, num_rays ranges (metres, `range` if no hit) and
   // num_sectors normalised readings in [0, 1].
-  Eigen::MatrixXf lidar_ranges;   // (N, num_rays) metres
-  Eigen::MatrixXf lidar_sectors;  // (N, num_sectors) in [0, 1]
+  RowMatrixXf lidar_ranges;   // (N, num_rays) metres
+  RowMatrixXf lidar_sectors;  // (N, num_sectors) in [0, 1]
 
   int num_agents() const { return static_cast<int>(position.size()); }
   bool AllArrived() const;
@@ -110,6 +113,8 @@ class WorldModel {
   std::vector<PairVariant> variants_;
   std::unique_ptr<CollisionWorld> collision_;
   std::unique_ptr<RayCaster> rays_;
+  // Starts and goals of agents beyond the scenario's own count (scaling benchmark), drawn once.
+  std::vector<Eigen::Vector3d> extra_starts_, extra_goals_;
 };
 
 }  // namespace coopnav

@@ -1,0 +1,139 @@
+// coopnav-inspect: look at scenarios without training.
+//   coopnav-inspect validate SCENARIO...
+//   coopnav-inspect render SCENARIO -o OUT.svg [--variant N]
+//   coopnav-inspect lidar SCENARIO [--pos X,Y,Z] [--json]
+#include <CLI/CLI.hpp>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "coopnav/core/error.hpp"
+#include "coopnav/core/io.hpp"
+#include "coopnav/env/render.hpp"
+#include "coopnav/env/world.hpp"
+
+namespace {
+
+constexpr int kNumSectors = 8;
+struct Omega {
+  double dead, wall, narrow, open;
+};
+// Paper eq. (omega components). Temporary copy until the obs module lands; then this tool
+// calls obs's ComputeOmega.
+Omega ComputeOmega(const float* r) {
+  const double theta = 0.25;
+  int b[kNumSectors], n_block = 0;
+  for (int k = 0; k < kNumSectors; ++k) n_block += (b[k] = r[k] < theta);
+  int g = 0;
+  if (n_block == 0) g = kNumSectors;
+  else
+    for (int start = 0; start < kNumSectors; ++start) {
+      int run = 0;
+      while (run < kNumSectors && !b[(start + run) % kNumSectors]) ++run;
+      g = std::max(g, run);
+    }
+  auto clip = [](double x) { return std::clamp(x, 0.0, 1.0); };
+  const double left = (b[0] + b[1] + b[2] + b[3]) / 4.0, right = (b[4] + b[5] + b[6] + b[7]) / 4.0;
+  return {clip((n_block - 5) / 3.0) * clip(1 - (g - 1) / 2.0), std::abs(left - right),
+          clip((std::min(g, 3) - 1) / 2.0) * clip(n_block / 5.0), (8 - n_block) / 8.0};
+}
+
+int Validate(const std::vector<std::string>& scenarios) {
+  int failures = 0;
+  for (const auto& name : scenarios) {
+    try {
+      const coopnav::Scenario s = coopnav::LoadScenario(name);
+      std::cout << name << ": ok (" << coopnav::ToString(s.type) << ", " << s.num_agents() << " agents, "
+                << s.pairs.size() << " base pairs, " << s.boxes.size() + s.cylinders.size() << " obstacles, "
+                << s.moving.size() << " moving)\n";
+    } catch (const coopnav::Error& e) {
+      std::cerr << e.what() << "\n";
+      ++failures;
+    }
+  }
+  return failures == 0 ? 0 : 1;
+}
+
+int Lidar(const std::string& name, const std::string& pos_text, bool json) {
+  const coopnav::SimConfig config;
+  coopnav::WorldModel model(coopnav::LoadScenario(name), config);
+  coopnav::WorldState state = model.MakeState();
+  model.Reset(0, 0, &state);
+  Eigen::Vector3d pos = state.position[0];
+  if (!pos_text.empty()) {
+    std::vector<double> v;
+    std::stringstream ss(pos_text);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+      try {
+        std::size_t used = 0;
+        v.push_back(std::stod(item, &used));
+        COOPNAV_THROW_UNLESS(used == item.size(), "");
+      } catch (...) {
+        COOPNAV_THROW("--pos: expected X,Y,Z numbers, got \"" << pos_text << "\"");
+      }
+    }
+    COOPNAV_THROW_UNLESS(v.size() == 3, "--pos: expected X,Y,Z (3 numbers), got \"" << pos_text << "\"");
+    pos = Eigen::Vector3d(v[0], v[1], v[2]);
+  }
+  // Only agent 0 is placed; the others are parked where they do not touch the probe point.
+  state.position[0] = pos;
+  model.UpdateLidar(&state);
+  std::array<float, kNumSectors> sectors{};
+  for (int k = 0; k < kNumSectors; ++k) sectors[k] = state.lidar_sectors(0, k);
+  const Omega omega = ComputeOmega(sectors.data());
+  if (json) {
+    nlohmann::json out;
+    out["position"] = {pos.x(), pos.y(), pos.z()};
+    out["sectors"] = std::vector<float>(sectors.begin(), sectors.end());
+    out["omega"] = {{"dead", omega.dead}, {"wall", omega.wall}, {"narrow", omega.narrow}, {"open", omega.open}};
+    std::cout << out.dump() << "\n";
+  } else {
+    std::cout << "position " << pos.transpose() << "\nsectors ";
+    for (float s : sectors) std::cout << s << " ";
+    std::cout << "\nomega dead " << omega.dead << " wall " << omega.wall << " narrow " << omega.narrow << " open "
+              << omega.open << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"coopnav-inspect: validate, render and probe scenarios"};
+  app.require_subcommand(1);
+  std::vector<std::string> validate_names;
+  auto* validate = app.add_subcommand("validate", "check scenarios; exit 0 if all are valid");
+  validate->add_option("scenarios", validate_names, "built-in names or JSON paths")->required();
+
+  std::string render_name, render_out;
+  int render_variant = -1;
+  auto* render = app.add_subcommand("render", "draw a scenario (top view, pairs, A* paths) as SVG");
+  render->add_option("scenario", render_name)->required();
+  render->add_option("-o,--output", render_out, "output SVG file")->required();
+  render->add_option("--variant", render_variant, "draw only this pair variant index");
+
+  std::string lidar_name, lidar_pos;
+  bool lidar_json = false;
+  auto* lidar = app.add_subcommand("lidar", "the 8 LiDAR sectors and omega at a point");
+  lidar->add_option("scenario", lidar_name)->required();
+  lidar->add_option("--pos", lidar_pos, "X,Y,Z in metres (default: first start of the first pair)");
+  lidar->add_flag("--json", lidar_json, "print one JSON object");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*validate) return Validate(validate_names);
+    if (*render) {
+      const coopnav::Scenario s = coopnav::LoadScenario(render_name);
+      coopnav::SvgOptions options;
+      options.variant = render_variant;
+      options.title = s.name + " (" + coopnav::ToString(s.type) + ")";
+      coopnav::WriteFileAtomic(render_out, coopnav::RenderScenarioSvg(s, options));
+      return 0;
+    }
+    if (*lidar) return Lidar(lidar_name, lidar_pos, lidar_json);
+  } catch (const std::exception& e) {
+    std::cerr << "coopnav-inspect: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

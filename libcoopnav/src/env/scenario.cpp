@@ -1,0 +1,272 @@
+#include "coopnav/env/scenario.hpp"
+
+#include <cmath>
+#include <filesystem>
+
+#include "coopnav/core/error.hpp"
+#include "coopnav/core/io.hpp"
+#include "coopnav/env/config.hpp"
+#include "coopnav/env/planning.hpp"
+#include "core/json.hpp"
+#include "env/builtin_scenarios.hpp"
+
+namespace coopnav {
+namespace {
+
+using detail::JsonView;
+
+constexpr double kPi = 3.14159265358979323846;
+
+ScenarioType ParseType(const JsonView& v) {
+  const std::string s = v.StringOneOf({"basic", "local_optima", "dynamic", "test"});
+  if (s == "basic") return ScenarioType::kBasic;
+  if (s == "local_optima") return ScenarioType::kLocalOptima;
+  if (s == "dynamic") return ScenarioType::kDynamic;
+  return ScenarioType::kTest;
+}
+
+Eigen::Vector3d PositiveVector3(const JsonView& v) {
+  const Eigen::Vector3d x = v.Vector3();
+  if (!(x.array() > 0).all()) v.Fail("expected 3 positive numbers");
+  return x;
+}
+
+BoxObstacle ParseBox(const JsonView& v) {
+  v.ExpectOnlyKeys({"center", "size", "yaw"});
+  BoxObstacle b;
+  b.center = v["center"].Vector3();
+  b.size = PositiveVector3(v["size"]);
+  if (v.Has("yaw")) b.yaw = v["yaw"].NumberIn(-2 * kPi, 2 * kPi);
+  return b;
+}
+
+// A wall is a box from (x0, y0) to (x1, y1) standing on the floor; by default it reaches the
+// ceiling (S3), so its height is the bounds' z extent.
+BoxObstacle ParseWall(const JsonView& v, const Scenario& s) {
+  v.ExpectOnlyKeys({"from", "to", "thickness", "height"});
+  const Eigen::Vector2d a = v["from"].Vector2();
+  const Eigen::Vector2d b = v["to"].Vector2();
+  const double length = (b - a).norm();
+  if (!(length > 1e-6)) v.Fail("wall endpoints \"from\" and \"to\" coincide");
+  double thickness = 0.2;
+  if (v.Has("thickness")) thickness = v["thickness"].PositiveNumber();
+  const double floor = s.bounds_min.z(), ceiling = s.bounds_max.z();
+  double height = ceiling - floor;
+  if (v.Has("height")) height = v["height"].PositiveNumber();
+  BoxObstacle box;
+  const Eigen::Vector2d mid = 0.5 * (a + b);
+  box.center = Eigen::Vector3d(mid.x(), mid.y(), floor + 0.5 * height);
+  // The wall's ends are capped by half the thickness so that walls meeting at a corner close it.
+  box.size = Eigen::Vector3d(length + thickness, thickness, height);
+  box.yaw = std::atan2(b.y() - a.y(), b.x() - a.x());
+  return box;
+}
+
+CylinderObstacle ParseCylinder(const JsonView& v) {
+  v.ExpectOnlyKeys({"center", "radius", "height"});
+  CylinderObstacle c;
+  c.center = v["center"].Vector2();
+  c.radius = v["radius"].PositiveNumber();
+  if (v.Has("height")) c.height = v["height"].PositiveNumber();
+  return c;
+}
+
+MovingObstacle ParseMoving(const JsonView& v) {
+  v.ExpectOnlyKeys({"size", "from", "to", "speed"});
+  MovingObstacle m;
+  m.size = PositiveVector3(v["size"]);
+  m.from = v["from"].Vector3();
+  m.to = v["to"].Vector3();
+  if (v.Has("speed")) m.speed = v["speed"].NumberIn(1e-3, 100.0);
+  if (!((m.to - m.from).norm() > 1e-6)) v["to"].Fail("moving obstacle segment has zero length");
+  return m;
+}
+
+std::vector<Eigen::Vector2d> ParsePoints(const JsonView& v, int expected_count) {
+  v.ExpectArray();
+  if (expected_count >= 0 && static_cast<int>(v.Size()) != expected_count) {
+    v.Fail("expected " + std::to_string(expected_count) + " points (one per agent), got " + std::to_string(v.Size()));
+  }
+  std::vector<Eigen::Vector2d> out;
+  for (std::size_t i = 0; i < v.Size(); ++i) out.push_back(v[i].Vector2());
+  return out;
+}
+
+void CheckInside(const Scenario& s, const Eigen::Vector2d& p, double margin, const JsonView& where) {
+  if (p.x() - margin < s.bounds_min.x() || p.x() + margin > s.bounds_max.x() || p.y() - margin < s.bounds_min.y() ||
+      p.y() + margin > s.bounds_max.y()) {
+    where.Fail("point (" + std::to_string(p.x()) + ", " + std::to_string(p.y()) + ") is outside the bounds");
+  }
+}
+
+}  // namespace
+
+const char* ToString(ScenarioType type) {
+  switch (type) {
+    case ScenarioType::kBasic: return "basic";
+    case ScenarioType::kLocalOptima: return "local_optima";
+    case ScenarioType::kDynamic: return "dynamic";
+    case ScenarioType::kTest: return "test";
+  }
+  return "?";
+}
+
+std::vector<PairVariant> Scenario::Variants() const {
+  std::vector<PairVariant> out;
+  const char* suffix[4] = {"fwd", "rev", "swap", "rev+swap"};
+  for (std::size_t b = 0; b < pairs.size(); ++b) {
+    const StartGoalPair& base = pairs[b];
+    const int n = static_cast<int>(base.starts.size());
+    for (int v = 0; v < 4; ++v) {
+      PairVariant pv;
+      pv.id = base.id + "/" + suffix[v];
+      pv.base_index = static_cast<int>(b);
+      pv.reversed = (v == 1 || v == 3);
+      pv.swapped = (v == 2 || v == 3);
+      for (int i = 0; i < n; ++i) {
+        // Swapping exchanges the agents' roles: agent i flies agent (n-1-i)'s route.
+        const int src = pv.swapped ? n - 1 - i : i;
+        pv.starts.push_back(pv.reversed ? base.goals[src] : base.starts[src]);
+        pv.goals.push_back(pv.reversed ? base.starts[src] : base.goals[src]);
+      }
+      out.push_back(std::move(pv));
+    }
+  }
+  return out;
+}
+
+Scenario ParseScenario(const std::string& json_text, const std::string& source, double uav_radius,
+                       const ScenarioLimits& limits) {
+  const detail::Json doc = detail::ParseJsonStrict(json_text, source);
+  const JsonView root(doc, source);
+  root.ExpectOnlyKeys({"name", "type", "description", "bounds", "max_steps", "curriculum", "obstacles",
+                       "moving_obstacles", "pairs"});
+  Scenario s;
+  s.source = source;
+  s.name = root["name"].String();
+  if (s.name.empty()) root["name"].Fail("expected a non-empty name");
+  if (root.Has("description")) root["description"].String();
+  s.type = ParseType(root["type"]);
+
+  const JsonView bounds = root["bounds"];
+  bounds.ExpectOnlyKeys({"min", "max"});
+  s.bounds_min = bounds["min"].Vector3();
+  s.bounds_max = bounds["max"].Vector3();
+  const Eigen::Vector3d extent = s.bounds_max - s.bounds_min;
+  if (!(extent.array() > 0).all()) bounds["max"].Fail("expected max > min in every axis");
+  if (extent.maxCoeff() > limits.max_extent_m) {
+    bounds["max"].Fail("extent larger than the limit of " + std::to_string(limits.max_extent_m) + " m");
+  }
+  const UavConfig uav;
+  if (s.bounds_min.z() + uav_radius >= uav.takeoff_z || s.bounds_max.z() - uav_radius <= uav.takeoff_z) {
+    bounds.Fail("the take-off altitude " + std::to_string(uav.takeoff_z) + " m must lie inside the bounds' z range with room for the UAV");
+  }
+
+  if (root.Has("max_steps")) s.max_steps = static_cast<int>(root["max_steps"].IntegerIn(1, 1000000));
+  if (root.Has("curriculum")) {
+    const JsonView c = root["curriculum"];
+    c.ExpectOnlyKeys({"tau_eta", "tau_xi"});
+    if (c.Has("tau_eta")) s.tau_eta = c["tau_eta"].NumberIn(0, 1);
+    if (c.Has("tau_xi")) s.tau_xi = c["tau_xi"].NumberIn(0, 1);
+  }
+
+  if (root.Has("obstacles")) {
+    const JsonView obs = root["obstacles"];
+    obs.ExpectArray();
+    if (static_cast<int>(obs.Size()) > limits.max_obstacles) {
+      obs.Fail("more than " + std::to_string(limits.max_obstacles) + " obstacles");
+    }
+    for (std::size_t i = 0; i < obs.Size(); ++i) {
+      const JsonView o = obs[i];
+      o.ExpectObject();
+      if (o.json().size() != 1) o.Fail("expected exactly one of \"box\", \"wall\", \"cylinder\"");
+      if (o.Has("box")) s.boxes.push_back(ParseBox(o["box"]));
+      else if (o.Has("wall")) s.boxes.push_back(ParseWall(o["wall"], s));
+      else if (o.Has("cylinder")) s.cylinders.push_back(ParseCylinder(o["cylinder"]));
+      else o.ExpectOnlyKeys({"box", "wall", "cylinder"});
+    }
+  }
+  if (root.Has("moving_obstacles")) {
+    const JsonView mov = root["moving_obstacles"];
+    mov.ExpectArray();
+    if (static_cast<int>(mov.Size()) > limits.max_obstacles) {
+      mov.Fail("more than " + std::to_string(limits.max_obstacles) + " moving obstacles");
+    }
+    for (std::size_t i = 0; i < mov.Size(); ++i) s.moving.push_back(ParseMoving(mov[i]));
+  }
+
+  const JsonView pairs = root["pairs"];
+  pairs.ExpectArray();
+  if (pairs.Size() == 0) pairs.Fail("expected at least one start-goal pair");
+  if (static_cast<int>(pairs.Size()) > limits.max_pairs) pairs.Fail("more than " + std::to_string(limits.max_pairs) + " pairs");
+  int num_agents = -1;
+  for (std::size_t i = 0; i < pairs.Size(); ++i) {
+    const JsonView p = pairs[i];
+    p.ExpectOnlyKeys({"id", "starts", "goals"});
+    StartGoalPair pair;
+    pair.id = p.Has("id") ? p["id"].String() : "p" + std::to_string(i + 1);
+    if (pair.id.empty() || pair.id.find('/') != std::string::npos) p["id"].Fail("expected a non-empty id without '/'");
+    for (const auto& other : s.pairs)
+      if (other.id == pair.id) p["id"].Fail("duplicate pair id \"" + pair.id + "\"");
+    if (num_agents < 0) {
+      const JsonView st = p["starts"];
+      st.ExpectArray();
+      if (st.Size() == 0) st.Fail("expected at least one agent");
+      if (static_cast<int>(st.Size()) > limits.max_agents) st.Fail("more than " + std::to_string(limits.max_agents) + " agents");
+      num_agents = static_cast<int>(st.Size());
+    }
+    pair.starts = ParsePoints(p["starts"], num_agents);
+    pair.goals = ParsePoints(p["goals"], num_agents);
+    s.pairs.push_back(std::move(pair));
+  }
+
+  // Geometry: every start and goal inside the bounds and collision-free at take-off altitude,
+  // and an A* path for every agent of every pair (obstacles inflated by the UAV radius).
+  const OccupancyGrid grid(s, uav.takeoff_z, uav_radius);
+  for (std::size_t i = 0; i < s.pairs.size(); ++i) {
+    const StartGoalPair& pair = s.pairs[i];
+    for (int a = 0; a < num_agents; ++a) {
+      const JsonView ps = pairs[i]["starts"][a], pg = pairs[i]["goals"][a];
+      CheckInside(s, pair.starts[a], uav_radius, ps);
+      CheckInside(s, pair.goals[a], uav_radius, pg);
+      if (StaticDistance2D(s, pair.starts[a], uav.takeoff_z) <= uav_radius) ps.Fail("start is inside or touching an obstacle");
+      if (StaticDistance2D(s, pair.goals[a], uav.takeoff_z) <= uav_radius) pg.Fail("goal is inside or touching an obstacle");
+      if (!grid.ShortestPath(pair.starts[a], pair.goals[a])) {
+        pairs[i].Fail("no A* path from start to goal for agent " + std::to_string(a));
+      }
+    }
+  }
+  return s;
+}
+
+std::vector<std::string> BuiltinScenarioNames() {
+  std::vector<std::string> names;
+  for (const auto& b : detail::BuiltinScenarios()) names.emplace_back(b.name);
+  return names;
+}
+
+bool IsBuiltinScenario(const std::string& name) {
+  for (const auto& b : detail::BuiltinScenarios())
+    if (name == b.name) return true;
+  return false;
+}
+
+std::string BuiltinScenarioJson(const std::string& name) {
+  for (const auto& b : detail::BuiltinScenarios())
+    if (name == b.name) return b.json;
+  COOPNAV_THROW("unknown built-in scenario \"" << name << "\"");
+}
+
+Scenario LoadScenario(const std::string& name_or_path, double uav_radius) {
+  if (IsBuiltinScenario(name_or_path)) {
+    return ParseScenario(BuiltinScenarioJson(name_or_path), name_or_path + ".json (built-in)", uav_radius);
+  }
+  if (!std::filesystem::exists(name_or_path)) {
+    std::string names;
+    for (const auto& n : BuiltinScenarioNames()) names += (names.empty() ? "" : ", ") + n;
+    COOPNAV_THROW(name_or_path << ": no such file and not a built-in scenario (built-in: " << names << ")");
+  }
+  return ParseScenario(ReadFile(name_or_path), name_or_path, uav_radius);
+}
+
+}  // namespace coopnav
