@@ -1,0 +1,100 @@
+// coopnav-bench env: simulator throughput, single thread, random actions.
+#include <sstream>
+
+#include "bench/bench.hpp"
+#include "coopnav/core/rng.hpp"
+#include "coopnav/env/lidar.hpp"
+#include "coopnav/env/world.hpp"
+
+namespace coopnav::bench {
+namespace {
+
+// Team steps per second of `model` under uniform random actions (episodes reset when done).
+double TeamStepsPerSecond(const WorldModel& model, int steps, int repeats) {
+  WorldState state = model.MakeState();
+  Rng rng(1);
+  Eigen::MatrixX3d actions(model.num_agents(), 3);
+  std::vector<double> rates;
+  std::uint64_t episode = 0;
+  model.Reset(episode, 0, &state);
+  for (int r = 0; r < repeats; ++r) {
+    const double seconds = TimeSeconds([&] {
+      for (int k = 0; k < steps; ++k) {
+        if (state.done) model.Reset(++episode, static_cast<int>(episode % model.variants().size()), &state);
+        for (int i = 0; i < actions.rows(); ++i)
+          for (int c = 0; c < 3; ++c) actions(i, c) = rng.Uniform(-1, 1);
+        model.Step(actions, &state);
+      }
+    });
+    rates.push_back(steps / seconds);
+  }
+  return Median(rates);
+}
+
+// A 20 x 20 arena with `m` random 1 m boxes (kept off the two start/goal corridors).
+Scenario ArenaWithBoxes(int m) {
+  std::ostringstream j;
+  j << R"({"name":"sweep","type":"basic","bounds":{"min":[0,0,0],"max":[20,20,3]},"obstacles":[)";
+  Rng rng(77);
+  for (int k = 0; k < m; ++k) {
+    double x, y;
+    do {
+      x = rng.Uniform(1, 19);
+      y = rng.Uniform(1, 19);
+    } while (std::abs(y - 3) < 1.5 || std::abs(y - 17) < 1.5);
+    j << (k ? "," : "") << R"({"box":{"center":[)" << x << "," << y << R"(,1.5],"size":[0.6,0.6,3]}})";
+  }
+  j << R"(],"pairs":[{"starts":[[2,3],[2,17]],"goals":[[18,3],[18,17]]}]})";
+  return ParseScenario(j.str(), "sweep.json");
+}
+
+}  // namespace
+
+nlohmann::json RunEnvBench(const BenchOptions& options) {
+  const int steps = options.quick ? 2000 : 20000;
+  const SimConfig config;
+  const WorldModel model(LoadScenario("maze_05"), config);
+  const double team_steps = TeamStepsPerSecond(model, steps, options.repeats);
+
+  // Pure ray casting throughput (all 500 rays of one agent per call).
+  const RayCaster& caster = model.ray_caster();
+  WorldState state = model.MakeState();
+  model.Reset(0, 0, &state);
+  const DynamicScene scene{&state.position, config.uav.radius, &state.moving_center};
+  std::vector<float> ranges(config.lidar.num_rays);
+  Rng rng(3);
+  std::vector<double> ray_rates;
+  const int casts = options.quick ? 2000 : 20000;
+  for (int r = 0; r < options.repeats; ++r) {
+    const double seconds = TimeSeconds([&] {
+      for (int k = 0; k < casts; ++k) {
+        const Eigen::Vector3d p(rng.Uniform(1, 19), rng.Uniform(1, 19), 1.9);
+        caster.CastRays(p, 0, scene, ranges.data());
+      }
+    });
+    ray_rates.push_back(static_cast<double>(casts) * config.lidar.num_rays / seconds);
+  }
+
+  nlohmann::json scaling = nlohmann::json::array();
+  for (int n : {2, 4, 8, 16, 32}) {
+    const WorldModel m(LoadScenario("maze_05"), config, n);
+    const int s = std::max(200, steps * 2 / n);
+    const double rate = TeamStepsPerSecond(m, s, options.repeats);
+    scaling.push_back({{"agents", n}, {"obstacles", m.scenario().boxes.size() + m.scenario().cylinders.size()},
+                       {"team_steps_per_s", rate}, {"agent_steps_per_s", rate * n}});
+  }
+  for (int boxes : {0, 16, 64, 256}) {
+    const WorldModel m(ArenaWithBoxes(boxes), config);
+    const double rate = TeamStepsPerSecond(m, steps / 2, options.repeats);
+    scaling.push_back({{"agents", 2}, {"obstacles", boxes}, {"team_steps_per_s", rate}, {"agent_steps_per_s", rate * 2}});
+  }
+  return {{"env",
+           {{"scenario", "maze_05"},
+            {"agents", model.num_agents()},
+            {"rays", config.lidar.num_rays},
+            {"team_steps_per_s", team_steps},
+            {"rays_per_s", Median(ray_rates)},
+            {"scaling", scaling}}}};
+}
+
+}  // namespace coopnav::bench
