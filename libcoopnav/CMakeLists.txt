@@ -30,6 +30,15 @@ target_link_libraries(coopnav
   PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE fcl nlohmann_json::nlohmann_json)
 target_compile_features(coopnav PUBLIC cxx_std_17)
+# Eigen's heap alignment depends on the instruction set (AVX: 32 bytes, AVX-512: 64). Matrices
+# cross the library boundary (allocated on one side, freed on the other), so the library and
+# every consumer must agree: the value is part of the public interface.
+if(COOPNAV_NATIVE)
+  set(coopnav_align 64)
+else()
+  set(coopnav_align 32)
+endif()
+target_compile_definitions(coopnav PUBLIC EIGEN_MAX_ALIGN_BYTES=${coopnav_align})
 set_target_properties(coopnav PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 
 # ---- install / export ------------------------------------------------------------------------

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Command-line contract checks (S13): exit codes, one-line errors, JSON outputs.
+set -uo pipefail
+bin="$1"
+src="$2"
+fail=0
+check() {  # check NAME EXPECTED_RC CMD...
+  local name="$1" expected="$2"
+  shift 2
+  local out rc
+  out="$("$@" 2>&1)"
+  rc=$?
+  if [ "$expected" = "0" ] && [ $rc -ne 0 ]; then echo "FAIL $name: exit $rc: $out"; fail=1; return; fi
+  if [ "$expected" = "nonzero" ] && { [ $rc -eq 0 ] || [ $rc -ge 128 ]; }; then echo "FAIL $name: exit $rc (want 1..127): $out"; fail=1; return; fi
+  echo "ok   $name"
+}
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+check validate-builtin 0 "$bin/coopnav-inspect" validate maze_01 maze_02 maze_03 maze_04 maze_05 maze_06 maze_07 maze_mix
+for f in "$src"/test/data/bad_scenarios/*.json; do
+  case "$f" in *expected_errors.json) continue ;; esac
+  check "validate-$(basename "$f")" nonzero "$bin/coopnav-inspect" validate "$f"
+  lines=$("$bin/coopnav-inspect" validate "$f" 2>&1 | wc -l)
+  [ "$lines" -eq 1 ] || { echo "FAIL $(basename "$f"): expected one error line, got $lines"; fail=1; }
+done
+check validate-missing nonzero "$bin/coopnav-inspect" validate /nonexistent.json
+check render 0 "$bin/coopnav-inspect" render maze_05 -o "$tmp/m.svg"
+grep -q "<svg" "$tmp/m.svg" || { echo "FAIL render: no svg"; fail=1; }
+check lidar-json 0 "$bin/coopnav-inspect" lidar maze_mix --pos 5,4.2,1.8 --json
+"$bin/coopnav-inspect" lidar maze_01 --json | python3 -c 'import json,sys; d=json.load(sys.stdin); assert len(d["sectors"])==8 and set(d["omega"])=={"dead","wall","narrow","open"} and len(d["position"])==3' \
+  || { echo "FAIL lidar json keys"; fail=1; }
+check lidar-bad-pos nonzero "$bin/coopnav-inspect" lidar maze_01 --pos 1,2
+check bench-env-quick 0 "$bin/coopnav-bench" env --quick --repeats 1 --json "$tmp/b.json"
+python3 -c 'import json,sys; d=json.load(open(sys.argv[1]))["env"]; assert d["team_steps_per_s"]>0 and len(d["scaling"])>=5' "$tmp/b.json" \
+  || { echo "FAIL bench json"; fail=1; }
+exit $fail

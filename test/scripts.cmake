@@ -1,0 +1,5 @@
+# Tests that drive installed packages and command-line tools.
+add_test(NAME consumer:find_package_build COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+if(COOPNAV_BUILD_APPS)
+  add_test(NAME cli:contract COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR})
+endif()
