@@ -186,7 +186,7 @@ TEST_CASE("A moving obstacle that sweeps into a hovering UAV pushes it out", "[e
   CHECK(hit);
 }
 
-TEST_CASE("The same seed gives bit-identical trajectories; different seeds differ", "[env][world][determinism]") {
+TEST_CASE("The same seed gives bit-identical trajectories and different seeds differ", "[env][world][determinism]") {
   const WorldModel model(LoadScenario("maze_07"), SimConfig{});
   auto run = [&](std::uint64_t seed) {
     WorldState s = model.MakeState();

@@ -24,6 +24,14 @@ fcl::Transform3d BoxPose(const BoxObstacle& b) {
   return tf;
 }
 
+// FCL appends a contact to its result on every hit, which allocates the first time; one result
+// per thread, cleared before each use, keeps the queries allocation-free in steady state.
+fcl::CollisionResultd& ScratchResult() {
+  thread_local fcl::CollisionResultd result;
+  result.clear();
+  return result;
+}
+
 // Typed adaptors over FCL's void* callbacks.
 struct AnyHit {
   fcl::CollisionRequestd request;
@@ -33,8 +41,7 @@ struct AnyHit {
 bool AnyHitCallback(CollisionObjectd* a, CollisionObjectd* b, void* data) {
   auto* query = static_cast<AnyHit*>(data);
   if (query->hit) return true;
-  fcl::CollisionResultd result;
-  if (fcl::collide(a, b, query->request, result) > 0) query->hit = true;
+  if (fcl::collide(a, b, query->request, ScratchResult()) > 0) query->hit = true;
   return query->hit;  // true stops the traversal
 }
 
@@ -125,7 +132,7 @@ bool CollisionWorld::SphereHitsMoving(const Eigen::Vector3d& p, int m, const Eig
   fcl::CollisionRequestd request;
   request.enable_contact = contact != nullptr;
   request.num_max_contacts = 1;
-  fcl::CollisionResultd result;
+  fcl::CollisionResultd& result = ScratchResult();
   fcl::collide(impl_->uav.get(), Translation(p), impl_->moving[m].get(), Translation(c), request, result);
   if (!result.isCollision()) return false;
   if (contact) {
@@ -157,8 +164,7 @@ bool CollisionWorld::SphereHitsMoving(const Eigen::Vector3d& p, int m, const Eig
 bool CollisionWorld::SpheresTouch(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
   if ((a - b).squaredNorm() > 4.0 * radius_ * radius_ * 1.0001) return false;
   fcl::CollisionRequestd request;
-  fcl::CollisionResultd result;
-  return fcl::collide(impl_->uav.get(), Translation(a), impl_->uav.get(), Translation(b), request, result) > 0;
+  return fcl::collide(impl_->uav.get(), Translation(a), impl_->uav.get(), Translation(b), request, ScratchResult()) > 0;
 }
 
 }  // namespace coopnav
