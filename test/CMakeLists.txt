@@ -6,7 +6,7 @@ include(${PROJECT_SOURCE_DIR}/cmake/CoopnavFlags.cmake)
 add_library(coopnav_catch_main OBJECT catch_main.cpp)
 target_link_libraries(coopnav_catch_main PUBLIC Catch2::Catch2)
 
-# Test names must not contain ";" (CMake would split them into several tests).
+# Test names must not contain ";" or square brackets: CMake list parsing would split or merge them.
 # One test program per module: test/<module>/*_test.cpp -> coopnav_test_<module>.
 file(GLOB module_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir IN LISTS module_dirs)

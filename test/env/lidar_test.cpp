@@ -43,7 +43,7 @@ TEST_CASE("Rays beyond range read 1 and never hit the UAV itself", "[env][lidar]
   for (float s : sectors) CHECK(s == 1.0f);
 }
 
-TEST_CASE("Sector k covers angles [45k, 45(k+1)) degrees", "[env][lidar]") {
+TEST_CASE("Sector k covers angles from 45k up to 45(k+1) degrees", "[env][lidar]") {
   const Scenario sc = Arena("", R"({"starts":[[10,10]],"goals":[[2,2]]})");
   const RayCaster caster(sc, LidarConfig{});
   // 500 rays: ray 62 is at 44.64 deg (sector 0), ray 63 at 45.36 deg (sector 1).
