@@ -1,0 +1,89 @@
+// The safety-aware dual-condition curriculum (paper Algorithm 1, SPEC S11), as a pure state
+// machine: it decides, the trainer acts. Evaluations are supplied by the caller (a callback), so
+// the logic is tested with scripted results.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "coopnav/core/rng.hpp"
+
+namespace coopnav {
+
+struct CurriculumConfig {
+  std::vector<std::string> stages = {"maze_01", "maze_02", "maze_03", "maze_04", "maze_05", "maze_06", "maze_07"};
+  int eval_interval = 100;        // T_eval, episodes between evaluations of the current stage
+  int eval_episodes = 20;         // episodes per evaluation (pair variants round-robin)
+  double p_hist = 0.40;           // probability that a training episode replays a mastered stage
+  int prefill_episodes = 15;      // K_prefill, episodes per mastered stage after each advance
+  bool safety_condition = true;   // require xi <= tau_xi as well as eta >= tau_eta
+  bool retrospective = true;      // re-evaluate mastered stages after each advance
+};
+
+struct StageThresholds {
+  double tau_eta = 0.80;  // minimum cooperative success rate
+  double tau_xi = 0.20;   // maximum collision rate
+};
+
+struct StageEvaluation {
+  double eta = 0.0;  // all agents arrived, fraction of episodes
+  double xi = 0.0;   // any collision, fraction of episodes
+};
+
+// What happened at one evaluation point.
+struct CurriculumEvent {
+  int stage = -1;                          // the stage that was evaluated
+  StageEvaluation result;
+  bool passed = false;                     // dual condition met
+  std::vector<int> retrospective;          // mastered stages re-evaluated (in order)
+  std::vector<StageEvaluation> retrospective_results;
+  std::vector<int> reinstated;             // mastered stages that failed and went back in the queue
+  std::vector<int> prefill;                // stages to collect prefill_episodes each into the replay buffer
+  int next_stage = -1;                     // current stage afterwards (-1: all mastered)
+};
+
+class Curriculum {
+ public:
+  using Evaluate = std::function<StageEvaluation(int stage)>;
+
+  Curriculum(CurriculumConfig config, std::vector<StageThresholds> thresholds);
+
+  const CurriculumConfig& config() const { return config_; }
+  int num_stages() const { return static_cast<int>(config_.stages.size()); }
+  // The stage being learned, or -1 once every stage is mastered.
+  int current_stage() const { return queue_.empty() ? -1 : queue_.front(); }
+  bool finished() const { return queue_.empty(); }
+  const std::vector<int>& mastered() const { return mastered_; }
+  const std::vector<int>& queue() const { return queue_; }
+
+  // The dual condition: eta >= tau_eta and (if the safety condition is on) xi <= tau_xi.
+  bool Passes(int stage, const StageEvaluation& e) const;
+
+  // The stage of the next training episode: with probability p_hist a mastered stage (uniform),
+  // otherwise the current stage. Consumes draws from `rng` only when mastered stages exist.
+  int NextEpisodeStage(Rng& rng) const;
+
+  // Called every eval_interval episodes with the evaluation of the current stage. On a pass:
+  // the stage is mastered, the previously mastered stages are re-evaluated through `evaluate`
+  // (failures are reinstated into the queue in curriculum order), every stage still mastered is
+  // listed for prefill, and the queue advances.
+  CurriculumEvent OnEvaluation(const StageEvaluation& current, const Evaluate& evaluate);
+
+  // Startup check when training resumes from a checkpoint: re-evaluates the mastered stages,
+  // reinstates failures, and lists the rest for prefill.
+  CurriculumEvent StartupEvaluation(const Evaluate& evaluate);
+
+  // Restores a saved state (checkpoints); throws if the indices are inconsistent.
+  void Restore(const std::vector<int>& mastered, const std::vector<int>& queue);
+
+ private:
+  void Reinstate(int stage);
+
+  CurriculumConfig config_;
+  std::vector<StageThresholds> thresholds_;
+  std::vector<int> mastered_;  // in the order they were mastered
+  std::vector<int> queue_;     // stages still to learn, in curriculum order
+};
+
+}  // namespace coopnav
