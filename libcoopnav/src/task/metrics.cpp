@@ -1,0 +1,108 @@
+#include "coopnav/task/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "coopnav/core/error.hpp"
+#include "coopnav/core/rng.hpp"
+
+namespace coopnav {
+
+bool EpisodeRecord::AllArrived() const {
+  return !arrived.empty() && std::all_of(arrived.begin(), arrived.end(), [](char a) { return a != 0; });
+}
+
+bool EpisodeRecord::AnyCollision() const {
+  return std::any_of(collisions.begin(), collisions.end(), [](int c) { return c > 0; });
+}
+
+int EpisodeRecord::ArrivalGap() const {
+  if (arrival_step.empty()) return 0;
+  const auto [lo, hi] = std::minmax_element(arrival_step.begin(), arrival_step.end());
+  return *hi - *lo;
+}
+
+Interval WilsonInterval(int successes, int n, double z) {
+  if (n <= 0) return {0.0, 1.0};
+  const double p = static_cast<double>(successes) / n, z2 = z * z;
+  const double centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+  const double half = z * std::sqrt(p * (1 - p) / n + z2 / (4.0 * n * n)) / (1.0 + z2 / n);
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+Interval BootstrapMeanInterval(const std::vector<double>& values, int resamples, std::uint64_t seed) {
+  if (values.empty()) return {0.0, 0.0};
+  COOPNAV_THROW_UNLESS(resamples >= 10, "BootstrapMeanInterval: expected >= 10 resamples, got " << resamples);
+  Rng rng(seed);
+  const std::size_t n = values.size();
+  std::vector<double> means(static_cast<std::size_t>(resamples));
+  for (double& m : means) {
+    double sum = 0.0;
+    for (std::size_t k = 0; k < n; ++k) sum += values[rng.UniformInt(n)];
+    m = sum / n;
+  }
+  std::sort(means.begin(), means.end());
+  auto at = [&](double q) { return means[std::min(means.size() - 1, static_cast<std::size_t>(q * (means.size() - 1) + 0.5))]; };
+  return {at(0.025), at(0.975)};
+}
+
+MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
+  MetricSummary s;
+  s.episodes = static_cast<int>(episodes.size());
+  if (episodes.empty()) return s;
+  const int n_agents = episodes.front().num_agents();
+  int successes = 0, collided = 0;
+  long agent_steps = 0, overridden = 0;
+  std::vector<double> distances, gaps, spl;
+  std::vector<double> agent_success(static_cast<std::size_t>(n_agents), 0.0);
+  std::vector<std::vector<double>> gate_sum;
+  long gate_steps = 0;
+  for (const EpisodeRecord& e : episodes) {
+    COOPNAV_THROW_UNLESS(e.num_agents() == n_agents, "Summarize: episodes with different agent counts");
+    successes += e.AllArrived();
+    collided += e.AnyCollision();
+    if (e.AllArrived()) gaps.push_back(e.ArrivalGap());
+    s.episode_length += e.steps;
+    for (int i = 0; i < n_agents; ++i) {
+      distances.push_back(e.terminal_distance.at(i));
+      agent_success[i] += e.arrived[i] ? 1.0 : 0.0;
+      agent_steps += e.steps;
+      if (!e.intervention_steps.empty()) overridden += e.intervention_steps[i];
+      const double l = e.shortest_path.empty() ? 0.0 : e.shortest_path[i];
+      const double p = e.path_length.empty() ? 0.0 : e.path_length[i];
+      spl.push_back(e.arrived[i] && l > 0 ? l / std::max(p, l) : 0.0);
+    }
+    if (!e.gate_weight_sum.empty()) {
+      if (gate_sum.empty()) gate_sum.assign(n_agents, std::vector<double>(e.gate_weight_sum.front().size(), 0.0));
+      for (int i = 0; i < n_agents; ++i)
+        for (std::size_t k = 0; k < gate_sum[i].size(); ++k) gate_sum[i][k] += e.gate_weight_sum[i][k];
+      gate_steps += e.steps;
+    }
+  }
+  const int n = s.episodes;
+  auto mean = [](const std::vector<double>& v) { return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / v.size(); };
+  s.eta = static_cast<double>(successes) / n;
+  s.eta_ci = WilsonInterval(successes, n);
+  s.xi = static_cast<double>(collided) / n;
+  s.xi_ci = WilsonInterval(collided, n);
+  s.terminal_distance = mean(distances);
+  s.terminal_distance_ci = BootstrapMeanInterval(distances);
+  s.arrival_gap = mean(gaps);
+  s.arrival_gap_ci = BootstrapMeanInterval(gaps);
+  s.arrival_gap_episodes = static_cast<int>(gaps.size());
+  s.spl = mean(spl);
+  s.spl_ci = BootstrapMeanInterval(spl);
+  s.intervention_rate = agent_steps > 0 ? static_cast<double>(overridden) / agent_steps : 0.0;
+  s.episode_length /= n;
+  for (double& a : agent_success) a /= n;
+  s.per_agent_success = agent_success;
+  if (gate_steps > 0) {
+    for (auto& row : gate_sum)
+      for (double& w : row) w /= gate_steps;
+    s.mean_gate_weights = gate_sum;
+  }
+  return s;
+}
+
+}  // namespace coopnav

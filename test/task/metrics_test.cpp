@@ -1,0 +1,66 @@
+#include <catch2/catch.hpp>
+
+#include "coopnav/task/metrics.hpp"
+
+using namespace coopnav;
+
+namespace {
+EpisodeRecord Episode(std::vector<char> arrived, std::vector<int> arrival, std::vector<double> dist, std::vector<int> collisions,
+                      int steps = 100) {
+  EpisodeRecord e;
+  e.steps = steps;
+  e.arrived = arrived;
+  e.arrival_step = arrival;
+  e.terminal_distance = dist;
+  e.collisions = collisions;
+  e.path_length = {20.0, 25.0};
+  e.shortest_path = {10.0, 10.0};
+  e.intervention_steps = {10, 0};
+  return e;
+}
+}  // namespace
+
+TEST_CASE("Wilson interval matches hand-computed values", "[task][metrics]") {
+  // 16 of 20: p = 0.8, z = 1.96: centre = (0.8 + 0.09604) / 1.19208 = 0.75167,
+  // half = 1.96 sqrt(0.008 + 0.0024010) / 1.19208 = 0.16771 -> [0.5840, 0.9193].
+  const Interval w = WilsonInterval(16, 20);
+  CHECK(w.lo == Approx(0.5840).margin(2e-4));
+  CHECK(w.hi == Approx(0.9193).margin(2e-4));
+  const Interval zero = WilsonInterval(0, 20);  // [0, 0.1611]
+  CHECK(zero.lo == 0.0);
+  CHECK(zero.hi == Approx(0.1611).margin(2e-4));
+}
+
+TEST_CASE("Bootstrap interval brackets the mean and is reproducible", "[task][metrics]") {
+  const std::vector<double> v = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+  const Interval a = BootstrapMeanInterval(v), b = BootstrapMeanInterval(v);
+  CHECK(a.lo == b.lo);
+  CHECK(a.lo < 5.5);
+  CHECK(a.hi > 5.5);
+  // Standard error of the mean = 2.87 / sqrt(10) = 0.908: the 95% interval is about +-1.8.
+  CHECK(a.hi - a.lo == Approx(3.5).margin(0.6));
+  const Interval c = BootstrapMeanInterval({3.0, 3.0, 3.0});
+  CHECK(c.lo == 3.0);
+  CHECK(c.hi == 3.0);
+}
+
+TEST_CASE("Summarize computes eta, xi, distance, gap, SPL and rates on scripted episodes", "[task][metrics]") {
+  std::vector<EpisodeRecord> episodes = {
+      Episode({1, 1}, {40, 50}, {1.0, 1.5}, {0, 0}),   // success, gap 10
+      Episode({1, 1}, {60, 90}, {1.2, 1.8}, {1, 0}),   // success with a collision, gap 30
+      Episode({1, 0}, {45, -1}, {1.0, 8.0}, {0, 0}),   // partial
+      Episode({0, 0}, {-1, -1}, {6.0, 9.5}, {0, 3}),   // failure with collisions
+  };
+  const MetricSummary s = Summarize(episodes);
+  CHECK(s.episodes == 4);
+  CHECK(s.eta == 0.5);
+  CHECK(s.xi == 0.5);
+  CHECK(s.terminal_distance == Approx((1.0 + 1.5 + 1.2 + 1.8 + 1.0 + 8.0 + 6.0 + 9.5) / 8));
+  CHECK(s.arrival_gap == Approx(20.0));
+  CHECK(s.arrival_gap_episodes == 2);
+  // SPL: agent 0 arrives 3 times (10 / 20 each), agent 1 twice (10 / 25 each), over 8 agent-episodes.
+  CHECK(s.spl == Approx((3 * 0.5 + 2 * 0.4) / 8));
+  CHECK(s.per_agent_success == std::vector<double>{0.75, 0.5});
+  CHECK(s.intervention_rate == Approx(40.0 / 800.0));
+  CHECK(s.episode_length == 100);
+}
