@@ -1,0 +1,66 @@
+// The observation layout (SPEC S6, paper Table "Composition of the local observation vector").
+// Every index range is named here; code elsewhere never spells a raw observation index.
+//
+//   index  size  content                                             range
+//   0-2     3    (goal - position) / d_max                           [-1, 1]
+//   3-5     3    velocity / (v_max_xy, v_max_xy, v_max_z)            [-1, 1]
+//   6-13    8    LiDAR sectors, min range / range                    [0, 1]
+//   14-21   8    LiDAR frame delta, previous - current               [-1, 1]
+//   22-24   3    previous executed action                            [-1, 1]
+//   25-28   4    visitation memory (novelty, rho, span, active)      [0, 1]
+//   29-32   4    structure parameter omega (dead, wall, narrow, open) [0, 1]
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+
+namespace coopnav {
+
+inline constexpr int kNumSectors = 8;  // LiDAR sectors (S4); the observation layout depends on it
+
+inline constexpr int kObsGoalBegin = 0;
+inline constexpr int kObsGoalSize = 3;
+inline constexpr int kObsVelocityBegin = kObsGoalBegin + kObsGoalSize;  // 3
+inline constexpr int kObsVelocitySize = 3;
+inline constexpr int kObsLidarBegin = kObsVelocityBegin + kObsVelocitySize;  // 6
+inline constexpr int kObsLidarSize = kNumSectors;
+inline constexpr int kObsLidarDeltaBegin = kObsLidarBegin + kObsLidarSize;  // 14
+inline constexpr int kObsLidarDeltaSize = kNumSectors;
+inline constexpr int kObsPrevActionBegin = kObsLidarDeltaBegin + kObsLidarDeltaSize;  // 22
+inline constexpr int kObsPrevActionSize = 3;
+inline constexpr int kObsMemoryBegin = kObsPrevActionBegin + kObsPrevActionSize;  // 25
+inline constexpr int kObsMemorySize = 4;
+inline constexpr int kObsOmegaBegin = kObsMemoryBegin + kObsMemorySize;  // 29
+inline constexpr int kObsOmegaSize = 4;
+inline constexpr int kObsDim = kObsOmegaBegin + kObsOmegaSize;  // 33
+static_assert(kObsDim == 33, "S6: d_obs = 33");
+
+// Offsets inside the memory block (indices 25-28).
+inline constexpr int kMemNovelty = 0;     // 1/sqrt(n+1) of the current cell
+inline constexpr int kMemUniqueRatio = 1; // rho over the last W steps
+inline constexpr int kMemSpan = 2;        // trajectory span over W / span scale, clipped to 1
+inline constexpr int kMemIntervention = 3;  // intervention active (0/1)
+
+// Offsets inside the omega block (indices 29-32), paper eq. (omega components).
+inline constexpr int kOmegaDead = 0;
+inline constexpr int kOmegaWall = 1;
+inline constexpr int kOmegaNarrow = 2;
+inline constexpr int kOmegaOpen = 3;
+
+// Action: (forward, lateral, vertical) velocity command in [-1, 1]^3 (S2).
+inline constexpr int kActionDim = 3;
+
+// MAPPO's 21-dim view (S6): indices 0-13 and 22-28, i.e. no LiDAR delta and no omega.
+inline constexpr int kMappoObsDim = (kObsLidarBegin + kObsLidarSize) + (kObsPrevActionSize + kObsMemorySize);
+static_assert(kMappoObsDim == 21, "S6: MAPPO observation has 21 entries");
+
+using Observation = Eigen::Matrix<float, kObsDim, 1>;
+using MappoObservation = Eigen::Matrix<float, kMappoObsDim, 1>;
+using SectorReadings = Eigen::Matrix<float, kNumSectors, 1>;  // normalised, in [0, 1]
+using MemoryFeatures = Eigen::Matrix<float, kObsMemorySize, 1>;
+using Omega = Eigen::Vector4d;  // (dead, wall, narrow, open), each in [0, 1]
+
+// The observation indices MAPPO sees, in order.
+std::array<int, kMappoObsDim> MappoObsIndices();
+
+}  // namespace coopnav

@@ -1,0 +1,77 @@
+// The observation builder (S6): one agent's 33-dim observation from its state, the K-step
+// sliding window the actor sees, MAPPO's 21-dim view and the centralised critic's global state.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "coopnav/obs/layout.hpp"
+#include "coopnav/obs/memory.hpp"
+#include "coopnav/obs/omega.hpp"
+
+namespace coopnav {
+
+struct ObsConfig {
+  double theta = kDefaultOcclusionThreshold;  // normalised occlusion threshold of omega and kappa
+  int history = 16;                           // K, observations in the actor's window (S6)
+  MemoryConfig memory;
+};
+
+// Per-agent observation matrices are row-major so that row i is agent i's contiguous vector and
+// the whole (N, 33) block is the global state s = [o_1 || ... || o_N] in memory order.
+using ObsMatrix = Eigen::Matrix<float, Eigen::Dynamic, kObsDim, Eigen::RowMajor>;
+
+// The normalisation scales of S6.
+struct ObsScales {
+  double d_max = 1.0;     // m, diagonal of the scenario bounds
+  double v_max_xy = 2.0;  // m/s
+  double v_max_z = 1.0;   // m/s
+};
+
+// Everything one agent's observation is made of.
+struct AgentObsInput {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();     // m
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();     // m/s
+  Eigen::Vector3d goal = Eigen::Vector3d::Zero();         // m
+  SectorReadings sectors = SectorReadings::Ones();        // current LiDAR sectors
+  SectorReadings prev_sectors = SectorReadings::Ones();   // last step's; = sectors at reset
+  Eigen::Vector3d prev_action = Eigen::Vector3d::Zero();  // last executed action; 0 at reset
+  MemoryFeatures memory = MemoryFeatures::Zero();         // VisitMemory::Features
+};
+
+Observation BuildObservation(const AgentObsInput& input, const ObsScales& scales, double theta);
+
+// MAPPO's view: indices 0-13 and 22-28.
+MappoObservation MappoView(const Observation& obs);
+
+// The centralised critic's state s_t = [o_1 || ... || o_N] (N * 33) and its input with the
+// joint action appended (N * 33 + N * 3), the layout the critic MLP of S9 expects.
+Eigen::VectorXf GlobalState(const ObsMatrix& obs);
+Eigen::VectorXf CriticInput(const ObsMatrix& obs, const Eigen::MatrixX3d& joint_action);
+
+// The last K observations of one agent. Reset fills the window with copies of the first
+// observation (S6), so the actor never sees zeros that no state produces.
+class ObservationWindow {
+ public:
+  explicit ObservationWindow(int length = 16);
+  int length() const { return length_; }
+  void Reset(const Observation& first);
+  void Push(const Observation& obs);
+  // (K, 33), oldest first; row K-1 is the newest.
+  void Ordered(ObsMatrix* out) const;
+  const Observation& newest() const;
+
+ private:
+  int length_;
+  int head_ = 0;  // index of the oldest entry
+  std::vector<Observation> ring_;
+};
+
+// What a policy sees each step.
+struct MultiAgentObs {
+  ObsMatrix current;             // (N, 33) newest observation per agent
+  std::vector<ObsMatrix> history;  // (N) each (K, 33), oldest first, last row = current
+  int num_agents() const { return static_cast<int>(current.rows()); }
+};
+
+}  // namespace coopnav

@@ -1,0 +1,76 @@
+#include "coopnav/obs/observation.hpp"
+
+#include "coopnav/core/error.hpp"
+
+namespace coopnav {
+
+std::array<int, kMappoObsDim> MappoObsIndices() {
+  std::array<int, kMappoObsDim> idx{};
+  int n = 0;
+  for (int i = kObsGoalBegin; i < kObsLidarBegin + kObsLidarSize; ++i) idx[n++] = i;
+  for (int i = kObsPrevActionBegin; i < kObsMemoryBegin + kObsMemorySize; ++i) idx[n++] = i;
+  return idx;
+}
+
+Observation BuildObservation(const AgentObsInput& in, const ObsScales& scales, double theta) {
+  Observation o;
+  const Eigen::Vector3d to_goal = (in.goal - in.position) / scales.d_max;
+  const Eigen::Vector3d vel(in.velocity.x() / scales.v_max_xy, in.velocity.y() / scales.v_max_xy,
+                            in.velocity.z() / scales.v_max_z);
+  o.segment<kObsGoalSize>(kObsGoalBegin) = to_goal.cast<float>();
+  o.segment<kObsVelocitySize>(kObsVelocityBegin) = vel.cast<float>();
+  o.segment<kObsLidarSize>(kObsLidarBegin) = in.sectors;
+  // Positive when the obstacle came closer (S6).
+  o.segment<kObsLidarDeltaSize>(kObsLidarDeltaBegin) = in.prev_sectors - in.sectors;
+  o.segment<kObsPrevActionSize>(kObsPrevActionBegin) = in.prev_action.cast<float>();
+  o.segment<kObsMemorySize>(kObsMemoryBegin) = in.memory;
+  o.segment<kObsOmegaSize>(kObsOmegaBegin) = ComputeOmega(in.sectors, theta).cast<float>();
+  return o;
+}
+
+MappoObservation MappoView(const Observation& obs) {
+  static const std::array<int, kMappoObsDim> kIdx = MappoObsIndices();
+  MappoObservation m;
+  for (int i = 0; i < kMappoObsDim; ++i) m[i] = obs[kIdx[i]];
+  return m;
+}
+
+Eigen::VectorXf GlobalState(const ObsMatrix& obs) {
+  // Row-major storage is already [o_1 || ... || o_N].
+  return Eigen::Map<const Eigen::VectorXf>(obs.data(), obs.size());
+}
+
+Eigen::VectorXf CriticInput(const ObsMatrix& obs, const Eigen::MatrixX3d& joint_action) {
+  COOPNAV_THROW_UNLESS(joint_action.rows() == obs.rows(),
+                       "CriticInput: " << obs.rows() << " observations but " << joint_action.rows() << " actions");
+  const Eigen::Index n = obs.rows();
+  Eigen::VectorXf x(n * kObsDim + n * kActionDim);
+  x.head(n * kObsDim) = GlobalState(obs);
+  for (Eigen::Index i = 0; i < n; ++i)
+    x.segment<kActionDim>(n * kObsDim + i * kActionDim) = joint_action.row(i).transpose().cast<float>();
+  return x;
+}
+
+ObservationWindow::ObservationWindow(int length) : length_(length) {
+  COOPNAV_THROW_UNLESS(length >= 1, "observation window length must be >= 1, got " << length);
+  ring_.assign(length, Observation::Zero());
+}
+
+void ObservationWindow::Reset(const Observation& first) {
+  for (auto& o : ring_) o = first;
+  head_ = 0;
+}
+
+void ObservationWindow::Push(const Observation& obs) {
+  ring_[head_] = obs;  // overwrite the oldest; it becomes the newest
+  head_ = (head_ + 1) % length_;
+}
+
+void ObservationWindow::Ordered(ObsMatrix* out) const {
+  out->resize(length_, kObsDim);
+  for (int r = 0; r < length_; ++r) out->row(r) = ring_[(head_ + r) % length_].transpose();
+}
+
+const Observation& ObservationWindow::newest() const { return ring_[(head_ + length_ - 1) % length_]; }
+
+}  // namespace coopnav

@@ -1,0 +1,98 @@
+#include <catch2/catch.hpp>
+
+#include "coopnav/core/error.hpp"
+#include "coopnav/obs/observation.hpp"
+
+using namespace coopnav;
+
+TEST_CASE("BuildObservation lays out the 33 numbers of S6", "[obs][observation]") {
+  AgentObsInput in;
+  in.position = {2.0, 3.0, 1.8};
+  in.goal = {12.0, 3.0, 1.8};          // 10 m ahead, d_max = 20 -> (0.5, 0, 0)
+  in.velocity = {1.0, -0.5, 0.2};      // / (2, 2, 1) -> (0.5, -0.25, 0.2)
+  in.sectors << 1, 1, 0.2f, 1, 1, 1, 0.1f, 1;
+  in.prev_sectors << 1, 1, 0.3f, 1, 1, 1, 0.1f, 0.5f;
+  in.prev_action = {0.5, -1.0, 0.0};
+  in.memory << 1.0f, 0.5f, 0.25f, 1.0f;
+  const ObsScales scales{20.0, 2.0, 1.0};
+  const Observation o = BuildObservation(in, scales, 0.25);
+
+  // Blocked sectors 2 and 6: n = 2, g = 3 -> omega = (0, 0, 1 * 2/5, 6/8).
+  const float expected[kObsDim] = {
+      0.5f, 0.0f, 0.0f,                                    // goal
+      0.5f, -0.25f, 0.2f,                                  // velocity
+      1, 1, 0.2f, 1, 1, 1, 0.1f, 1,                        // sectors
+      0, 0, 0.1f, 0, 0, 0, 0, -0.5f,                       // delta = previous - current
+      0.5f, -1.0f, 0.0f,                                   // previous action
+      1.0f, 0.5f, 0.25f, 1.0f,                             // memory
+      0.0f, 0.0f, 0.4f, 0.75f};                            // omega
+  for (int i = 0; i < kObsDim; ++i) {
+    INFO("index " << i);
+    CHECK(o[i] == Approx(expected[i]).margin(1e-6));
+  }
+}
+
+TEST_CASE("Index constants name the S6 ranges", "[obs][observation]") {
+  CHECK(kObsGoalBegin == 0);
+  CHECK(kObsVelocityBegin == 3);
+  CHECK(kObsLidarBegin == 6);
+  CHECK(kObsLidarDeltaBegin == 14);
+  CHECK(kObsPrevActionBegin == 22);
+  CHECK(kObsMemoryBegin == 25);
+  CHECK(kObsOmegaBegin == 29);
+  CHECK(kObsDim == 33);
+}
+
+TEST_CASE("ObservationWindow pads with the first observation at reset", "[obs][observation]") {
+  ObservationWindow window(3);
+  Observation a = Observation::Constant(1.0f), b = Observation::Constant(2.0f), c = Observation::Constant(3.0f),
+              d = Observation::Constant(4.0f);
+  window.Reset(a);
+  ObsMatrix m;
+  window.Ordered(&m);
+  REQUIRE(m.rows() == 3);
+  CHECK(m(0, 0) == 1.0f);
+  CHECK(m(2, 32) == 1.0f);
+  window.Push(b);
+  window.Ordered(&m);
+  CHECK(m(0, 5) == 1.0f);
+  CHECK(m(1, 5) == 1.0f);
+  CHECK(m(2, 5) == 2.0f);
+  window.Push(c);
+  window.Push(d);
+  window.Ordered(&m);
+  CHECK(m(0, 0) == 2.0f);
+  CHECK(m(1, 0) == 3.0f);
+  CHECK(m(2, 0) == 4.0f);
+  CHECK(window.newest()[0] == 4.0f);
+}
+
+TEST_CASE("MappoView picks indices 0-13 and 22-28", "[obs][observation]") {
+  Observation o;
+  for (int i = 0; i < kObsDim; ++i) o[i] = static_cast<float>(i);
+  const MappoObservation m = MappoView(o);
+  const int expected[kMappoObsDim] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 22, 23, 24, 25, 26, 27, 28};
+  for (int i = 0; i < kMappoObsDim; ++i) CHECK(m[i] == static_cast<float>(expected[i]));
+}
+
+TEST_CASE("GlobalState concatenates the agents' observations; CriticInput appends the joint action",
+          "[obs][observation]") {
+  ObsMatrix obs(2, kObsDim);
+  for (int i = 0; i < kObsDim; ++i) {
+    obs(0, i) = static_cast<float>(i);
+    obs(1, i) = static_cast<float>(100 + i);
+  }
+  const Eigen::VectorXf s = GlobalState(obs);
+  REQUIRE(s.size() == 66);
+  CHECK(s[32] == 32.0f);
+  CHECK(s[33] == 100.0f);
+  CHECK(s[65] == 132.0f);
+  Eigen::MatrixX3d a(2, 3);
+  a << 0.1, 0.2, 0.3, -0.1, -0.2, -0.3;
+  const Eigen::VectorXf x = CriticInput(obs, a);
+  REQUIRE(x.size() == 72);
+  CHECK(x[66] == Approx(0.1f));
+  CHECK(x[69] == Approx(-0.1f));
+  CHECK(x[71] == Approx(-0.3f));
+  CHECK_THROWS_AS(CriticInput(obs, Eigen::MatrixX3d::Zero(3, 3)), Error);
+}
