@@ -1,0 +1,34 @@
+// The task layer's configuration: observation, reward and intervention sections. Each parses
+// from a JSON object with strict validation (ranges checked, unknown keys rejected, messages
+// naming file and JSON pointer), so a training config can embed them as sections
+//   { "obs": {...}, "reward": {...}, "intervention": {...} }
+// data/configs/task.json holds every default.
+#pragma once
+
+#include <string>
+
+#include "coopnav/obs/observation.hpp"
+#include "coopnav/task/intervention.hpp"
+#include "coopnav/task/reward.hpp"
+
+namespace coopnav {
+
+struct TaskConfig {
+  ObsConfig obs;
+  RewardConfig reward;
+  InterventionConfig intervention;
+};
+
+// Parses a JSON object whose keys are a subset of {"obs", "reward", "intervention"}; missing
+// sections and fields keep their defaults. `source` names the text in error messages.
+TaskConfig ParseTaskConfig(const std::string& json_text, const std::string& source);
+TaskConfig LoadTaskConfig(const std::string& path);
+// One section on its own (the object that would sit under its key).
+ObsConfig ParseObsConfig(const std::string& json_text, const std::string& source);
+RewardConfig ParseRewardConfig(const std::string& json_text, const std::string& source);
+InterventionConfig ParseInterventionConfig(const std::string& json_text, const std::string& source);
+
+// The resolved config as JSON text (every field), written next to a run's outputs.
+std::string TaskConfigToJson(const TaskConfig& config);
+
+}  // namespace coopnav

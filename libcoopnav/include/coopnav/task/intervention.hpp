@@ -1,0 +1,133 @@
+// Local-optima diagnosis and execution-level intervention (SPEC S8; paper Section "Local Optima
+// Diagnosis and Execution-Level Intervention", eqs. (local_opt) and (escape_score)). Independent
+// per agent, no trainable parameters. The four conditions and the escape scoring are pure
+// functions; LocalOptimaMonitor adds the per-agent window, timer and cooldown.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "coopnav/obs/memory.hpp"
+
+namespace coopnav {
+
+struct InterventionConfig {
+  bool enabled = true;             // intervention.enabled (S8); off = diagnose and penalise only
+  // Conditions over the last W steps (W = MemoryConfig::window).
+  double hover_span = 0.8;         // m, C_hover: span below this
+  double block_distance = 4.0;     // m, C_block: goal closer than this
+  double min_progress = 0.02;      // m/step, C_block and C_wander: mean progress below this
+  double block_reading = 0.25;     // C_block: mean normalised reading towards the goal below this
+  double wander_distance = 8.0;    // m, C_wander: goal farther than this
+  double wander_span = 4.0;        // m, C_wander: span above this
+  double goal_margin = 0.5;        // m, trigger only when d > r_goal + goal_margin (d_min)
+  int duration = 15;               // steps the override lasts
+  int cooldown = 10;               // steps after an override before the next trigger
+  // Escape direction, eq. (escape_score).
+  int num_candidates = 16;         // horizontal directions phi_k = 2 pi k / 16
+  double probe_near = 1.0;         // m, first novelty probe along the direction
+  double probe_far = 4.0;          // m, last novelty probe
+  double probe_step = 1.0;         // m, spacing of the probes
+  double cone_half_angle = 0.19634954084936207;  // rad (pi/16): rays within this of phi give its clearance
+  double w_novelty = 1.0;          // w_nu
+  double w_clearance = 1.0;        // w_cl (clearance normalised by the LiDAR range)
+  double w_penalty = 0.5;          // w_r
+  double dead_end_clearance = 1.5;  // m, a candidate with less clearance is "blocked"
+  int dead_end_count = 11;          // >= this many blocked candidates = dead end
+  double dead_w_novelty = 0.2;     // clearance-dominant weights of the dead-end mode
+  double dead_w_clearance = 2.0;
+  double dead_w_penalty = 0.0;
+  double replan_clearance = 1.0;   // m, re-score during an override when the chosen way closes
+  // Override action.
+  double speed = 0.8;              // fraction of full horizontal speed
+  double altitude_gain = 1.0;      // vertical action per metre of altitude error, clipped to [-1, 1]
+};
+
+struct LocalOptimaFlags {
+  bool hover = false;
+  bool repeat = false;
+  bool block = false;
+  bool wander = false;
+  bool Any() const { return hover || repeat || block || wander; }
+};
+
+// What the diagnosis sees of the last W steps.
+struct WindowSummary {
+  bool full = false;            // W steps recorded; no condition holds before
+  double span = 0.0;            // m
+  double unique_ratio = 1.0;    // rho
+  double mean_progress = 0.0;   // m/step, (d_oldest - d_now) / (steps in the window - 1)
+  double mean_goal_reading = 1.0;  // window mean of the normalised reading of the goal's sector
+  double distance = 0.0;        // m, current goal distance
+};
+
+// Eq. (local_opt): the four conditions of S8 (each false before the window is full).
+LocalOptimaFlags DiagnoseLocalOptima(const WindowSummary& window, const InterventionConfig& config, double rho_target);
+// Triggering is allowed only outside the goal neighbourhood, d > r_goal + margin.
+bool TriggerAllowed(double distance, double r_goal, const InterventionConfig& config);
+
+struct EscapeCandidate {
+  double angle = 0.0;      // rad from +x, CCW
+  double novelty = 0.0;    // nu: mean 1/sqrt(c + 1) over the probed cells (0 outside the grid)
+  double clearance = 0.0;  // m, min LiDAR range within the cone around the angle
+  double penalty = 0.0;    // pen: backtracking + revisit fraction, each in [0, 1]
+  double score = 0.0;      // f, eq. (escape_score)
+};
+
+struct EscapeChoice {
+  int best = 0;            // index into candidates
+  bool dead_end = false;
+  int num_blocked = 0;     // candidates with clearance < dead_end_clearance
+  std::vector<EscapeCandidate> candidates;  // (num_candidates)
+  double angle() const { return candidates.empty() ? 0.0 : candidates[best].angle; }
+};
+
+// Min range (m) of the rays within `half_angle` of `angle`. `ranges` holds num_rays rays, ray i
+// at 2 pi i / num_rays (S4).
+double ConeClearance(const float* ranges, int num_rays, double angle, double half_angle);
+
+// Scores the candidates of eq. (escape_score) and picks the best. `recent_motion` is the mean
+// horizontal displacement of the window (backtracking = moving against it).
+void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& memory, const float* ranges,
+                           int num_rays, double lidar_range, const Eigen::Vector2d& recent_motion,
+                           const InterventionConfig& config, EscapeChoice* choice);
+
+// The override action: fly `angle` at config.speed of full speed, hold altitude `hold_z`.
+Eigen::Vector3d OverrideAction(double angle, double z, double hold_z, const InterventionConfig& config);
+
+// Per-agent monitor: window of distances and goal readings, timer and cooldown.
+class LocalOptimaMonitor {
+ public:
+  LocalOptimaMonitor(const InterventionConfig& config, int window);
+  const InterventionConfig& config() const { return config_; }
+
+  void Reset();
+  // Call after each step with the agent's state and its (already updated) visit memory.
+  // Returns true when the diagnosis triggers at this step (penalty due; the override starts
+  // at the next step if the intervention is enabled). `flags()` gives the raw conditions.
+  bool Update(double distance, double goal_reading, const VisitMemory& memory, double r_goal);
+
+  // True while the next action is to be overridden.
+  bool active() const { return config_.enabled && timer_ > 0; }
+  int timer() const { return timer_; }
+  int cooldown() const { return cooldown_; }
+  const LocalOptimaFlags& flags() const { return flags_; }
+  const WindowSummary& summary() const { return summary_; }
+  double escape_angle() const { return escape_angle_; }
+  void set_escape_angle(double angle) { escape_angle_ = angle; }
+  // Called when an agent arrived: no further trigger or override.
+  void Stop() { timer_ = 0; cooldown_ = 0; stopped_ = true; }
+
+ private:
+  InterventionConfig config_;
+  int window_;
+  std::vector<double> distances_;  // (<= W) oldest first
+  std::vector<double> readings_;   // (<= W) oldest first
+  LocalOptimaFlags flags_;
+  WindowSummary summary_;
+  int timer_ = 0, cooldown_ = 0;
+  double escape_angle_ = 0.0;
+  bool stopped_ = false;
+};
+
+}  // namespace coopnav

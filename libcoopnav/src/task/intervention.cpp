@@ -1,0 +1,143 @@
+#include "coopnav/task/intervention.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "coopnav/core/error.hpp"
+
+namespace coopnav {
+namespace {
+
+constexpr double kTwoPi = 6.283185307179586476925;
+constexpr double kMinMotion = 1e-3;  // m; a smaller window displacement has no direction
+
+}  // namespace
+
+LocalOptimaFlags DiagnoseLocalOptima(const WindowSummary& w, const InterventionConfig& c, double rho_target) {
+  LocalOptimaFlags f;
+  if (!w.full) return f;
+  f.hover = w.span < c.hover_span;
+  f.repeat = w.unique_ratio < rho_target;
+  f.block = w.distance < c.block_distance && w.mean_progress < c.min_progress && w.mean_goal_reading < c.block_reading;
+  f.wander = w.distance > c.wander_distance && w.mean_progress < c.min_progress && w.span > c.wander_span;
+  return f;
+}
+
+bool TriggerAllowed(double distance, double r_goal, const InterventionConfig& c) {
+  return distance > r_goal + c.goal_margin;
+}
+
+double ConeClearance(const float* ranges, int num_rays, double angle, double half_angle) {
+  const double per_ray = kTwoPi / num_rays;
+  const int centre = static_cast<int>(std::lround(angle / per_ray));
+  const int half = std::max(0, static_cast<int>(std::floor(half_angle / per_ray)));
+  double m = ranges[((centre % num_rays) + num_rays) % num_rays];
+  for (int j = -half; j <= half; ++j) {
+    const int i = (((centre + j) % num_rays) + num_rays) % num_rays;
+    m = std::min(m, static_cast<double>(ranges[i]));
+  }
+  return m;
+}
+
+void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& memory, const float* ranges,
+                           int num_rays, double lidar_range, const Eigen::Vector2d& recent_motion,
+                           const InterventionConfig& c, EscapeChoice* choice) {
+  COOPNAV_THROW_UNLESS(c.num_candidates >= 1, "intervention: num_candidates must be >= 1");
+  choice->candidates.resize(c.num_candidates);
+  const double motion_norm = recent_motion.norm();
+  int blocked = 0;
+  for (int k = 0; k < c.num_candidates; ++k) {
+    EscapeCandidate& e = choice->candidates[k];
+    e.angle = kTwoPi * k / c.num_candidates;
+    const Eigen::Vector2d dir(std::cos(e.angle), std::sin(e.angle));
+    e.clearance = ConeClearance(ranges, num_rays, e.angle, c.cone_half_angle);
+    blocked += e.clearance < c.dead_end_clearance ? 1 : 0;
+    // Novelty of the cells ahead. A cell behind the first obstacle cannot be reached along this
+    // direction, so it counts as nothing new rather than as an unexplored promise.
+    double novelty = 0.0;
+    int probes = 0, revisits = 0;
+    for (double s = c.probe_near; s <= c.probe_far + 1e-9; s += c.probe_step) {
+      ++probes;
+      const Eigen::Vector2d p = position + s * dir;
+      if (s > e.clearance || !memory.Contains(p)) {
+        ++revisits;  // unreachable counts against the direction like a revisit
+        continue;
+      }
+      const int count = memory.Count(p);
+      novelty += CountNovelty(count);
+      revisits += count > 0 ? 1 : 0;
+    }
+    e.novelty = probes > 0 ? novelty / probes : 0.0;
+    const double backtrack = motion_norm > kMinMotion ? std::max(0.0, -dir.dot(recent_motion) / motion_norm) : 0.0;
+    e.penalty = backtrack + (probes > 0 ? static_cast<double>(revisits) / probes : 0.0);
+  }
+  choice->num_blocked = blocked;
+  choice->dead_end = blocked >= c.dead_end_count;
+  const double w_nu = choice->dead_end ? c.dead_w_novelty : c.w_novelty;
+  const double w_cl = choice->dead_end ? c.dead_w_clearance : c.w_clearance;
+  const double w_r = choice->dead_end ? c.dead_w_penalty : c.w_penalty;
+  choice->best = 0;
+  for (int k = 0; k < c.num_candidates; ++k) {
+    EscapeCandidate& e = choice->candidates[k];
+    // Eq. (escape_score): f = w_nu nu + w_cl cl - w_r pen, clearance normalised to [0, 1].
+    e.score = w_nu * e.novelty + w_cl * std::min(1.0, e.clearance / lidar_range) - w_r * e.penalty;
+    if (e.score > choice->candidates[choice->best].score) choice->best = k;
+  }
+}
+
+Eigen::Vector3d OverrideAction(double angle, double z, double hold_z, const InterventionConfig& c) {
+  return {c.speed * std::cos(angle), c.speed * std::sin(angle), std::clamp(c.altitude_gain * (hold_z - z), -1.0, 1.0)};
+}
+
+LocalOptimaMonitor::LocalOptimaMonitor(const InterventionConfig& config, int window)
+    : config_(config), window_(window) {
+  COOPNAV_THROW_UNLESS(window >= 2, "intervention: window must be >= 2 steps, got " << window);
+  distances_.reserve(window + 1);
+  readings_.reserve(window + 1);
+}
+
+void LocalOptimaMonitor::Reset() {
+  distances_.clear();
+  readings_.clear();
+  flags_ = LocalOptimaFlags{};
+  summary_ = WindowSummary{};
+  timer_ = cooldown_ = 0;
+  escape_angle_ = 0.0;
+  stopped_ = false;
+}
+
+bool LocalOptimaMonitor::Update(double distance, double goal_reading, const VisitMemory& memory, double r_goal) {
+  if (static_cast<int>(distances_.size()) >= window_) {
+    distances_.erase(distances_.begin());
+    readings_.erase(readings_.begin());
+  }
+  distances_.push_back(distance);
+  readings_.push_back(goal_reading);
+  const int n = static_cast<int>(distances_.size());
+  summary_.full = n >= window_ && memory.window_size() >= window_;
+  summary_.span = memory.Span();
+  summary_.unique_ratio = memory.UniqueRatio();
+  summary_.mean_progress = n > 1 ? (distances_.front() - distances_.back()) / (n - 1) : 0.0;
+  double sum = 0.0;
+  for (double r : readings_) sum += r;
+  summary_.mean_goal_reading = sum / n;
+  summary_.distance = distance;
+  flags_ = DiagnoseLocalOptima(summary_, config_, memory.config().rho_target);
+
+  if (stopped_) return false;
+  if (timer_ > 0) {
+    if (--timer_ == 0) cooldown_ = config_.cooldown;
+    return false;
+  }
+  if (cooldown_ > 0) {
+    --cooldown_;
+    return false;
+  }
+  if (!flags_.Any() || !TriggerAllowed(distance, r_goal, config_)) return false;
+  // With the intervention disabled the timer still paces the penalty, so a stuck agent pays
+  // w_opt once per duration + cooldown rather than every step.
+  timer_ = config_.duration;
+  return true;
+}
+
+}  // namespace coopnav
