@@ -1,0 +1,251 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <vector>
+
+#include "coopnav/task/intervention.hpp"
+
+using namespace coopnav;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kRGoal = 2.0;
+
+struct Sample {
+  Eigen::Vector2d p;
+  double goal_reading;
+};
+
+// Feeds a synthetic trajectory to a fresh memory + monitor; returns the OR of each flag over the
+// run and the number of triggers.
+struct RunResult {
+  LocalOptimaFlags seen;
+  int triggers = 0;
+  int first_trigger = -1;
+};
+
+RunResult Run(const std::vector<Sample>& traj, const Eigen::Vector2d& goal, const InterventionConfig& config = {}) {
+  MemoryConfig mc;
+  VisitMemory memory({0.0, 0.0}, {20.0, 20.0}, mc);
+  LocalOptimaMonitor monitor(config, mc.window);
+  monitor.Reset();
+  RunResult r;
+  for (std::size_t t = 0; t < traj.size(); ++t) {
+    const Eigen::Vector3d p(traj[t].p.x(), traj[t].p.y(), 1.8);
+    if (t == 0)
+      memory.Reset(p);
+    else
+      memory.Visit(p);
+    const bool trig = monitor.Update((traj[t].p - goal).norm(), traj[t].goal_reading, memory, kRGoal);
+    const LocalOptimaFlags& f = monitor.flags();
+    r.seen.hover |= f.hover;
+    r.seen.repeat |= f.repeat;
+    r.seen.block |= f.block;
+    r.seen.wander |= f.wander;
+    if (trig) {
+      if (r.first_trigger < 0) r.first_trigger = static_cast<int>(t);
+      ++r.triggers;
+    }
+  }
+  return r;
+}
+
+std::vector<Sample> Straight() {
+  std::vector<Sample> t;
+  for (int i = 0; i < 80; ++i) t.push_back({{1.0 + 0.2 * i, 10.0}, 1.0});
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("No local-optima condition holds on a straight flight to the goal", "[task][intervention]") {
+  const RunResult r = Run(Straight(), {19.5, 10.0});
+  CHECK_FALSE(r.seen.Any());
+  CHECK(r.triggers == 0);
+}
+
+TEST_CASE("C_hover triggers on a UAV stuck in place, once the window is full", "[task][intervention]") {
+  std::vector<Sample> t;
+  for (int i = 0; i < 40; ++i) t.push_back({{5.0 + 0.01 * (i % 2), 5.0}, 1.0});
+  const RunResult r = Run(t, {15.0, 5.0});
+  CHECK(r.seen.hover);
+  CHECK_FALSE(r.seen.repeat);
+  CHECK_FALSE(r.seen.block);
+  CHECK_FALSE(r.seen.wander);
+  CHECK(r.first_trigger == 29);  // the 30th sample fills W = 30
+}
+
+TEST_CASE("C_repeat triggers on back-and-forth over the same cells", "[task][intervention]") {
+  // Alternating between two cells 1 m apart: span 1 m (no hover), rho = 2 / 30.
+  std::vector<Sample> t;
+  for (int i = 0; i < 40; ++i) t.push_back({{i % 2 ? 5.5 : 4.5, 5.5}, 1.0});
+  const RunResult r = Run(t, {15.0, 5.5});
+  CHECK(r.seen.repeat);
+  CHECK_FALSE(r.seen.hover);
+  CHECK_FALSE(r.seen.block);
+  CHECK_FALSE(r.seen.wander);
+  CHECK(r.triggers >= 1);
+}
+
+TEST_CASE("C_block triggers near the goal behind a wall without progress", "[task][intervention]") {
+  // Goal 3.5 m away behind a wall 0.6 m ahead (reading 0.05); sliding 9 <-> 11 m along it.
+  std::vector<Sample> t;
+  for (int i = 0; i < 60; ++i) {
+    const int phase = i % 20;
+    const double x = phase < 10 ? 9.0 + 0.2 * phase : 11.0 - 0.2 * (phase - 10);
+    t.push_back({{x, 6.5}, 0.05});
+  }
+  const RunResult r = Run(t, {10.0, 10.0});
+  CHECK(r.seen.block);
+  CHECK_FALSE(r.seen.hover);
+  CHECK_FALSE(r.seen.repeat);
+  CHECK_FALSE(r.seen.wander);
+  CHECK(r.triggers >= 1);
+}
+
+TEST_CASE("C_wander triggers on large-scale circling far from the goal", "[task][intervention]") {
+  // An arc of radius 12 m around the goal at 0.2 m/step: span ~6 m, zero progress, no revisit.
+  std::vector<Sample> t;
+  for (int i = 0; i < 60; ++i) {
+    const double a = 0.3 + 0.2 * i / 12.0;
+    t.push_back({{0.1 + 12.0 * std::cos(a), 0.1 + 12.0 * std::sin(a)}, 1.0});
+  }
+  const RunResult r = Run(t, {0.1, 0.1});
+  CHECK(r.seen.wander);
+  CHECK_FALSE(r.seen.hover);
+  CHECK_FALSE(r.seen.repeat);
+  CHECK_FALSE(r.seen.block);
+  CHECK(r.triggers >= 1);
+}
+
+TEST_CASE("No trigger inside the goal neighbourhood", "[task][intervention]") {
+  std::vector<Sample> t;
+  for (int i = 0; i < 40; ++i) t.push_back({{5.0, 5.0}, 1.0});
+  const RunResult r = Run(t, {7.3, 5.0});  // d = 2.3 < r_goal + 0.5
+  CHECK(r.seen.hover);
+  CHECK(r.triggers == 0);
+}
+
+TEST_CASE("LocalOptimaMonitor timer and cooldown", "[task][intervention]") {
+  MemoryConfig mc;
+  VisitMemory memory({0.0, 0.0}, {20.0, 20.0}, mc);
+  InterventionConfig config;
+  LocalOptimaMonitor monitor(config, mc.window);
+  monitor.Reset();
+  memory.Reset({5.0, 5.0, 1.8});
+  std::vector<int> triggers;
+  int active_steps = 0;
+  for (int k = 1; k <= 100; ++k) {
+    if (k > 1) memory.Visit({5.0, 5.0, 1.8});
+    if (monitor.Update(10.0, 1.0, memory, kRGoal)) triggers.push_back(k);
+    if (k <= 55) active_steps += monitor.active() ? 1 : 0;
+  }
+  // First trigger when the window fills (update 30); 15 overridden steps; 10 of cooldown.
+  REQUIRE(triggers.size() >= 2);
+  CHECK(triggers[0] == 30);
+  CHECK(triggers[1] == 30 + 15 + 10 + 1);
+  CHECK(active_steps == 15);
+
+  SECTION("disabled: the same pacing of the penalty, never an override") {
+    InterventionConfig off;
+    off.enabled = false;
+    LocalOptimaMonitor m2(off, mc.window);
+    m2.Reset();
+    int trig = 0, active = 0;
+    for (int k = 1; k <= 100; ++k) {
+      trig += m2.Update(10.0, 1.0, memory, kRGoal) ? 1 : 0;
+      active += m2.active() ? 1 : 0;
+    }
+    CHECK(trig == 3);  // updates 30, 56, 82
+    CHECK(active == 0);
+  }
+}
+
+TEST_CASE("ConeClearance takes the nearest ray around the angle, wrapping at 0", "[task][intervention]") {
+  std::vector<float> ranges(500, 12.0f);
+  ranges[5] = 2.0f;
+  CHECK(ConeClearance(ranges.data(), 500, 0.0, kPi / 16) == Approx(2.0));
+  CHECK(ConeClearance(ranges.data(), 500, kPi / 2, kPi / 16) == Approx(12.0));
+  ranges[495] = 1.0f;
+  CHECK(ConeClearance(ranges.data(), 500, 0.0, kPi / 16) == Approx(1.0));
+  CHECK(ConeClearance(ranges.data(), 500, 2 * kPi - 0.01, kPi / 16) == Approx(1.0));
+}
+
+namespace {
+// Ranges: `open_range` inside the angular interval [lo, hi] (radians, may wrap), `blocked` else.
+std::vector<float> Ranges(double lo, double hi, float open_range, float blocked) {
+  std::vector<float> r(500);
+  for (int i = 0; i < 500; ++i) {
+    double a = 2 * kPi * i / 500;
+    double rel = std::fmod(a - lo + 4 * kPi, 2 * kPi);
+    r[i] = rel <= std::fmod(hi - lo + 4 * kPi, 2 * kPi) ? open_range : blocked;
+  }
+  return r;
+}
+}  // namespace
+
+TEST_CASE("Escape direction avoids visited cells", "[task][intervention]") {
+  MemoryConfig mc;
+  VisitMemory memory({0.0, 0.0}, {20.0, 20.0}, mc);
+  const Eigen::Vector2d p(10.5, 10.5);
+  memory.Reset({p.x(), p.y(), 1.8});
+  // Every cell within 4.5 m visited, except those straight below (-y).
+  for (int ix = 5; ix <= 15; ++ix)
+    for (int iy = 5; iy <= 15; ++iy) {
+      const Eigen::Vector2d c(ix + 0.5, iy + 0.5);
+      if (ix == 10 && iy < 10) continue;
+      if ((c - p).norm() <= 4.6) memory.Visit({c.x(), c.y(), 1.8});
+    }
+  const std::vector<float> open(500, 12.0f);
+  EscapeChoice choice;
+  ChooseEscapeDirection(p, memory, open.data(), 500, 12.0, Eigen::Vector2d::Zero(), InterventionConfig{}, &choice);
+  CHECK_FALSE(choice.dead_end);
+  CHECK(choice.best == 12);  // 270 degrees
+  CHECK(choice.angle() == Approx(1.5 * kPi));
+}
+
+TEST_CASE("Escape direction avoids walls and backtracking", "[task][intervention]") {
+  MemoryConfig mc;
+  VisitMemory memory({0.0, 0.0}, {20.0, 20.0}, mc);
+  // Came along y = 10.5 from x = 2 to 10.5, moving +x, against a wall ahead (+-60 degrees).
+  memory.Reset({2.5, 10.5, 1.8});
+  for (double x = 2.7; x <= 10.5; x += 0.2) memory.Visit({x, 10.5, 1.8});
+  const auto ranges = Ranges(kPi / 3, 5 * kPi / 3, 12.0f, 0.6f);  // open everywhere but ahead
+  EscapeChoice choice;
+  ChooseEscapeDirection({10.5, 10.5}, memory, ranges.data(), 500, 12.0, {8.0, 0.0}, InterventionConfig{}, &choice);
+  const EscapeCandidate& best = choice.candidates[choice.best];
+  CHECK(best.clearance > 1.5);                  // not into the wall
+  CHECK(std::cos(best.angle) < 0.5);            // not ahead
+  CHECK(std::cos(best.angle) > -0.9);           // not straight back over the visited cells
+  CHECK_FALSE(choice.dead_end);
+}
+
+TEST_CASE("Dead-end mode picks the open side", "[task][intervention]") {
+  MemoryConfig mc;
+  VisitMemory memory({0.0, 0.0}, {20.0, 20.0}, mc);
+  // In a pocket: walls 0.8 m away all around except the way in (135-225 degrees), which has
+  // been visited; the agent moved +x into the pocket.
+  memory.Reset({5.5, 10.5, 1.8});
+  for (double x = 5.7; x <= 10.5; x += 0.2) memory.Visit({x, 10.5, 1.8});
+  const auto ranges = Ranges(3 * kPi / 4, 5 * kPi / 4, 12.0f, 0.8f);
+  EscapeChoice choice;
+  ChooseEscapeDirection({10.5, 10.5}, memory, ranges.data(), 500, 12.0, {5.0, 0.0}, InterventionConfig{}, &choice);
+  CHECK(choice.dead_end);
+  CHECK(choice.num_blocked == 13);
+  const double deg = choice.angle() * 180.0 / kPi;
+  CHECK(deg >= 157.0);
+  CHECK(deg <= 203.0);
+}
+
+TEST_CASE("OverrideAction flies at 0.8 of full speed and holds altitude", "[task][intervention]") {
+  const InterventionConfig c;
+  const Eigen::Vector3d a = OverrideAction(0.0, 1.5, 1.8, c);
+  CHECK(a.x() == Approx(0.8));
+  CHECK(a.y() == Approx(0.0).margin(1e-12));
+  CHECK(a.z() == Approx(0.3));
+  const Eigen::Vector3d b = OverrideAction(kPi / 2, 4.0, 1.8, c);
+  CHECK(b.x() == Approx(0.0).margin(1e-12));
+  CHECK(b.y() == Approx(0.8));
+  CHECK(b.z() == Approx(-1.0));
+}
