@@ -1,0 +1,79 @@
+// The `rollout` subcommand of coopnav-inspect (S13):
+//   coopnav-inspect rollout SCENARIO --policy greedy|random [--intervention on|off]
+//                   [--episodes N] [--seed N] [--json FILE] [--svg FILE]
+// Prints eta, xi, mean terminal distance, arrival gap and intervention rate; --json writes them
+// as one object (keys eta, xi, terminal_distance, arrival_gap, intervention_rate, episodes);
+// --svg draws the trajectories of the first episode. Call AddRolloutCommand(app) before parsing;
+// the callback runs the rollouts; an error prints one line and exits 1 through CLI11.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "coopnav/core/io.hpp"
+#include "coopnav/task/rollout.hpp"
+
+namespace coopnav_apps {
+
+struct RolloutArgs {
+  std::string scenario;
+  std::string policy = "greedy";
+  std::string intervention = "on";
+  int episodes = 20;
+  std::uint64_t seed = 0;
+  std::string json;
+  std::string svg;
+};
+
+inline void RunRolloutCommand(const RolloutArgs& a) {
+  coopnav::RolloutOptions options;
+  options.scenario = a.scenario;
+  options.policy = a.policy;
+  options.intervention = a.intervention == "on";
+  options.episodes = a.episodes;
+  options.seed = a.seed;
+  options.record_episode = a.svg.empty() ? -1 : 0;
+  const coopnav::RolloutReport r = coopnav::RunRollouts(options);
+  std::cout << std::fixed << std::setprecision(3) << r.scenario << " policy=" << r.policy
+            << " intervention=" << (r.intervention ? "on" : "off") << " episodes=" << r.episodes << "\n"
+            << "  eta " << r.eta << "  xi " << r.xi << "  terminal_distance " << r.terminal_distance << " m"
+            << "  arrival_gap " << r.arrival_gap << " steps  intervention_rate " << r.intervention_rate << "\n";
+  if (!a.json.empty()) coopnav::WriteFileAtomic(a.json, coopnav::RolloutReportJson(r));
+  if (!a.svg.empty()) {
+    const coopnav::Scenario s = coopnav::LoadScenario(a.scenario);
+    const auto& rec = r.records.front();
+    const std::string title = s.name + " " + rec.variant + " " + r.policy + (r.intervention ? " + intervention" : "") +
+                              (rec.all_arrived ? " (all arrived)" : " (not all arrived)");
+    coopnav::WriteFileAtomic(a.svg, coopnav::RolloutTrajectorySvg(s, rec, title));
+  }
+}
+
+// Registers `rollout` on `app`. The returned subcommand runs when selected.
+inline CLI::App* AddRolloutCommand(CLI::App& app) {
+  auto args = std::make_shared<RolloutArgs>();
+  CLI::App* cmd = app.add_subcommand("rollout", "run a scripted policy over the pair variants and report metrics");
+  cmd->add_option("scenario", args->scenario, "built-in name or JSON path")->required();
+  cmd->add_option("--policy", args->policy, "greedy or random")->check(CLI::IsMember({"greedy", "random"}));
+  cmd->add_option("--intervention", args->intervention, "local-optima intervention on|off")
+      ->check(CLI::IsMember({"on", "off"}));
+  cmd->add_option("--episodes", args->episodes, "number of episodes")->check(CLI::Range(1, 1000000));
+  cmd->add_option("--seed", args->seed, "base seed");
+  cmd->add_option("--json", args->json, "write the metrics as one JSON object");
+  cmd->add_option("--svg", args->svg, "draw the trajectories of the first episode");
+  cmd->callback([args]() {
+    try {
+      RunRolloutCommand(*args);
+    } catch (const std::exception& e) {
+      // One line on stderr; CLI11 turns RuntimeError into the exit code without a message.
+      std::cerr << "coopnav-inspect rollout: " << e.what() << "\n";
+      throw CLI::RuntimeError(1);
+    }
+  });
+  return cmd;
+}
+
+}  // namespace coopnav_apps

@@ -1,0 +1,116 @@
+// The RL-facing multi-agent environment over the simulator, with PettingZoo parallel-API
+// semantics: every agent acts every step; Reset returns the observations; Step returns
+// observations, rewards (team scalar and per agent), per-agent terminated/truncated flags and
+// an info record. It ties together the observation builder (S6), the rewards (S7) and the
+// local-optima monitor with its execution-level override (S8).
+//
+//   NavEnv env(SimConfig{}, TaskConfig{});
+//   const int maze = env.AddScenario(LoadScenario("maze_05"));
+//   const MultiAgentObs* obs = &env.Reset(/*seed=*/1, maze, /*variant=*/0);
+//   Eigen::MatrixX3d actions(env.num_agents(), 3);
+//   while (!env.done()) { policy.Act(*obs, rng, &actions); obs = &env.Step(actions).obs; }
+//
+// The executed action (clipped, or the override while the intervention is active, zero for an
+// arrived agent) is what `info.executed_actions` and the next observation report; it is the
+// action every buffer must store.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "coopnav/env/world.hpp"
+#include "coopnav/obs/observation.hpp"
+#include "coopnav/task/config.hpp"
+
+namespace coopnav {
+
+struct StepInfo {
+  std::vector<RewardBreakdown> reward_terms;                  // (N) individual terms
+  TeamRewardBreakdown team_terms{};                           // team terms
+  std::vector<std::array<char, kNumCollisionTypes>> collisions;  // (N) events of this step by type
+  std::vector<char> arrived;                                  // (N) 0/1, never cleared in an episode
+  std::vector<char> intervention_active;                      // (N) this step's action was overridden
+  std::vector<char> local_optima_triggered;                   // (N) diagnosis triggered at this step
+  std::vector<LocalOptimaFlags> local_optima;                 // (N) raw conditions at this step
+  std::vector<char> dead_end;                                 // (N) escape chosen in dead-end mode
+  Eigen::MatrixX3d executed_actions;                          // (N, 3) what the simulator executed
+};
+
+struct StepResult {
+  MultiAgentObs obs;               // observations after the step
+  double team_reward = 0.0;        // r_team, eq. (reward_team)
+  double reward = 0.0;             // r_t = r_team + sum_i r_i, the critic's scalar (eq. reward_total)
+  Eigen::VectorXd agent_rewards;   // (N) r_i, eq. (reward_ind)
+  std::vector<char> terminated;    // (N) arrived (or ended by a collision with terminate_on_collision)
+  std::vector<char> truncated;     // (N) horizon reached before arriving
+  bool done = false;               // the episode is over; call Reset
+  StepInfo info;
+};
+
+class NavEnv {
+ public:
+  NavEnv(const SimConfig& sim = {}, const TaskConfig& task = {});
+  ~NavEnv();
+  NavEnv(NavEnv&&) noexcept;
+  NavEnv& operator=(NavEnv&&) noexcept;
+
+  // Registers a scenario and returns its index (scenarios are kept, each with its WorldModel).
+  int AddScenario(Scenario scenario);
+  // Index of a registered scenario by name, loading `name_or_path` (built-in or file) if new.
+  int ScenarioIndex(const std::string& name_or_path);
+  int num_scenarios() const { return static_cast<int>(models_.size()); }
+  const WorldModel& model(int scenario) const;
+
+  // Starts an episode of `scenario` with pair variant `variant` (index into its Variants()).
+  const MultiAgentObs& Reset(std::uint64_t seed, int scenario, int variant);
+  const MultiAgentObs& Reset(std::uint64_t seed, const std::string& scenario, int variant);
+  // One team step; `actions` is (N, 3). Throws before the first Reset and after the episode ended.
+  const StepResult& Step(const Eigen::MatrixX3d& actions);
+
+  bool started() const { return current_ >= 0; }
+  bool done() const { return state_.done; }
+  int num_agents() const { return state_.num_agents(); }
+  int current_scenario() const { return current_; }
+  const WorldModel& current_model() const;
+  const WorldState& state() const { return state_; }
+  const MultiAgentObs& observations() const { return result_.obs; }
+  const StepResult& last_step() const { return result_; }
+  // LiDAR sectors of the previous step, the other half of the frame delta (S6).
+  const RowMatrixXf& previous_sectors() const { return prev_sectors_; }
+  const VisitMemory& memory(int agent) const { return memory_[agent]; }
+  const LocalOptimaMonitor& monitor(int agent) const { return monitors_[agent]; }
+  const SimConfig& sim_config() const { return sim_; }
+  const TaskConfig& task_config() const { return task_; }
+  // Episode-level intervention statistics: overridden agent-steps / agent-steps of agents not
+  // yet arrived, since the last Reset.
+  int override_steps() const { return override_steps_; }
+  int active_agent_steps() const { return active_agent_steps_; }
+
+ private:
+  void BuildObservations();
+  void ChooseEscape(int agent);
+
+  SimConfig sim_;
+  TaskConfig task_;
+  std::vector<std::unique_ptr<WorldModel>> models_;
+  int current_ = -1;
+  WorldState state_;
+  RowMatrixXf prev_sectors_;
+  std::vector<VisitMemory> memory_;
+  std::vector<LocalOptimaMonitor> monitors_;
+  std::vector<ObservationWindow> windows_;
+  std::unique_ptr<RewardTracker> tracker_;
+  std::vector<AgentRewardInput> reward_inputs_;
+  StepRewards rewards_;
+  EscapeChoice escape_;
+  Eigen::MatrixX3d command_;
+  StepResult result_;
+  int override_steps_ = 0;
+  int active_agent_steps_ = 0;
+};
+
+}  // namespace coopnav

@@ -1,0 +1,71 @@
+// Rollouts of a policy over a scenario's pair variants and the metrics of S12 that need no
+// learning: eta, xi, mean terminal distance, arrival gap and intervention rate. Behind
+// `coopnav-inspect rollout` (apps/rollout_cli.hpp).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "coopnav/env/config.hpp"
+#include "coopnav/task/config.hpp"
+#include "coopnav/task/nav_env.hpp"
+#include "coopnav/task/policy.hpp"
+
+namespace coopnav {
+
+struct EpisodeRecord {
+  std::string variant;            // pair variant id, e.g. "p1/rev"
+  std::uint64_t seed = 0;
+  int steps = 0;
+  bool all_arrived = false;       // counts towards eta
+  bool any_collision = false;     // counts towards xi
+  double terminal_distance = 0.0; // m, mean over agents of the final goal distance
+  int arrival_gap = -1;           // steps, t_last - t_first; -1 unless all arrived
+  int override_steps = 0;         // agent-steps with the action overridden
+  int active_agent_steps = 0;     // agent-steps of agents not yet arrived
+  double team_return = 0.0;       // sum over steps of r_t
+  std::vector<char> agent_arrived;                       // (N)
+  std::vector<std::vector<Eigen::Vector3d>> trajectories;  // (N, steps + 1) if recorded
+};
+
+struct RolloutReport {
+  std::string scenario;
+  std::string policy;
+  bool intervention = false;
+  int episodes = 0;
+  double eta = 0.0;                // fraction of episodes where every agent arrived within T
+  double xi = 0.0;                 // fraction of episodes with any collision
+  double terminal_distance = 0.0;  // m, mean of EpisodeRecord::terminal_distance
+  double arrival_gap = 0.0;        // steps, mean over all-arrived episodes; NaN if none
+  double intervention_rate = 0.0;  // overridden agent-steps / agent-steps not yet arrived
+  std::vector<EpisodeRecord> records;
+};
+
+// Runs `episodes` episodes of `policy` in `env`'s scenario `scenario`, episode e on pair
+// variant e mod (number of variants) with seed SplitMix64-derived from `seed` and e.
+// `record_episode` >= 0 keeps that episode's trajectories.
+RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episodes, std::uint64_t seed,
+                          int record_episode = -1);
+
+struct RolloutOptions {
+  std::string scenario = "maze_01";  // built-in name or path
+  std::string policy = "greedy";     // random | greedy
+  bool intervention = true;
+  int episodes = 20;
+  std::uint64_t seed = 0;
+  int record_episode = -1;           // keep this episode's trajectories (for the SVG)
+  SimConfig sim;
+  TaskConfig task;
+};
+RolloutReport RunRollouts(const RolloutOptions& options);
+
+// One JSON object: eta, xi, terminal_distance, arrival_gap (null if no episode all-arrived),
+// intervention_rate, episodes, plus scenario, policy, intervention and per-episode records.
+std::string RolloutReportJson(const RolloutReport& report);
+
+// Top view of the scenario with the recorded trajectories of `record`.
+std::string RolloutTrajectorySvg(const Scenario& scenario, const EpisodeRecord& record, const std::string& title);
+
+}  // namespace coopnav

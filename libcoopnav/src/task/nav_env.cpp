@@ -1,0 +1,229 @@
+#include "coopnav/task/nav_env.hpp"
+
+#include <cmath>
+
+#include "coopnav/core/error.hpp"
+#include "coopnav/obs/omega.hpp"
+
+namespace coopnav {
+
+NavEnv::NavEnv(const SimConfig& sim, const TaskConfig& task) : sim_(sim), task_(task) {
+  COOPNAV_THROW_UNLESS(sim.lidar.num_sectors == kNumSectors,
+                       "NavEnv: the observation needs " << kNumSectors << " LiDAR sectors, got "
+                                                        << sim.lidar.num_sectors);
+}
+NavEnv::~NavEnv() = default;
+NavEnv::NavEnv(NavEnv&&) noexcept = default;
+NavEnv& NavEnv::operator=(NavEnv&&) noexcept = default;
+
+int NavEnv::AddScenario(Scenario scenario) {
+  models_.push_back(std::make_unique<WorldModel>(std::move(scenario), sim_));
+  return static_cast<int>(models_.size()) - 1;
+}
+
+int NavEnv::ScenarioIndex(const std::string& name_or_path) {
+  for (int i = 0; i < num_scenarios(); ++i)
+    if (models_[i]->scenario().name == name_or_path || models_[i]->scenario().source == name_or_path) return i;
+  return AddScenario(LoadScenario(name_or_path, sim_.uav.radius));
+}
+
+const WorldModel& NavEnv::model(int scenario) const {
+  COOPNAV_THROW_UNLESS(scenario >= 0 && scenario < num_scenarios(),
+                       "NavEnv: scenario index " << scenario << " out of range [0, " << num_scenarios() << ")");
+  return *models_[scenario];
+}
+
+const WorldModel& NavEnv::current_model() const {
+  COOPNAV_THROW_UNLESS(current_ >= 0, "NavEnv: no episode started (call Reset)");
+  return *models_[current_];
+}
+
+const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, const std::string& scenario, int variant) {
+  return Reset(seed, ScenarioIndex(scenario), variant);
+}
+
+const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant) {
+  const WorldModel& m = model(scenario);
+  COOPNAV_THROW_UNLESS(variant >= 0 && variant < static_cast<int>(m.variants().size()),
+                       "NavEnv: " << m.scenario().name << ": variant " << variant << " out of range [0, "
+                                  << m.variants().size() << ")");
+  if (scenario != current_ || state_.num_agents() != m.num_agents()) {
+    // A new scenario: size every per-agent buffer once; later Resets reuse them.
+    state_ = m.MakeState();
+    const int n = m.num_agents();
+    const Scenario& s = m.scenario();
+    memory_.assign(n, VisitMemory(s.bounds_min.head<2>(), s.bounds_max.head<2>(), task_.obs.memory));
+    monitors_.assign(n, LocalOptimaMonitor(task_.intervention, task_.obs.memory.window));
+    windows_.assign(n, ObservationWindow(task_.obs.history));
+    RewardContext ctx;
+    ctx.theta = task_.obs.theta;
+    ctx.rho_target = task_.obs.memory.rho_target;
+    ctx.lidar_range = sim_.lidar.range;
+    ctx.r_near = sim_.uav.r_near;
+    ctx.d_max = s.diagonal();
+    ctx.horizon = s.max_steps;
+    tracker_ = std::make_unique<RewardTracker>(task_.reward, ctx);
+    reward_inputs_.assign(n, AgentRewardInput{});
+    command_.resize(n, kActionDim);
+    StepResult& r = result_;
+    r.obs.current.resize(n, kObsDim);
+    r.obs.history.assign(n, ObsMatrix(task_.obs.history, kObsDim));
+    r.agent_rewards.setZero(n);
+    r.terminated.assign(n, 0);
+    r.truncated.assign(n, 0);
+    r.info.reward_terms.assign(n, RewardBreakdown{});
+    r.info.collisions.assign(n, {0, 0, 0});
+    r.info.arrived.assign(n, 0);
+    r.info.intervention_active.assign(n, 0);
+    r.info.local_optima_triggered.assign(n, 0);
+    r.info.local_optima.assign(n, LocalOptimaFlags{});
+    r.info.dead_end.assign(n, 0);
+    r.info.executed_actions.setZero(n, kActionDim);
+  }
+  current_ = scenario;
+  m.Reset(seed, variant, &state_);
+  prev_sectors_ = state_.lidar_sectors;  // frame delta 0 at reset (S6)
+  const int n = num_agents();
+  std::vector<double> d0(n);
+  for (int i = 0; i < n; ++i) {
+    memory_[i].Reset(state_.position[i]);
+    monitors_[i].Reset();
+    if (state_.arrived[i]) monitors_[i].Stop();
+    d0[i] = (state_.goal[i] - state_.position[i]).norm();
+  }
+  tracker_->Reset(d0);
+  override_steps_ = active_agent_steps_ = 0;
+  StepResult& r = result_;
+  r.team_reward = r.reward = 0.0;
+  r.agent_rewards.setZero();
+  r.done = state_.done;
+  for (int i = 0; i < n; ++i) {
+    r.terminated[i] = state_.arrived[i];
+    r.truncated[i] = 0;
+    r.info.reward_terms[i].fill(0.0);
+    r.info.collisions[i] = {0, 0, 0};
+    r.info.arrived[i] = state_.arrived[i];
+    r.info.intervention_active[i] = 0;
+    r.info.local_optima_triggered[i] = 0;
+    r.info.local_optima[i] = LocalOptimaFlags{};
+    r.info.dead_end[i] = 0;
+  }
+  r.info.team_terms.fill(0.0);
+  r.info.executed_actions.setZero();
+  BuildObservations();
+  for (int i = 0; i < n; ++i) windows_[i].Reset(r.obs.current.row(i).transpose());
+  for (int i = 0; i < n; ++i) windows_[i].Ordered(&r.obs.history[i]);
+  return r.obs;
+}
+
+void NavEnv::BuildObservations() {
+  const Scenario& s = current_model().scenario();
+  const ObsScales scales{s.diagonal(), sim_.uav.v_max_xy, sim_.uav.v_max_z};
+  for (int i = 0; i < num_agents(); ++i) {
+    AgentObsInput in;
+    in.position = state_.position[i];
+    in.velocity = state_.velocity[i];
+    in.goal = state_.goal[i];
+    in.sectors = state_.lidar_sectors.row(i).transpose();
+    in.prev_sectors = prev_sectors_.row(i).transpose();
+    in.prev_action = state_.action[i];
+    in.memory = memory_[i].Features(monitors_[i].active());
+    result_.obs.current.row(i) = BuildObservation(in, scales, task_.obs.theta).transpose();
+  }
+}
+
+void NavEnv::ChooseEscape(int i) {
+  const VisitMemory& mem = memory_[i];
+  const auto& window = mem.window_positions();
+  const Eigen::Vector2d motion = window.back() - window.front();
+  ChooseEscapeDirection(state_.position[i].head<2>(), mem, state_.lidar_ranges.row(i).data(),
+                        sim_.lidar.num_rays, sim_.lidar.range, motion, task_.intervention, &escape_);
+  monitors_[i].set_escape_angle(escape_.angle());
+  result_.info.dead_end[i] = escape_.dead_end ? 1 : 0;
+}
+
+const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
+  COOPNAV_THROW_UNLESS(current_ >= 0, "NavEnv::Step called before Reset");
+  COOPNAV_THROW_UNLESS(!state_.done, "NavEnv::Step called on a finished episode (call Reset)");
+  const int n = num_agents();
+  COOPNAV_THROW_UNLESS(actions.rows() == n && actions.cols() == kActionDim,
+                       "NavEnv::Step: actions must be (" << n << ", 3), got (" << actions.rows() << ", "
+                                                         << actions.cols() << ")");
+  StepInfo& info = result_.info;
+  const InterventionConfig& ic = task_.intervention;
+  for (int i = 0; i < n; ++i) {
+    for (int c = 0; c < kActionDim; ++c)
+      COOPNAV_THROW_UNLESS(std::isfinite(actions(i, c)),
+                           "actions: agent " << i << " component " << c << " is not finite (" << actions(i, c) << ")");
+    command_.row(i) = actions.row(i).cwiseMax(-1.0).cwiseMin(1.0);
+    const bool override_now = !state_.arrived[i] && monitors_[i].active();
+    info.intervention_active[i] = override_now ? 1 : 0;
+    info.dead_end[i] = 0;
+    if (!state_.arrived[i]) ++active_agent_steps_;
+    if (!override_now) continue;
+    ++override_steps_;
+    // Re-score when the chosen way has closed (a wall, or another UAV, came into it).
+    const double ahead = ConeClearance(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
+                                       monitors_[i].escape_angle(), ic.cone_half_angle);
+    if (ahead < ic.replan_clearance) ChooseEscape(i);
+    command_.row(i) =
+        OverrideAction(monitors_[i].escape_angle(), state_.position[i].z(), sim_.uav.takeoff_z, ic).transpose();
+  }
+  prev_sectors_ = state_.lidar_sectors;
+  const WorldModel& m = current_model();
+  m.Step(command_, &state_);
+
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];
+    const double d = to_goal.norm();
+    memory_[i].Visit(state_.position[i]);
+    bool triggered = false;
+    if (state_.arrived[i]) {
+      monitors_[i].Stop();
+    } else {
+      const int k = SectorOfDirection(to_goal.x(), to_goal.y());
+      triggered = monitors_[i].Update(d, state_.lidar_sectors(i, k), memory_[i], sim_.uav.r_goal);
+      if (triggered && ic.enabled) ChooseEscape(i);
+    }
+    info.local_optima_triggered[i] = triggered ? 1 : 0;
+    info.local_optima[i] = monitors_[i].flags();
+    info.collisions[i] = state_.collided[i];
+    info.arrived[i] = state_.arrived[i];
+    info.executed_actions.row(i) = state_.action[i].transpose();
+
+    AgentRewardInput& in = reward_inputs_[i];
+    in.distance = d;
+    in.to_goal = to_goal;
+    in.velocity = state_.velocity[i];
+    in.sectors = state_.lidar_sectors.row(i).transpose();
+    in.min_range = in.sectors.minCoeff() * sim_.lidar.range;
+    in.previous_visits = memory_[i].current_previous_visits();
+    in.unique_ratio = memory_[i].UniqueRatio();
+    in.local_optima_triggered = triggered;
+    in.collided = state_.collided[i];
+    in.arrived = state_.arrived[i] != 0;
+    in.arrival_step = state_.arrival_step[i];
+  }
+  tracker_->Compute(reward_inputs_, &rewards_);
+
+  StepResult& r = result_;
+  r.team_reward = rewards_.team_total;
+  r.reward = rewards_.total;
+  r.agent_rewards = rewards_.agent_total;
+  info.reward_terms = rewards_.agent;
+  info.team_terms = rewards_.team;
+  r.done = state_.done;
+  const bool collision_end = state_.done && !state_.truncated && !state_.AllArrived();
+  for (int i = 0; i < n; ++i) {
+    r.terminated[i] = (state_.arrived[i] || collision_end) ? 1 : 0;
+    r.truncated[i] = (state_.truncated && !state_.arrived[i]) ? 1 : 0;
+  }
+  BuildObservations();
+  for (int i = 0; i < n; ++i) {
+    windows_[i].Push(r.obs.current.row(i).transpose());
+    windows_[i].Ordered(&r.obs.history[i]);
+  }
+  return r;
+}
+
+}  // namespace coopnav
