@@ -1,0 +1,167 @@
+// API checks in the spirit of Gymnasium's check_env and PettingZoo's parallel_api_test.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "coopnav/core/error.hpp"
+#include "coopnav/task/nav_env.hpp"
+#include "coopnav/task/policy.hpp"
+#include "coopnav/task/rollout.hpp"
+
+using namespace coopnav;
+
+namespace {
+
+// Documented range of each observation entry (docs/task.md, obs/layout.hpp).
+void CheckObservationRange(const ObsMatrix& obs) {
+  for (int i = 0; i < obs.rows(); ++i) {
+    for (int k = 0; k < kObsDim; ++k) {
+      const float x = obs(i, k);
+      INFO("agent " << i << " index " << k << " value " << x);
+      REQUIRE(std::isfinite(x));
+      const bool unit = (k >= kObsLidarBegin && k < kObsLidarBegin + kObsLidarSize) ||
+                        (k >= kObsMemoryBegin && k < kObsDim);
+      const float lo = unit ? 0.0f : -1.0f;
+      REQUIRE(x >= lo - 1e-6f);
+      REQUIRE(x <= 1.0f + 1e-6f);
+    }
+  }
+}
+
+}  // namespace
+
+TEST_CASE("NavEnv: Step before Reset throws", "[task][nav_env]") {
+  NavEnv env;
+  CHECK_THROWS_AS(env.Step(Eigen::MatrixX3d::Zero(2, 3)), Error);
+}
+
+TEST_CASE("NavEnv: observations finite and in range, rewards finite, arrival sticky, on every built-in",
+          "[task][nav_env]") {
+  for (const std::string& name : BuiltinScenarioNames()) {
+    DYNAMIC_SECTION(name) {
+      NavEnv env;
+      const int sc = env.ScenarioIndex(name);
+      RandomPolicy random;
+      GreedyPolicy greedy(env.model(sc).scenario().diagonal());
+      Rng rng(7);
+      for (int episode = 0; episode < 2; ++episode) {
+        Policy* policy = episode == 0 ? static_cast<Policy*>(&random) : &greedy;
+        const MultiAgentObs* obs = &env.Reset(100 + episode, sc, episode % env.model(sc).variants().size());
+        const int n = env.num_agents();
+        CheckObservationRange(obs->current);
+        REQUIRE(obs->history.size() == static_cast<std::size_t>(n));
+        REQUIRE(obs->history[0].rows() == 16);
+        // Padding at reset: every row of the window is the first observation.
+        CHECK((obs->history[0].row(0) - obs->current.row(0)).cwiseAbs().maxCoeff() == 0.0f);
+        // Delta and previous action are 0 at reset.
+        CHECK(obs->current.row(0).segment<kObsLidarDeltaSize>(kObsLidarDeltaBegin).cwiseAbs().maxCoeff() == 0.0f);
+        CHECK(obs->current.row(0).segment<kObsPrevActionSize>(kObsPrevActionBegin).cwiseAbs().maxCoeff() == 0.0f);
+        std::vector<char> arrived(n, 0);
+        Eigen::MatrixX3d actions;
+        int steps = 0;
+        while (!env.done() && steps < 300) {
+          policy->Act(*obs, rng, &actions);
+          const StepResult& r = env.Step(actions);
+          obs = &r.obs;
+          ++steps;
+          CheckObservationRange(r.obs.current);
+          REQUIRE(std::isfinite(r.reward));
+          REQUIRE(std::isfinite(r.team_reward));
+          REQUIRE(r.reward == Approx(r.team_reward + r.agent_rewards.sum()));
+          for (int i = 0; i < n; ++i) {
+            REQUIRE(std::isfinite(r.agent_rewards[i]));
+            REQUIRE(r.agent_rewards[i] == Approx(Sum(r.info.reward_terms[i])));
+            if (arrived[i]) REQUIRE(r.info.arrived[i]);  // never un-arrives
+            arrived[i] = r.info.arrived[i];
+            REQUIRE(r.terminated[i] == r.info.arrived[i]);
+            // The executed action is what the next observation reports as previous action.
+            for (int c = 0; c < 3; ++c)
+              REQUIRE(r.obs.current(i, kObsPrevActionBegin + c) == Approx(r.info.executed_actions(i, c)).margin(1e-6));
+            REQUIRE(r.info.executed_actions.row(i).cwiseAbs().maxCoeff() <= 1.0);
+          }
+          REQUIRE(r.obs.history[0].row(15) == r.obs.current.row(0));
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("NavEnv: the same seed gives identical rollouts for 1000 steps, different seeds differ",
+          "[task][nav_env]") {
+  auto run = [](std::uint64_t seed) {
+    NavEnv env;
+    const int sc = env.ScenarioIndex("maze_07");  // moving obstacles: the seed matters
+    RandomPolicy policy;
+    Rng rng(seed);
+    std::vector<double> trace;
+    const MultiAgentObs* obs = &env.Reset(seed, sc, 0);
+    Eigen::MatrixX3d actions;
+    for (int t = 0; t < 1000; ++t) {
+      if (env.done()) obs = &env.Reset(seed + t, sc, t % 4);
+      policy.Act(*obs, rng, &actions);
+      const StepResult& r = env.Step(actions);
+      obs = &r.obs;
+      trace.push_back(r.reward);
+      for (int k = 0; k < kObsDim; ++k) trace.push_back(r.obs.current(0, k));
+    }
+    return trace;
+  };
+  const auto a = run(5), b = run(5), c = run(6);
+  CHECK(a == b);
+  CHECK(a != c);
+}
+
+TEST_CASE("NavEnv: bad actions are errors; out-of-range actions are clipped", "[task][nav_env]") {
+  NavEnv env;
+  env.Reset(1, "maze_01", 0);
+  const int n = env.num_agents();
+  Eigen::MatrixX3d a = Eigen::MatrixX3d::Zero(n, 3);
+  a(0, 1) = std::nan("");
+  CHECK_THROWS_AS(env.Step(a), Error);
+  CHECK_THROWS_AS(env.Step(Eigen::MatrixX3d::Zero(n + 1, 3)), Error);
+  a.setConstant(5.0);
+  const StepResult& r = env.Step(a);
+  CHECK(r.info.executed_actions.maxCoeff() <= 1.0);
+}
+
+TEST_CASE("NavEnv: the intervention overrides a stuck greedy agent and reports it", "[task][nav_env]") {
+  TaskConfig on;
+  NavEnv env(SimConfig{}, on);
+  const int sc = env.ScenarioIndex("maze_04");
+  GreedyPolicy greedy(env.model(sc).scenario().diagonal());
+  Rng rng(1);
+  const MultiAgentObs* obs = &env.Reset(1, sc, 0);
+  Eigen::MatrixX3d actions;
+  int overridden = 0, triggered = 0;
+  while (!env.done()) {
+    greedy.Act(*obs, rng, &actions);
+    const StepResult& r = env.Step(actions);
+    for (int i = 0; i < env.num_agents(); ++i) {
+      triggered += r.info.local_optima_triggered[i];
+      if (r.info.intervention_active[i]) {
+        ++overridden;
+        // The executed action is the override (0.8 of full speed), not the greedy action.
+        CHECK(r.info.executed_actions.row(i).head<2>().norm() == Approx(0.8).margin(1e-9));
+      }
+    }
+    obs = &r.obs;
+  }
+  CHECK(triggered > 0);
+  CHECK(overridden > 0);
+  CHECK(env.override_steps() == overridden);
+}
+
+TEST_CASE("RunRollouts reports the S12 metrics and their JSON keys", "[task][nav_env]") {
+  RolloutOptions options;
+  options.scenario = "maze_01";
+  options.episodes = 2;
+  const RolloutReport r = RunRollouts(options);
+  CHECK(r.episodes == 2);
+  CHECK(r.records.size() == 2);
+  CHECK(r.eta >= 0.0);
+  CHECK(r.eta <= 1.0);
+  const std::string json = RolloutReportJson(r);
+  for (const char* key : {"\"eta\"", "\"xi\"", "\"terminal_distance\"", "\"arrival_gap\"", "\"intervention_rate\"",
+                          "\"episodes\""})
+    CHECK(json.find(key) != std::string::npos);
+}
