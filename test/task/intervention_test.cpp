@@ -162,14 +162,18 @@ TEST_CASE("LocalOptimaMonitor timer and cooldown", "[task][intervention]") {
   }
 }
 
-TEST_CASE("ConeClearance takes the nearest ray around the angle, wrapping at 0", "[task][intervention]") {
+TEST_CASE("DirectionalClearance is the free length of the body corridor, wrapping at 0", "[task][intervention]") {
   std::vector<float> ranges(500, 12.0f);
+  // Ray 5 (3.6 degrees) hits at 2 m: 0.126 m to the side, inside a 0.5 m half width.
   ranges[5] = 2.0f;
-  CHECK(ConeClearance(ranges.data(), 500, 0.0, kPi / 16) == Approx(2.0));
-  CHECK(ConeClearance(ranges.data(), 500, kPi / 2, kPi / 16) == Approx(12.0));
-  ranges[495] = 1.0f;
-  CHECK(ConeClearance(ranges.data(), 500, 0.0, kPi / 16) == Approx(1.0));
-  CHECK(ConeClearance(ranges.data(), 500, 2 * kPi - 0.01, kPi / 16) == Approx(1.0));
+  CHECK(DirectionalClearance(ranges.data(), 500, 0.0, 0.5) == Approx(2.0 * std::cos(2 * kPi * 5 / 500)));
+  CHECK(DirectionalClearance(ranges.data(), 500, kPi / 2, 0.5) == Approx(12.0).epsilon(1e-3));
+  // A hit 1 m away at 45 degrees is 0.71 m to the side: outside the corridor.
+  ranges[62] = 1.0f;
+  CHECK(DirectionalClearance(ranges.data(), 500, 0.0, 0.5) == Approx(2.0 * std::cos(2 * kPi * 5 / 500)));
+  ranges[495] = 1.0f;  // -3.6 degrees
+  CHECK(DirectionalClearance(ranges.data(), 500, 0.0, 0.5) == Approx(std::cos(2 * kPi * 5 / 500)));
+  CHECK(DirectionalClearance(ranges.data(), 500, 2 * kPi - 0.01, 0.5) == Approx(std::cos(2 * kPi * 5 / 500 - 0.01)));
 }
 
 namespace {
@@ -211,7 +215,12 @@ TEST_CASE("Escape direction avoids walls and backtracking", "[task][intervention
   // Came along y = 10.5 from x = 2 to 10.5, moving +x, against a wall ahead (+-60 degrees).
   memory.Reset({2.5, 10.5, 1.8});
   for (double x = 2.7; x <= 10.5; x += 0.2) memory.Visit({x, 10.5, 1.8});
-  const auto ranges = Ranges(kPi / 3, 5 * kPi / 3, 12.0f, 0.6f);  // open everywhere but ahead
+  // A flat wall 0.6 m ahead (x = +0.6 relative), open elsewhere.
+  std::vector<float> ranges(500, 12.0f);
+  for (int i = 0; i < 500; ++i) {
+    const double c = std::cos(2 * kPi * i / 500);
+    if (c > 0.05) ranges[i] = static_cast<float>(std::min(12.0, 0.6 / c));
+  }
   EscapeChoice choice;
   ChooseEscapeDirection({10.5, 10.5}, memory, ranges.data(), 500, 12.0, {8.0, 0.0}, InterventionConfig{}, &choice);
   const EscapeCandidate& best = choice.candidates[choice.best];
@@ -232,7 +241,7 @@ TEST_CASE("Dead-end mode picks the open side", "[task][intervention]") {
   EscapeChoice choice;
   ChooseEscapeDirection({10.5, 10.5}, memory, ranges.data(), 500, 12.0, {5.0, 0.0}, InterventionConfig{}, &choice);
   CHECK(choice.dead_end);
-  CHECK(choice.num_blocked == 13);
+  CHECK(choice.num_blocked == 15);  // the corridor of 0.5 m half width fits only at 180
   const double deg = choice.angle() * 180.0 / kPi;
   CHECK(deg >= 157.0);
   CHECK(deg <= 203.0);

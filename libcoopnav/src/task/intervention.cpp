@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "coopnav/core/error.hpp"
 
@@ -27,16 +28,15 @@ bool TriggerAllowed(double distance, double r_goal, const InterventionConfig& c)
   return distance > r_goal + c.goal_margin;
 }
 
-double ConeClearance(const float* ranges, int num_rays, double angle, double half_angle) {
-  const double per_ray = kTwoPi / num_rays;
-  const int centre = static_cast<int>(std::lround(angle / per_ray));
-  const int half = std::max(0, static_cast<int>(std::floor(half_angle / per_ray)));
-  double m = ranges[((centre % num_rays) + num_rays) % num_rays];
-  for (int j = -half; j <= half; ++j) {
-    const int i = (((centre + j) % num_rays) + num_rays) % num_rays;
-    m = std::min(m, static_cast<double>(ranges[i]));
+double DirectionalClearance(const float* ranges, int num_rays, double angle, double half_width) {
+  double m = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < num_rays; ++i) {
+    const double delta = std::remainder(kTwoPi * i / num_rays - angle, kTwoPi);
+    if (std::abs(delta) >= kTwoPi / 4) continue;
+    const double r = ranges[i];
+    if (r * std::abs(std::sin(delta)) < half_width) m = std::min(m, r * std::cos(delta));
   }
-  return m;
+  return std::isfinite(m) ? m : 0.0;
 }
 
 void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& memory, const float* ranges,
@@ -50,7 +50,7 @@ void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& m
     EscapeCandidate& e = choice->candidates[k];
     e.angle = kTwoPi * k / c.num_candidates;
     const Eigen::Vector2d dir(std::cos(e.angle), std::sin(e.angle));
-    e.clearance = ConeClearance(ranges, num_rays, e.angle, c.cone_half_angle);
+    e.clearance = DirectionalClearance(ranges, num_rays, e.angle, c.half_width);
     blocked += e.clearance < c.dead_end_clearance ? 1 : 0;
     // Novelty of the cells ahead. A cell behind the first obstacle cannot be reached along this
     // direction, so it counts as nothing new rather than as an unexplored promise.
@@ -76,11 +76,12 @@ void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& m
   const double w_nu = choice->dead_end ? c.dead_w_novelty : c.w_novelty;
   const double w_cl = choice->dead_end ? c.dead_w_clearance : c.w_clearance;
   const double w_r = choice->dead_end ? c.dead_w_penalty : c.w_penalty;
+  const double horizon = std::min(c.clearance_horizon, lidar_range);
   choice->best = 0;
   for (int k = 0; k < c.num_candidates; ++k) {
     EscapeCandidate& e = choice->candidates[k];
     // Eq. (escape_score): f = w_nu nu + w_cl cl - w_r pen, clearance normalised to [0, 1].
-    e.score = w_nu * e.novelty + w_cl * std::min(1.0, e.clearance / lidar_range) - w_r * e.penalty;
+    e.score = w_nu * e.novelty + w_cl * std::min(1.0, e.clearance / horizon) - w_r * e.penalty;
     if (e.score > choice->candidates[choice->best].score) choice->best = k;
   }
 }
@@ -104,6 +105,8 @@ void LocalOptimaMonitor::Reset() {
   timer_ = cooldown_ = 0;
   escape_angle_ = 0.0;
   stopped_ = false;
+  level_ = elapsed_ = 0;
+  best_at_trigger_ = best_distance_ = std::numeric_limits<double>::infinity();
 }
 
 bool LocalOptimaMonitor::Update(double distance, double goal_reading, const VisitMemory& memory, double r_goal) {
@@ -124,8 +127,10 @@ bool LocalOptimaMonitor::Update(double distance, double goal_reading, const Visi
   summary_.distance = distance;
   flags_ = DiagnoseLocalOptima(summary_, config_, memory.config().rho_target);
 
+  best_distance_ = std::min(best_distance_, distance);
   if (stopped_) return false;
   if (timer_ > 0) {
+    ++elapsed_;
     if (--timer_ == 0) cooldown_ = config_.cooldown;
     return false;
   }
@@ -136,7 +141,12 @@ bool LocalOptimaMonitor::Update(double distance, double goal_reading, const Visi
   if (!flags_.Any() || !TriggerAllowed(distance, r_goal, config_)) return false;
   // With the intervention disabled the timer still paces the penalty, so a stuck agent pays
   // w_opt once per duration + cooldown rather than every step.
-  timer_ = config_.duration;
+  // Graded: no real progress since the last trigger means the last escape was too short.
+  const bool progressed = best_distance_ < best_at_trigger_ - config_.escalation_progress;
+  level_ = (level_ == 0 || progressed) ? 1 : std::min(level_ + 1, std::max(1, config_.max_level));
+  best_at_trigger_ = best_distance_;
+  timer_ = config_.duration * level_;
+  elapsed_ = 0;
   return true;
 }
 

@@ -64,6 +64,7 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
     ctx.horizon = s.max_steps;
     tracker_ = std::make_unique<RewardTracker>(task_.reward, ctx);
     reward_inputs_.assign(n, AgentRewardInput{});
+    motion_.assign(n, Eigen::Vector2d::Zero());
     command_.resize(n, kActionDim);
     StepResult& r = result_;
     r.obs.current.resize(n, kObsDim);
@@ -88,6 +89,7 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
   for (int i = 0; i < n; ++i) {
     memory_[i].Reset(state_.position[i]);
     monitors_[i].Reset();
+    motion_[i].setZero();
     if (state_.arrived[i]) monitors_[i].Stop();
     d0[i] = (state_.goal[i] - state_.position[i]).norm();
   }
@@ -133,11 +135,8 @@ void NavEnv::BuildObservations() {
 }
 
 void NavEnv::ChooseEscape(int i) {
-  const VisitMemory& mem = memory_[i];
-  const auto& window = mem.window_positions();
-  const Eigen::Vector2d motion = window.back() - window.front();
-  ChooseEscapeDirection(state_.position[i].head<2>(), mem, state_.lidar_ranges.row(i).data(),
-                        sim_.lidar.num_rays, sim_.lidar.range, motion, task_.intervention, &escape_);
+  ChooseEscapeDirection(state_.position[i].head<2>(), memory_[i], state_.lidar_ranges.row(i).data(),
+                        sim_.lidar.num_rays, sim_.lidar.range, motion_[i], task_.intervention, &escape_);
   monitors_[i].set_escape_angle(escape_.angle());
   result_.info.dead_end[i] = escape_.dead_end ? 1 : 0;
 }
@@ -162,10 +161,24 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
     if (!state_.arrived[i]) ++active_agent_steps_;
     if (!override_now) continue;
     ++override_steps_;
-    // Re-score when the chosen way has closed (a wall, or another UAV, came into it).
-    const double ahead = ConeClearance(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
-                                       monitors_[i].escape_angle(), ic.cone_half_angle);
-    if (ahead < ic.replan_clearance) ChooseEscape(i);
+    // Re-score when the chosen way has closed (a wall, or another UAV, came into it), or at
+    // every step with hysteresis.
+    const double ahead = DirectionalClearance(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
+                                              monitors_[i].escape_angle(), ic.half_width);
+    if (ahead < ic.replan_clearance) {
+      ChooseEscape(i);
+    } else if (ic.rescore_each_step) {
+      const double current = monitors_[i].escape_angle();
+      ChooseEscape(i);
+      int k_current = 0;
+      double best_gap = 1e300;
+      for (int k = 0; k < static_cast<int>(escape_.candidates.size()); ++k) {
+        const double gap = std::abs(std::remainder(escape_.candidates[k].angle - current, 2.0 * M_PI));
+        if (gap < best_gap) best_gap = gap, k_current = k;
+      }
+      if (escape_.candidates[escape_.best].score < escape_.candidates[k_current].score + ic.switch_margin)
+        monitors_[i].set_escape_angle(current);
+    }
     command_.row(i) =
         OverrideAction(monitors_[i].escape_angle(), state_.position[i].z(), sim_.uav.takeoff_z, ic).transpose();
   }
@@ -176,6 +189,8 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];
     const double d = to_goal.norm();
+    const Eigen::Vector2d moved = state_.position[i].head<2>() - memory_[i].window_positions().back();
+    motion_[i] = ic.motion_decay * motion_[i] + (1.0 - ic.motion_decay) * moved;
     memory_[i].Visit(state_.position[i]);
     bool triggered = false;
     if (state_.arrived[i]) {
@@ -184,6 +199,16 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
       const int k = SectorOfDirection(to_goal.x(), to_goal.y());
       triggered = monitors_[i].Update(d, state_.lidar_sectors(i, k), memory_[i], sim_.uav.r_goal);
       if (triggered && ic.enabled) ChooseEscape(i);
+      // Task-aware release: the goal in line of sight means the policy can take over again.
+      const double goal_distance_xy = to_goal.head<2>().norm();
+      const bool goal_visible =
+          monitors_[i].active() &&
+          DirectionalClearance(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
+                               std::atan2(to_goal.y(), to_goal.x()), ic.half_width) >=
+              std::min(goal_distance_xy, sim_.lidar.range);
+      if (!triggered && ic.release_on_goal_visible && monitors_[i].active() &&
+          monitors_[i].overridden_steps() >= ic.min_override && goal_visible)
+        monitors_[i].Release();
     }
     info.local_optima_triggered[i] = triggered ? 1 : 0;
     info.local_optima[i] = monitors_[i].flags();

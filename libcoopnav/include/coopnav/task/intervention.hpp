@@ -28,7 +28,7 @@ struct InterventionConfig {
   double probe_near = 1.0;         // m, first novelty probe along the direction
   double probe_far = 4.0;          // m, last novelty probe
   double probe_step = 1.0;         // m, spacing of the probes
-  double cone_half_angle = 0.19634954084936207;  // rad (pi/16): rays within this of phi give its clearance
+  double half_width = 0.5;         // m, UAV radius + margin: the corridor a direction's clearance is measured in
   double w_novelty = 1.0;          // w_nu
   double w_clearance = 1.0;        // w_cl (clearance normalised by the LiDAR range)
   double w_penalty = 0.5;          // w_r
@@ -38,9 +38,29 @@ struct InterventionConfig {
   double dead_w_clearance = 2.0;
   double dead_w_penalty = 0.0;
   double replan_clearance = 1.0;   // m, re-score during an override when the chosen way closes
+  // Clearance beyond this counts as fully clear: an escape needs room for the next few metres,
+  // not the longest ray, so a long corridor back along the visited approach does not outscore
+  // novel directions just by being long (docs/task.md, "Scripted policies and the intervention").
+  double clearance_horizon = 4.0;  // m
+  // Graded intervention: a trigger that follows the previous one without the goal distance
+  // having improved by escalation_progress lasts one more `duration` (up to max_level).
+  int max_level = 4;
+  double escalation_progress = 1.0;  // m
+  // Task-aware release: after min_override steps the override ends as soon as the goal is in
+  // line of sight (DirectionalClearance towards the goal reaches the goal distance).
+  bool release_on_goal_visible = true;
+  int min_override = 5;            // steps
+  // Re-score the candidates at every overridden step; switch when another direction beats the
+  // current one by switch_margin (hysteresis against dithering).
+  bool rescore_each_step = true;
+  double switch_margin = 0.15;
   // Override action.
   double speed = 0.8;              // fraction of full horizontal speed
   double altitude_gain = 1.0;      // vertical action per metre of altitude error, clipped to [-1, 1]
+  // "Recent mean motion" of the backtracking penalty: an exponential average of the per-step
+  // displacement with this decay, so that it still points the way the agent came after 30 steps
+  // of hovering against a wall (a plain window displacement would be ~0 exactly then).
+  double motion_decay = 0.95;
 };
 
 struct LocalOptimaFlags {
@@ -69,7 +89,7 @@ bool TriggerAllowed(double distance, double r_goal, const InterventionConfig& co
 struct EscapeCandidate {
   double angle = 0.0;      // rad from +x, CCW
   double novelty = 0.0;    // nu: mean 1/sqrt(c + 1) over the probed cells (0 outside the grid)
-  double clearance = 0.0;  // m, min LiDAR range within the cone around the angle
+  double clearance = 0.0;  // m, free length of the half_width corridor along the angle (LiDAR)
   double penalty = 0.0;    // pen: backtracking + revisit fraction, each in [0, 1]
   double score = 0.0;      // f, eq. (escape_score)
 };
@@ -82,12 +102,14 @@ struct EscapeChoice {
   double angle() const { return candidates.empty() ? 0.0 : candidates[best].angle; }
 };
 
-// Min range (m) of the rays within `half_angle` of `angle`. `ranges` holds num_rays rays, ray i
-// at 2 pi i / num_rays (S4).
-double ConeClearance(const float* ranges, int num_rays, double angle, double half_angle);
+// How far (m) a body of half width `half_width` can fly along `angle` before the first LiDAR hit
+// inside its corridor: min over rays within 90 degrees of `angle` whose hit lies less than
+// half_width to the side of r cos(delta). `ranges` holds num_rays rays, ray i at 2 pi i / num_rays
+// (S4); a ray without hit reads the LiDAR range, so the result is at most that range.
+double DirectionalClearance(const float* ranges, int num_rays, double angle, double half_width);
 
 // Scores the candidates of eq. (escape_score) and picks the best. `recent_motion` is the mean
-// horizontal displacement of the window (backtracking = moving against it).
+// horizontal motion (backtracking = moving against it).
 void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& memory, const float* ranges,
                            int num_rays, double lidar_range, const Eigen::Vector2d& recent_motion,
                            const InterventionConfig& config, EscapeChoice* choice);
@@ -115,6 +137,15 @@ class LocalOptimaMonitor {
   const WindowSummary& summary() const { return summary_; }
   double escape_angle() const { return escape_angle_; }
   void set_escape_angle(double angle) { escape_angle_ = angle; }
+  // Ends the current override early (its cooldown starts).
+  void Release() {
+    if (timer_ > 0) {
+      timer_ = 0;
+      cooldown_ = config_.cooldown;
+    }
+  }
+  int level() const { return level_; }
+  int overridden_steps() const { return elapsed_; }
   // Called when an agent arrived: no further trigger or override.
   void Stop() { timer_ = 0; cooldown_ = 0; stopped_ = true; }
 
@@ -128,6 +159,10 @@ class LocalOptimaMonitor {
   int timer_ = 0, cooldown_ = 0;
   double escape_angle_ = 0.0;
   bool stopped_ = false;
+  int level_ = 0;                   // escalation level of the current/last override
+  int elapsed_ = 0;                 // steps into the current override
+  double best_at_trigger_ = 0.0;    // best goal distance at the last trigger
+  double best_distance_ = 0.0;      // best goal distance so far
 };
 
 }  // namespace coopnav

@@ -107,6 +107,7 @@ class NavEnv {
   std::vector<AgentRewardInput> reward_inputs_;
   StepRewards rewards_;
   EscapeChoice escape_;
+  std::vector<Eigen::Vector2d> motion_;  // (N) decayed mean displacement per step, m
   Eigen::MatrixX3d command_;
   StepResult result_;
   int override_steps_ = 0;
