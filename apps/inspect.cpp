@@ -2,6 +2,7 @@
 //   coopnav-inspect validate SCENARIO...
 //   coopnav-inspect render SCENARIO -o OUT.svg [--variant N]
 //   coopnav-inspect lidar SCENARIO [--pos X,Y,Z] [--json]
+//   coopnav-inspect rollout SCENARIO --policy greedy|random [--intervention on|off] ...
 #include <CLI/CLI.hpp>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -10,32 +11,10 @@
 #include "coopnav/core/io.hpp"
 #include "coopnav/env/render.hpp"
 #include "coopnav/env/world.hpp"
+#include "coopnav/obs/omega.hpp"
+#include "rollout_cli.hpp"
 
 namespace {
-
-constexpr int kNumSectors = 8;
-struct Omega {
-  double dead, wall, narrow, open;
-};
-// Paper eq. (omega components). Temporary copy until the obs module lands; then this tool
-// calls obs's ComputeOmega.
-Omega ComputeOmega(const float* r) {
-  const double theta = 0.25;
-  int b[kNumSectors], n_block = 0;
-  for (int k = 0; k < kNumSectors; ++k) n_block += (b[k] = r[k] < theta);
-  int g = 0;
-  if (n_block == 0) g = kNumSectors;
-  else
-    for (int start = 0; start < kNumSectors; ++start) {
-      int run = 0;
-      while (run < kNumSectors && !b[(start + run) % kNumSectors]) ++run;
-      g = std::max(g, run);
-    }
-  auto clip = [](double x) { return std::clamp(x, 0.0, 1.0); };
-  const double left = (b[0] + b[1] + b[2] + b[3]) / 4.0, right = (b[4] + b[5] + b[6] + b[7]) / 4.0;
-  return {clip((n_block - 5) / 3.0) * clip(1 - (g - 1) / 2.0), std::abs(left - right),
-          clip((std::min(g, 3) - 1) / 2.0) * clip(n_block / 5.0), (8 - n_block) / 8.0};
-}
 
 int Validate(const std::vector<std::string>& scenarios) {
   int failures = 0;
@@ -78,20 +57,17 @@ int Lidar(const std::string& name, const std::string& pos_text, bool json) {
   // Only agent 0 is placed; the others are parked where they do not touch the probe point.
   state.position[0] = pos;
   model.UpdateLidar(&state);
-  std::array<float, kNumSectors> sectors{};
-  for (int k = 0; k < kNumSectors; ++k) sectors[k] = state.lidar_sectors(0, k);
-  const Omega omega = ComputeOmega(sectors.data());
+  const coopnav::SectorReadings sectors = state.lidar_sectors.row(0).transpose();
+  const coopnav::Omega omega = coopnav::ComputeOmega(sectors);
   if (json) {
     nlohmann::json out;
     out["position"] = {pos.x(), pos.y(), pos.z()};
-    out["sectors"] = std::vector<float>(sectors.begin(), sectors.end());
-    out["omega"] = {{"dead", omega.dead}, {"wall", omega.wall}, {"narrow", omega.narrow}, {"open", omega.open}};
+    out["sectors"] = std::vector<float>(sectors.data(), sectors.data() + sectors.size());
+    out["omega"] = {{"dead", omega[0]}, {"wall", omega[1]}, {"narrow", omega[2]}, {"open", omega[3]}};
     std::cout << out.dump() << "\n";
   } else {
-    std::cout << "position " << pos.transpose() << "\nsectors ";
-    for (float s : sectors) std::cout << s << " ";
-    std::cout << "\nomega dead " << omega.dead << " wall " << omega.wall << " narrow " << omega.narrow << " open "
-              << omega.open << "\n";
+    std::cout << "position " << pos.transpose() << "\nsectors " << sectors.transpose() << "\nomega dead " << omega[0]
+              << " wall " << omega[1] << " narrow " << omega[2] << " open " << omega[3] << "\n";
   }
   return 0;
 }
@@ -118,6 +94,8 @@ int main(int argc, char** argv) {
   lidar->add_option("scenario", lidar_name)->required();
   lidar->add_option("--pos", lidar_pos, "X,Y,Z in metres (default: first start of the first pair)");
   lidar->add_flag("--json", lidar_json, "print one JSON object");
+
+  coopnav_apps::AddRolloutCommand(app);
 
   CLI11_PARSE(app, argc, argv);
   try {

@@ -8,6 +8,7 @@
 #include "coopnav/env/lidar.hpp"
 #include "coopnav/env/planning.hpp"
 #include "coopnav/env/world.hpp"
+#include "coopnav/obs/omega.hpp"
 #include "core/json.hpp"
 
 using namespace coopnav;
@@ -148,26 +149,18 @@ TEST_CASE("maze_mix contains dead ends, single walls, narrow entrances, open are
   CHECK(s.moving.size() >= 1);
   const RayCaster caster(s, LidarConfig{});
   std::vector<float> r(500), sec(8);
-  // Structure types from the sector readings (omega's definitions, S6), over a grid of free points.
+  // Structure types from omega (S6) over a grid of free points.
   double best_dead = 0, best_wall = 0, best_narrow = 0, best_open = 0;
   for (double x = 0.5; x < 30; x += 0.5)
     for (double y = 0.5; y < 30; y += 0.5) {
       if (StaticDistance2D(s, {x, y}, 1.8) <= 0.35) continue;
       caster.CastRays({x, y, 1.9}, 0, DynamicScene{}, r.data());
       caster.Sectors(r.data(), sec.data());
-      int b[8], n = 0;
-      for (int k = 0; k < 8; ++k) n += (b[k] = sec[k] < 0.25);
-      int g = n == 0 ? 8 : 0;
-      for (int st = 0; st < 8 && n > 0; ++st) {
-        int run = 0;
-        while (run < 8 && !b[(st + run) % 8]) ++run;
-        g = std::max(g, run);
-      }
-      auto clip = [](double v) { return std::clamp(v, 0.0, 1.0); };
-      best_dead = std::max(best_dead, clip((n - 5) / 3.0) * clip(1 - (g - 1) / 2.0));
-      best_wall = std::max(best_wall, std::abs((b[0] + b[1] + b[2] + b[3]) - (b[4] + b[5] + b[6] + b[7])) / 4.0);
-      best_narrow = std::max(best_narrow, clip((std::min(g, 3) - 1) / 2.0) * clip(n / 5.0));
-      best_open = std::max(best_open, (8 - n) / 8.0);
+      const Omega w = ComputeOmega(SectorReadings(Eigen::Map<const SectorReadings>(sec.data())));
+      best_dead = std::max(best_dead, w[0]);
+      best_wall = std::max(best_wall, w[1]);
+      best_narrow = std::max(best_narrow, w[2]);
+      best_open = std::max(best_open, w[3]);
     }
   CHECK(best_dead >= 0.6);
   CHECK(best_wall >= 0.75);
