@@ -45,10 +45,11 @@ inline void RunRolloutCommand(const RolloutArgs& a) {
   if (!a.json.empty()) coopnav::WriteFileAtomic(a.json, coopnav::RolloutReportJson(r));
   if (!a.svg.empty()) {
     const coopnav::Scenario s = coopnav::LoadScenario(a.scenario);
-    const auto& rec = r.records.front();
+    const auto& ep = r.records.front();
+    const coopnav::EpisodeRecord& rec = ep.record;
     const std::string title = s.name + " " + rec.variant + " " + r.policy + (r.intervention ? " + intervention" : "") +
-                              (rec.all_arrived ? " (all arrived)" : " (not all arrived)");
-    coopnav::WriteFileAtomic(a.svg, coopnav::RolloutTrajectorySvg(s, rec, title));
+                              (rec.AllArrived() ? " (all arrived)" : " (not all arrived)");
+    coopnav::WriteFileAtomic(a.svg, coopnav::RolloutTrajectorySvg(s, ep, title));
   }
 }
 

@@ -21,63 +21,59 @@ RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episode
   report.episodes = episodes;
   std::uint64_t seed_stream = seed;
   Eigen::MatrixX3d actions;
-  int all_arrived = 0, collided = 0, gap_episodes = 0;
-  double distance_sum = 0.0, gap_sum = 0.0;
-  long long override_steps = 0, agent_steps = 0;
+  std::vector<EpisodeRecord> records;
   for (int e = 0; e < episodes; ++e) {
-    EpisodeRecord rec;
-    rec.seed = SplitMix64(seed_stream);
+    RolloutEpisode ep;
+    EpisodeRecord& rec = ep.record;
+    ep.seed = SplitMix64(seed_stream);
     const int variant = e % num_variants;
+    rec.scenario = model.scenario().name;
     rec.variant = model.variants()[variant].id;
-    Rng rng(rec.seed ^ 0x9e3779b97f4a7c15ull);  // the policy's own stream, apart from the world's
-    const MultiAgentObs* obs = &env->Reset(rec.seed, scenario, variant);
+    Rng rng(ep.seed ^ 0x9e3779b97f4a7c15ull);  // the policy's own stream, apart from the world's
+    const MultiAgentObs* obs = &env->Reset(ep.seed, scenario, variant);
     const int n = env->num_agents();
     policy->Reset(n);
     const bool record = e == record_episode;
-    if (record) {
-      rec.trajectories.assign(n, {});
-      for (int i = 0; i < n; ++i) rec.trajectories[i].push_back(env->state().position[i]);
-    }
+    if (record) ep.trajectories.assign(n, {});
+    rec.path_length.assign(n, 0.0);
+    rec.intervention_steps.assign(n, 0);
+    std::vector<Eigen::Vector3d> last = env->state().position;
+    if (record)
+      for (int i = 0; i < n; ++i) ep.trajectories[i].push_back(last[i]);
     while (!env->done()) {
       policy->Act(*obs, rng, &actions);
       const StepResult& r = env->Step(actions);
       obs = &r.obs;
-      rec.team_return += r.reward;
-      if (record)
-        for (int i = 0; i < n; ++i) rec.trajectories[i].push_back(env->state().position[i]);
+      ep.team_return += r.reward;
+      for (int i = 0; i < n; ++i) {
+        const Eigen::Vector3d& p = env->state().position[i];
+        rec.path_length[i] += (p - last[i]).norm();
+        last[i] = p;
+        rec.intervention_steps[i] += r.info.intervention_active[i];
+        if (record) ep.trajectories[i].push_back(p);
+      }
     }
     const WorldState& s = env->state();
     rec.steps = s.step;
-    rec.all_arrived = s.AllArrived();
-    rec.agent_arrived = s.arrived;
-    int first = std::numeric_limits<int>::max(), last = -1;
+    rec.arrived = s.arrived;
+    rec.arrival_step = s.arrival_step;
+    rec.terminal_distance.resize(n);
+    rec.collisions.assign(n, 0);
+    rec.shortest_path.assign(n, 0.0);  // unknown here; SPL is the evaluator's business
     for (int i = 0; i < n; ++i) {
-      rec.terminal_distance += (s.goal[i] - s.position[i]).norm() / n;
-      for (int c : s.collision_count[i]) rec.any_collision = rec.any_collision || c > 0;
-      if (s.arrived[i]) {
-        first = std::min(first, s.arrival_step[i]);
-        last = std::max(last, s.arrival_step[i]);
-      }
+      rec.terminal_distance[i] = (s.goal[i] - s.position[i]).norm();
+      for (int c : s.collision_count[i]) rec.collisions[i] += c;
     }
-    if (rec.all_arrived) rec.arrival_gap = last - first;
-    rec.override_steps = env->override_steps();
-    rec.active_agent_steps = env->active_agent_steps();
-    all_arrived += rec.all_arrived ? 1 : 0;
-    collided += rec.any_collision ? 1 : 0;
-    distance_sum += rec.terminal_distance;
-    if (rec.all_arrived) {
-      gap_sum += rec.arrival_gap;
-      ++gap_episodes;
-    }
-    override_steps += rec.override_steps;
-    agent_steps += rec.active_agent_steps;
-    report.records.push_back(std::move(rec));
+    records.push_back(rec);
+    report.records.push_back(std::move(ep));
   }
-  report.eta = static_cast<double>(all_arrived) / episodes;
-  report.xi = static_cast<double>(collided) / episodes;
-  report.terminal_distance = distance_sum / episodes;
-  report.arrival_gap = gap_episodes > 0 ? gap_sum / gap_episodes : std::numeric_limits<double>::quiet_NaN();
-  report.intervention_rate = agent_steps > 0 ? static_cast<double>(override_steps) / agent_steps : 0.0;
+  report.summary = Summarize(records);
+  report.eta = report.summary.eta;
+  report.xi = report.summary.xi;
+  report.terminal_distance = report.summary.terminal_distance;
+  report.arrival_gap = report.summary.arrival_gap_episodes > 0 ? report.summary.arrival_gap
+                                                              : std::numeric_limits<double>::quiet_NaN();
+  report.intervention_rate = report.summary.intervention_rate;
   return report;
 }
 
@@ -104,19 +100,22 @@ std::string RolloutReportJson(const RolloutReport& r) {
   j["arrival_gap"] = number_or_null(r.arrival_gap);
   j["intervention_rate"] = r.intervention_rate;
   Json records = Json::array();
-  for (const auto& e : r.records) {
+  j["eta_ci"] = {r.summary.eta_ci.lo, r.summary.eta_ci.hi};
+  j["xi_ci"] = {r.summary.xi_ci.lo, r.summary.xi_ci.hi};
+  for (const auto& ep : r.records) {
+    const EpisodeRecord& e = ep.record;
     Json x = Json::object();
     x["variant"] = e.variant;
-    x["seed"] = e.seed;
+    x["seed"] = ep.seed;
     x["steps"] = e.steps;
-    x["all_arrived"] = e.all_arrived;
-    x["any_collision"] = e.any_collision;
+    x["all_arrived"] = e.AllArrived();
+    x["any_collision"] = e.AnyCollision();
     x["terminal_distance"] = e.terminal_distance;
-    x["arrival_gap"] = e.arrival_gap >= 0 ? Json(e.arrival_gap) : Json(nullptr);
-    x["override_steps"] = e.override_steps;
-    x["team_return"] = e.team_return;
+    x["arrival_gap"] = e.AllArrived() ? Json(e.ArrivalGap()) : Json(nullptr);
+    x["intervention_steps"] = e.intervention_steps;
+    x["team_return"] = ep.team_return;
     Json arrived = Json::array();
-    for (char a : e.agent_arrived) arrived.push_back(a != 0);
+    for (char a : e.arrived) arrived.push_back(a != 0);
     x["agent_arrived"] = arrived;
     records.push_back(x);
   }
@@ -124,10 +123,11 @@ std::string RolloutReportJson(const RolloutReport& r) {
   return j.dump(2) + "\n";
 }
 
-std::string RolloutTrajectorySvg(const Scenario& scenario, const EpisodeRecord& record, const std::string& title) {
+std::string RolloutTrajectorySvg(const Scenario& scenario, const RolloutEpisode& episode, const std::string& title) {
+  const EpisodeRecord& record = episode.record;
   SvgOptions options;
   options.title = title;
-  options.trajectories = record.trajectories;
+  options.trajectories = episode.trajectories;
   options.astar_paths = false;
   for (std::size_t v = 0; v < scenario.Variants().size(); ++v)
     if (scenario.Variants()[v].id == record.variant) options.variant = static_cast<int>(v);

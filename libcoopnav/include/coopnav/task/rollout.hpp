@@ -10,23 +10,17 @@
 
 #include "coopnav/env/config.hpp"
 #include "coopnav/task/config.hpp"
+#include "coopnav/task/metrics.hpp"
 #include "coopnav/task/nav_env.hpp"
 #include "coopnav/task/policy.hpp"
 
 namespace coopnav {
 
-struct EpisodeRecord {
-  std::string variant;            // pair variant id, e.g. "p1/rev"
+// One rollout episode: the shared S12 record (task/metrics.hpp) plus what only rollouts keep.
+struct RolloutEpisode {
+  EpisodeRecord record;
   std::uint64_t seed = 0;
-  int steps = 0;
-  bool all_arrived = false;       // counts towards eta
-  bool any_collision = false;     // counts towards xi
-  double terminal_distance = 0.0; // m, mean over agents of the final goal distance
-  int arrival_gap = -1;           // steps, t_last - t_first; -1 unless all arrived
-  int override_steps = 0;         // agent-steps with the action overridden
-  int active_agent_steps = 0;     // agent-steps of agents not yet arrived
-  double team_return = 0.0;       // sum over steps of r_t
-  std::vector<char> agent_arrived;                       // (N)
+  double team_return = 0.0;                                // sum over steps of r_t
   std::vector<std::vector<Eigen::Vector3d>> trajectories;  // (N, steps + 1) if recorded
 };
 
@@ -39,8 +33,9 @@ struct RolloutReport {
   double xi = 0.0;                 // fraction of episodes with any collision
   double terminal_distance = 0.0;  // m, mean of EpisodeRecord::terminal_distance
   double arrival_gap = 0.0;        // steps, mean over all-arrived episodes; NaN if none
-  double intervention_rate = 0.0;  // overridden agent-steps / agent-steps not yet arrived
-  std::vector<EpisodeRecord> records;
+  double intervention_rate = 0.0;  // overridden agent-steps / agent-steps (Summarize)
+  MetricSummary summary;           // every S12 metric with its interval
+  std::vector<RolloutEpisode> records;
 };
 
 // Runs `episodes` episodes of `policy` in `env`'s scenario `scenario`, episode e on pair
@@ -66,6 +61,6 @@ RolloutReport RunRollouts(const RolloutOptions& options);
 std::string RolloutReportJson(const RolloutReport& report);
 
 // Top view of the scenario with the recorded trajectories of `record`.
-std::string RolloutTrajectorySvg(const Scenario& scenario, const EpisodeRecord& record, const std::string& title);
+std::string RolloutTrajectorySvg(const Scenario& scenario, const RolloutEpisode& episode, const std::string& title);
 
 }  // namespace coopnav
