@@ -1,0 +1,312 @@
+#include "coopnav/rl/masac.hpp"
+
+#include <cmath>
+#include <thread>
+
+#include "coopnav/core/error.hpp"
+#include "coopnav/nn/ops.hpp"
+#include "coopnav/nn/safetensors.hpp"
+#include "coopnav/obs/layout.hpp"
+
+namespace coopnav {
+
+struct MasacLearner::Agent {
+  SquashedGaussianPolicy policy;
+  std::unique_ptr<nn::Adam> adam;
+  nn::Parameter log_alpha{1, 1, {1}};
+  std::unique_ptr<nn::Adam> alpha_adam;
+  Rng rng;
+  nn::Tape tape;
+  TwinCritic critic_copy;  // the critic as step 2 left it; step 3's gradients land here and are dropped
+  PolicyWorkspace ws;
+  RlMatrix next_eps, eps, next_action, next_log_prob, state, left, right, act_out, last_gate;
+};
+
+MasacLearner::MasacLearner(const MasacConfig& config, int num_agents, Rng& rng)
+    : config_(config), num_agents_(num_agents) {
+  config_.Validate();
+  COOPNAV_THROW_UNLESS(num_agents >= 1, "MasacLearner: num_agents: expected >= 1, got " << num_agents);
+  const nn::MoeActorConfig actor_config = ActorNetworkConfig(config_);
+  nn::AdamConfig actor_adam;
+  actor_adam.learning_rate = config_.actor_lr;
+  actor_adam.max_grad_norm = config_.max_grad_norm;
+  nn::AdamConfig alpha_adam;
+  alpha_adam.learning_rate = config_.alpha_lr;
+  for (int i = 0; i < num_agents; ++i) {
+    auto agent = std::make_unique<Agent>();
+    Rng init = rng.Fork(static_cast<std::uint64_t>(10 + i));
+    agent->policy = SquashedGaussianPolicy(actor_config, init);
+    agent->adam = std::make_unique<nn::Adam>(agent->policy.network().NamedParameters(), actor_adam);
+    agent->log_alpha.value(0, 0) = std::log(config_.initial_alpha);
+    agent->log_alpha.grad.setZero();
+    agent->alpha_adam = std::make_unique<nn::Adam>(
+        std::vector<nn::NamedParameter>{{"log_alpha", &agent->log_alpha}}, alpha_adam);
+    agent->rng = rng.Fork(static_cast<std::uint64_t>(1000 + i));
+    agents_.push_back(std::move(agent));
+  }
+  Rng critic_init = rng.Fork(2);
+  critic_ = TwinCritic(num_agents * kObsDim, num_agents * kActionDim, config_.critic_hidden, critic_init);
+  critic_target_ = critic_;
+  nn::AdamConfig critic_adam;
+  critic_adam.learning_rate = config_.critic_lr;
+  critic_adam.max_grad_norm = config_.max_grad_norm;
+  critic_adam_ = std::make_unique<nn::Adam>(critic_.NamedParameters(), critic_adam);
+}
+
+MasacLearner::~MasacLearner() = default;
+
+SquashedGaussianPolicy& MasacLearner::policy(int agent) {
+  COOPNAV_THROW_UNLESS(agent >= 0 && agent < num_agents_, "MasacLearner: no agent " << agent);
+  return agents_[static_cast<std::size_t>(agent)]->policy;
+}
+float MasacLearner::log_alpha(int agent) const { return agents_.at(static_cast<std::size_t>(agent))->log_alpha.value(0, 0); }
+float MasacLearner::alpha(int agent) const { return std::exp(log_alpha(agent)); }
+
+template <typename F>
+void MasacLearner::ForEachAgent(F&& f) {
+  const int threads = std::min(config_.threads, num_agents_);
+  if (threads <= 1) {
+    for (int i = 0; i < num_agents_; ++i) f(i);
+    return;
+  }
+  // Agent i runs on worker i % threads; results do not depend on the assignment.
+  std::vector<std::thread> workers;
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(threads));
+  workers.reserve(static_cast<std::size_t>(threads - 1));
+  auto run = [&](int w) {
+    try {
+      for (int i = w; i < num_agents_; i += threads) f(i);
+    } catch (...) {
+      errors[static_cast<std::size_t>(w)] = std::current_exception();
+    }
+  };
+  for (int w = 1; w < threads; ++w) workers.emplace_back(run, w);
+  run(0);
+  for (auto& t : workers) t.join();
+  for (auto& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+void MasacLearner::NextActions(int i, const ReplayBatch& batch, const UpdateNoise* noise) {
+  Agent& a = *agents_[static_cast<std::size_t>(i)];
+  const int b = batch.batch_size();
+  const RlMatrix* eps = &a.next_eps;
+  if (noise && !noise->next_eps.empty()) {
+    eps = &noise->next_eps.at(static_cast<std::size_t>(i));
+  } else {
+    FillNormal(a.rng, b, kActionDim, &a.next_eps);
+  }
+  a.policy.Act(batch.next_windows[static_cast<std::size_t>(i)], *eps, &a.next_action, &a.next_log_prob, &a.ws);
+}
+
+void MasacLearner::ActorStep(int i, const ReplayBatch& batch, const BcBatch* bc, const UpdateNoise* noise,
+                             UpdateStats* stats) {
+  using namespace nn;
+  Agent& a = *agents_[static_cast<std::size_t>(i)];
+  const int b = batch.batch_size();
+  const RlMatrix* eps = &a.eps;
+  if (noise && !noise->eps.empty()) {
+    eps = &noise->eps.at(static_cast<std::size_t>(i));
+  } else {
+    FillNormal(a.rng, b, kActionDim, &a.eps);
+  }
+  Tape& tape = a.tape;
+  tape.Reset();
+  const PolicySample s = a.policy.Sample(tape, batch.windows[static_cast<std::size_t>(i)], *eps);
+  std::vector<Var> parts;
+  parts.reserve(4);
+  parts.push_back(tape.Constant(batch.state));
+  if (i > 0) {
+    a.left = batch.actions.leftCols(i * kActionDim);
+    parts.push_back(tape.Constant(a.left));
+  }
+  parts.push_back(s.action);
+  const int right_cols = (num_agents_ - 1 - i) * kActionDim;
+  if (right_cols > 0) {
+    a.right = batch.actions.rightCols(right_cols);
+    parts.push_back(tape.Constant(a.right));
+  }
+  const TwinQ q = a.critic_copy.Forward(tape, Concat(parts));
+  const float alpha = std::exp(a.log_alpha.value(0, 0));
+  Var loss = Mean(Sub(ScaleShift(s.log_prob, alpha, 0.0f), Minimum(q.q1, q.q2)));
+  float bc_value = 0.0f;
+  if (bc && !bc->empty(i)) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    const Var det = a.policy.DeterministicAction(tape, bc->windows[k]);
+    const Var bc_loss =
+        Sum(Mul(SumFeatures(Square(Sub(det, tape.Constant(bc->actions[k])))), tape.Constant(bc->weights[k])));
+    bc_value = bc_loss.value()(0, 0);
+    loss = Add(loss, ScaleShift(bc_loss, bc->beta, 0.0f));
+  }
+  tape.Backward(loss);
+  a.adam->Step();
+  a.adam->ZeroGrad();
+  // Temperature (log pi detached): d/d log_alpha of -log_alpha (log pi + H) averaged.
+  const float lp_mean = s.log_prob.value().mean();
+  a.log_alpha.grad(0, 0) = -(lp_mean + config_.target_entropy);
+  a.alpha_adam->Step();
+  a.alpha_adam->ZeroGrad();
+
+  stats->actor_loss[static_cast<std::size_t>(i)] = loss.value()(0, 0);
+  stats->bc_loss[static_cast<std::size_t>(i)] = bc_value;
+  stats->log_prob_mean[static_cast<std::size_t>(i)] = lp_mean;
+  const RlMatrix& g = s.gate.value();
+  auto& gm = stats->gate_mean[static_cast<std::size_t>(i)];
+  gm.resize(static_cast<std::size_t>(g.cols()));
+  for (Index c = 0; c < g.cols(); ++c) gm[static_cast<std::size_t>(c)] = g.col(c).mean();
+}
+
+UpdateStats MasacLearner::Update(const ReplayBatch& batch, const BcBatch* bc, const UpdateNoise* noise) {
+  using namespace nn;
+  const int b = batch.batch_size();
+  COOPNAV_THROW_UNLESS(b > 0 && static_cast<int>(batch.windows.size()) == num_agents_ &&
+                           batch.state.cols() == num_agents_ * kObsDim &&
+                           batch.actions.cols() == num_agents_ * kActionDim,
+                       "MasacLearner::Update: the batch does not match " << num_agents_ << " agents");
+  UpdateStats stats;
+  stats.actor_loss.assign(static_cast<std::size_t>(num_agents_), 0.0f);
+  stats.bc_loss = stats.log_prob_mean = stats.alpha = stats.actor_loss;
+  stats.gate_mean.resize(static_cast<std::size_t>(num_agents_));
+
+  // 1. a' ~ pi(o') from the current actors.
+  ForEachAgent([&](int i) { NextActions(i, batch, noise); });
+
+  // 2. Critic.
+  const int sd = num_agents_ * kObsDim, ad = num_agents_ * kActionDim;
+  EnsureShape(&next_input_, b, sd + ad);
+  next_input_.leftCols(sd) = batch.next_state;
+  EnsureShape(&target_, b, 1);
+  target_.setZero();
+  for (int i = 0; i < num_agents_; ++i) {
+    const Agent& a = *agents_[static_cast<std::size_t>(i)];
+    next_input_.block(0, sd + i * kActionDim, b, kActionDim) = a.next_action;
+    target_ -= std::exp(a.log_alpha.value(0, 0)) * a.next_log_prob;
+  }
+  critic_target_.InferMin(next_input_, &q_next_);
+  target_ = batch.reward.array() + config_.gamma * (1.0f - batch.done.array()) * (q_next_ + target_).array();
+  EnsureShape(&critic_input_, b, sd + ad);
+  critic_input_.leftCols(sd) = batch.state;
+  critic_input_.rightCols(ad) = batch.actions;
+  critic_tape_.Reset();
+  const TwinQ q = critic_.Forward(critic_tape_, critic_tape_.Constant(critic_input_));
+  const Var y = critic_tape_.Constant(target_);
+  const Var critic_loss = Add(Mean(Square(Sub(q.q1, y))), Mean(Square(Sub(q.q2, y))));
+  critic_tape_.Backward(critic_loss);
+  critic_adam_->Step();
+  critic_adam_->ZeroGrad();
+  stats.critic_loss = critic_loss.value()(0, 0);
+  stats.q_mean = q.q1.value().mean();
+  stats.target_mean = target_.mean();
+
+  // 3. Actors and temperatures, against the updated critic.
+  for (auto& a : agents_) a->critic_copy = critic_;
+  ForEachAgent([&](int i) { ActorStep(i, batch, bc, noise, &stats); });
+  for (int i = 0; i < num_agents_; ++i) stats.alpha[static_cast<std::size_t>(i)] = alpha(i);
+
+  // 4. Target.
+  PolyakUpdate(critic_, config_.tau, &critic_target_);
+  return stats;
+}
+
+void MasacLearner::Act(const std::vector<RlMatrix>& windows, bool deterministic, RlMatrix* actions) {
+  COOPNAV_THROW_UNLESS(static_cast<int>(windows.size()) == num_agents_,
+                       "MasacLearner::Act: expected " << num_agents_ << " windows, got " << windows.size());
+  for (int i = 0; i < num_agents_; ++i) {
+    Agent& a = *agents_[static_cast<std::size_t>(i)];
+    const RlMatrix& w = windows[static_cast<std::size_t>(i)];
+    const Eigen::Index rows = w.rows() / config_.window;
+    COOPNAV_THROW_UNLESS(rows == 1 || num_agents_ == 1, "MasacLearner::Act: batched windows need one agent");
+    if (deterministic) {
+      a.policy.ActDeterministic(w, &a.act_out, &a.ws);
+    } else {
+      FillNormal(a.rng, rows, kActionDim, &a.eps);
+      a.policy.Act(w, a.eps, &a.act_out, nullptr, &a.ws);
+    }
+    a.last_gate = a.ws.actor.gate;
+    if (rows == 1) {
+      if (i == 0) EnsureShape(actions, num_agents_, kActionDim);
+      actions->row(i) = a.act_out.row(0);
+    } else {
+      *actions = a.act_out;
+    }
+  }
+}
+
+const RlMatrix& MasacLearner::last_gate(int agent) const { return agents_.at(static_cast<std::size_t>(agent))->last_gate; }
+
+// ---- checkpoints ----------------------------------------------------------------------------
+namespace {
+// A u64 as four exact 16-bit pieces in float32.
+nn::Tensor RngTensor(const Rng& rng) {
+  nn::Tensor t;
+  t.shape = {16};
+  for (std::uint64_t w : rng.state())
+    for (int k = 0; k < 4; ++k) t.data.push_back(static_cast<float>((w >> (16 * k)) & 0xffffu));
+  return t;
+}
+Rng::State RngFromTensor(const nn::Tensor& t, const std::string& source, const std::string& name) {
+  COOPNAV_THROW_UNLESS(t.shape == std::vector<std::int64_t>{16} && t.data.size() == 16,
+                       source << ": " << name << ": expected shape [16]");
+  Rng::State s{};
+  for (int w = 0; w < 4; ++w)
+    for (int k = 0; k < 4; ++k) {
+      const float v = t.data[static_cast<std::size_t>(4 * w + k)];
+      COOPNAV_THROW_UNLESS(v >= 0.0f && v <= 65535.0f && v == std::floor(v), source << ": " << name << ": bad value " << v);
+      s[static_cast<std::size_t>(w)] |= static_cast<std::uint64_t>(v) << (16 * k);
+    }
+  return s;
+}
+const nn::Tensor& Need(const nn::TensorMap& m, const std::string& name, const std::string& source) {
+  const auto it = m.find(name);
+  COOPNAV_THROW_UNLESS(it != m.end(), source << ": missing tensor " << name);
+  return it->second;
+}
+}  // namespace
+
+nn::TensorMap MasacLearner::StateTensors() const {
+  nn::TensorMap out;
+  auto merge = [&out](nn::TensorMap m) {
+    for (auto& kv : m) out.emplace(kv.first, std::move(kv.second));
+  };
+  for (int i = 0; i < num_agents_; ++i) {
+    const Agent& a = *agents_[static_cast<std::size_t>(i)];
+    const std::string p = "agent" + std::to_string(i) + ".";
+    merge(nn::ModuleTensors(a.policy.network(), p + "actor."));
+    merge(a.adam->StateTensors(p + "actor_adam."));
+    out[p + "log_alpha"] = nn::Tensor{{1}, {a.log_alpha.value(0, 0)}};
+    merge(a.alpha_adam->StateTensors(p + "alpha_adam."));
+    out[p + "rng"] = RngTensor(a.rng);
+  }
+  merge(nn::ModuleTensors(critic_, "critic."));
+  merge(nn::ModuleTensors(critic_target_, "critic_target."));
+  merge(critic_adam_->StateTensors("critic_adam."));
+  return out;
+}
+
+void MasacLearner::LoadStateTensors(const nn::TensorMap& tensors, const std::string& source) {
+  for (int i = 0; i < num_agents_; ++i) {
+    Agent& a = *agents_[static_cast<std::size_t>(i)];
+    const std::string p = "agent" + std::to_string(i) + ".";
+    nn::AssignModuleTensors(tensors, p + "actor.", source, &a.policy.network());
+    a.adam->LoadStateTensors(tensors, p + "actor_adam.", source);
+    const nn::Tensor& la = Need(tensors, p + "log_alpha", source);
+    COOPNAV_THROW_UNLESS(la.data.size() == 1, source << ": " << p << "log_alpha: expected shape [1]");
+    a.log_alpha.value(0, 0) = la.data[0];
+    a.alpha_adam->LoadStateTensors(tensors, p + "alpha_adam.", source);
+    a.rng.set_state(RngFromTensor(Need(tensors, p + "rng", source), source, p + "rng"));
+  }
+  nn::AssignModuleTensors(tensors, "critic.", source, &critic_);
+  nn::AssignModuleTensors(tensors, "critic_target.", source, &critic_target_);
+  critic_adam_->LoadStateTensors(tensors, "critic_adam.", source);
+}
+
+void MasacLearner::Save(const std::string& path) const {
+  nn::SaveSafetensors(path, StateTensors(), {{"format", "coopnav.masac.v1"}, {"num_agents", std::to_string(num_agents_)}});
+}
+
+void MasacLearner::Load(const std::string& path) {
+  const nn::SafetensorsContents c = nn::LoadSafetensors(path);
+  LoadStateTensors(c.tensors, path);
+}
+
+}  // namespace coopnav
