@@ -6,6 +6,5 @@
 namespace coopnav::bench {
 
 nlohmann::json RunNnBench(const BenchOptions&) { COOPNAV_THROW("the nn benchmark is not built yet"); }
-nlohmann::json RunUpdateBench(const BenchOptions&) { COOPNAV_THROW("the update benchmark is not built yet"); }
 
 }  // namespace coopnav::bench
