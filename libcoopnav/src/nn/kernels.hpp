@@ -46,13 +46,15 @@ struct LstmBuffers {
   Matrix& cells;       // (B*K x H) cell state c_t
   Matrix& tanh_cells;  // (B*K x H) tanh(c_t)
   Matrix& h_prev;      // (B*K x H) hidden state entering step t (zero at t = 0)
-  Matrix& scratch;     // (B x 4H) recurrent projection of one step / (B x H) dh in backward
+  Matrix& scratch;     // (B x 4H) recurrent projection of one step
+  Matrix& d_hidden;    // (B x H) backward only (its own buffer: a shared one would be resized twice a step)
   Matrix& d_cell;      // (B x H) backward only
   Matrix& d_gates;     // (B*K x 4H) backward only: gradients of the gate pre-activations
 };
 
-// Views seven consecutive matrices (a node's aux array) as LSTM buffers.
-inline LstmBuffers LstmBuffersOf(Matrix* m) { return LstmBuffers{m[0], m[1], m[2], m[3], m[4], m[5], m[6]}; }
+// Views eight consecutive matrices (a node's aux array) as LSTM buffers.
+inline constexpr int kLstmBufferCount = 8;
+inline LstmBuffers LstmBuffersOf(Matrix* m) { return LstmBuffers{m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7]}; }
 
 // Forward pass over `steps` steps; writes the last hidden state (B x H) to `h_last`.
 void LstmForward(const Matrix& x, Index steps, const Matrix& w_ih, const Matrix& w_hh,

@@ -1,3 +1,5 @@
+#include "nn/eigen_config.hpp"  // first: configures Eigen
+
 // The fused LSTM. Cost is dominated by two families of GEMMs: the input projection of all steps
 // at once (B*K x in) * (in x 4H), hoisted out of the recurrence, and one (B x H) * (H x 4H) GEMM
 // per step. Gate nonlinearities run over contiguous runs of H floats (vectorised by Eigen).
@@ -24,11 +26,14 @@ void LstmForward(const Matrix& x, Index steps, const Matrix& w_ih, const Matrix&
   gates.resize(x.rows(), g4);
   // Input projection and both biases for every step in one GEMM.
   gates.noalias() = x * w_ih.transpose();
-  gates.rowwise() += b_ih.row(0) + b_hh.row(0);
+  buf->scratch.resize(batch, g4);
+  // The summed biases go through a buffer row: a row expression would be evaluated into a
+  // heap temporary.
+  buf->scratch.row(0) = b_ih.row(0) + b_hh.row(0);
+  gates.rowwise() += buf->scratch.row(0);
   buf->cells.resize(x.rows(), hidden);
   buf->tanh_cells.resize(x.rows(), hidden);
   buf->h_prev.resize(x.rows(), hidden);
-  buf->scratch.resize(batch, g4);
   h_last->resize(batch, hidden);
   for (Index b = 0; b < batch; ++b) buf->h_prev.row(b * steps).setZero();
 
@@ -67,7 +72,7 @@ void LstmBackward(const Matrix& x, Index steps, const Matrix& w_ih, const Matrix
   const Index hidden = w_hh.cols();
   const Index g4 = 4 * hidden;
   const Index batch = x.rows() / steps;
-  Matrix& dh = buf->scratch;  // the forward's scratch is free now
+  Matrix& dh = buf->d_hidden;
   dh.resize(batch, hidden);
   dh = d_h_last;
   buf->d_cell.setZero(batch, hidden);

@@ -1,3 +1,5 @@
+#include "nn/eigen_config.hpp"  // first: configures Eigen
+
 #include "coopnav/nn/modules.hpp"
 
 #include <cmath>
@@ -129,6 +131,7 @@ const Matrix& Lstm::Infer(const Matrix& x, Index steps, LstmWorkspace* ws) const
   COOPNAV_THROW_UNLESS(steps > 0 && x.rows() > 0 && x.rows() % steps == 0 && x.cols() == weight_ih_.value.cols(),
                        "nn::Lstm: input " << x.rows() << "x" << x.cols() << " is not a batch of " << steps
                                           << "-step sequences of " << weight_ih_.value.cols() << " features");
+  static_assert(sizeof(ws->buffers) / sizeof(ws->buffers[0]) == detail::kLstmBufferCount, "LstmWorkspace size");
   detail::LstmBuffers buffers = detail::LstmBuffersOf(ws->buffers);
   detail::LstmForward(x, steps, weight_ih_.value, weight_hh_.value, bias_ih_.value, bias_hh_.value, &buffers,
                       &ws->h_last);

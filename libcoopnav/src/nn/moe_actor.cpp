@@ -1,3 +1,5 @@
+#include "nn/eigen_config.hpp"  // first: configures Eigen
+
 #include "coopnav/nn/moe_actor.hpp"
 
 #include "coopnav/core/error.hpp"
@@ -51,7 +53,7 @@ ActorOutput MoeActor::Forward(Tape& tape, Var window, Var omega) {
   if (!config_.use_moe) {
     out.mu = experts_[0].mu.Forward(tape, h);
     out.log_sigma = Clamp(experts_[0].log_sigma.Forward(tape, h), config_.log_sigma_min, config_.log_sigma_max);
-    out.gate = tape.Constant(Matrix::Ones(batch, 1));
+    out.gate = tape.Filled(batch, 1, 1.0f);
     return out;
   }
   out.gate = Softmax(gate_.Forward(tape, omega));

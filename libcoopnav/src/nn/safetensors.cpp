@@ -1,3 +1,5 @@
+#include "nn/eigen_config.hpp"  // first: configures Eigen
+
 #include "coopnav/nn/safetensors.hpp"
 
 #include <algorithm>

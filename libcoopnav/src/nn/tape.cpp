@@ -1,3 +1,5 @@
+#include "nn/eigen_config.hpp"  // first: configures Eigen
+
 #include "coopnav/nn/tape.hpp"
 
 #include <algorithm>
@@ -43,6 +45,13 @@ Var Tape::Constant(const Matrix& value) {
   Var v;
   Node& n = NewNode(OpCode::kConstant, &v);
   n.value = value;  // same shape as last step: no reallocation
+  return v;
+}
+
+Var Tape::Filled(Index rows, Index cols, float value) {
+  Var v;
+  Node& n = NewNode(OpCode::kConstant, &v);
+  n.value.setConstant(rows, cols, value);
   return v;
 }
 
@@ -373,6 +382,7 @@ Var LstmLastHidden(Var x, Var weight_ih, Var weight_hh, Var bias_ih, Var bias_hh
   Var out;
   Node& n = OpRecorder::New(tape, OpCode::kLstm, {x, weight_ih, weight_hh, bias_ih, bias_hh}, &out);
   n.i0 = steps;
+  static_assert(sizeof(n.aux) / sizeof(n.aux[0]) >= detail::kLstmBufferCount, "Node::aux too small for the LSTM");
   detail::LstmBuffers buffers = detail::LstmBuffersOf(n.aux);
   detail::LstmForward(xv, steps, wih, whh, bias_ih.value(), bias_hh.value(), &buffers, &n.value);
   return out;

@@ -103,7 +103,7 @@ class Mlp : public Module {
 
 // Scratch for Lstm::Infer.
 struct LstmWorkspace {
-  Matrix buffers[7];
+  Matrix buffers[8];  // internal: the fused kernel's buffers
   Matrix h_last;  // (batch x H) the result
 };
 

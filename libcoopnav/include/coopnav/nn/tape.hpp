@@ -125,6 +125,8 @@ class Tape {
 
   // A leaf without gradient (observations, targets). The value is copied into the tape.
   Var Constant(const Matrix& value);
+  // A constant (rows x cols) leaf of one value, written in place (no temporary matrix).
+  Var Filled(Index rows, Index cols, float value);
   // A leaf whose gradient is kept on the tape (Var::grad), e.g. for gradient checks.
   Var Variable(const Matrix& value);
   // A parameter leaf: read in place, gradient added into parameter->grad by Backward().
