@@ -6,7 +6,6 @@
 namespace coopnav::bench {
 
 nlohmann::json RunEnvBench(const BenchOptions&) { COOPNAV_THROW("the env benchmark is not built yet"); }
-nlohmann::json RunNnBench(const BenchOptions&) { COOPNAV_THROW("the nn benchmark is not built yet"); }
 nlohmann::json RunUpdateBench(const BenchOptions&) { COOPNAV_THROW("the update benchmark is not built yet"); }
 
 }  // namespace coopnav::bench
