@@ -1,0 +1,167 @@
+#!/usr/bin/env python3
+"""The MoE actor of `coopnav-bench nn` in PyTorch, timed the same way, side by side.
+
+Runs ROUNDS rounds; each round runs `coopnav-bench nn` once and then the PyTorch peer with 1 and 2
+threads, so the two share the machine's state (load, clocks) as closely as possible. Reports the
+medians over rounds and the ratios. Not a dependency of the library or of CI: it installs
+Debian's python3-torch with apt-get if torch is missing.
+
+    python3 bench/torch_peer.py --bench build/apps/coopnav-bench [--rounds 5] [--json OUT.json]
+
+Shapes and step (must match bench/nn_bench.cpp): batch 128, K 16, d_obs 33, hidden 128, omega 4,
+4 experts, action 3; step = forward, u = mu + exp(log_sigma) * eps,
+loss = mean_b sum_a tanh(u)^2 - mean_b sum_a log_sigma, backward, Adam(lr 5e-5).
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+
+def ensure_torch():
+    try:
+        import torch  # noqa: F401
+    except ImportError:
+        print("torch_peer: installing python3-torch with apt-get", file=sys.stderr)
+        env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
+        subprocess.run(["apt-get", "update"], check=True, env=env)
+        subprocess.run(["apt-get", "install", "-y", "--no-install-recommends", "python3-torch"], check=True, env=env)
+    import torch
+    return torch
+
+
+torch = ensure_torch()
+nn = torch.nn
+
+
+class Head(nn.Module):
+    def __init__(self, hidden, action):
+        super().__init__()
+        self.mu = nn.Linear(hidden, action)
+        self.log_sigma = nn.Linear(hidden, action)
+
+
+class MoeActor(nn.Module):
+    """Same parameter names and layouts as coopnav::nn::MoeActor (docs/nn.md)."""
+
+    def __init__(self, obs_dim=33, hidden=128, omega_dim=4, num_experts=4, action_dim=3):
+        super().__init__()
+        self.proj = nn.Linear(obs_dim, hidden)
+        self.lstm = nn.LSTM(hidden, hidden, batch_first=True)
+        self.fc = nn.Linear(hidden, hidden)
+        self.gate = nn.Sequential(nn.Linear(omega_dim, hidden), nn.ReLU(), nn.Linear(hidden, num_experts))
+        self.experts = nn.ModuleList([Head(hidden, action_dim) for _ in range(num_experts)])
+
+    def forward(self, window, omega):  # window (B, K, obs_dim), omega (B, omega_dim)
+        p = torch.relu(self.proj(window))
+        out, _ = self.lstm(p)
+        h = torch.relu(self.fc(out[:, -1]))
+        g = torch.softmax(self.gate(omega), dim=-1)
+        mus = torch.stack([e.mu(h) for e in self.experts], 1)
+        log_sigmas = torch.stack([e.log_sigma(h) for e in self.experts], 1)
+        mu = (g.unsqueeze(-1) * mus).sum(1)
+        log_sigma = torch.clamp((g.unsqueeze(-1) * log_sigmas).sum(1), -5.0, 2.0)
+        return mu, log_sigma, g
+
+
+def median_time(fn, repeats, inner):
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(inner):
+            fn()
+        times.append((time.perf_counter() - t0) / inner)
+    return statistics.median(times)
+
+
+def run_torch(threads, repeats, batch=128, window=16):
+    torch.set_num_threads(threads)
+    torch.manual_seed(0)
+    actor = MoeActor()
+    opt = torch.optim.Adam(actor.parameters(), lr=5e-5)
+    x = torch.rand(batch, window, 33) * 2 - 1
+    omega = torch.rand(batch, 4) * 2 - 1
+    eps = torch.randn(batch, 3)
+
+    def step():
+        mu, log_sigma, _ = actor(x, omega)
+        u = mu + torch.exp(log_sigma) * eps
+        loss = (torch.tanh(u) ** 2).sum(1).mean() - log_sigma.sum(1).mean()
+        opt.zero_grad(set_to_none=False)
+        loss.backward()
+        opt.step()
+
+    for _ in range(3):
+        step()
+    step_ms = 1e3 * median_time(step, repeats, 10)
+    x1, o1 = x[:1].contiguous(), omega[:1].contiguous()
+
+    def infer():
+        with torch.inference_mode():
+            actor(x1, o1)
+
+    for _ in range(20):
+        infer()
+    infer_us = 1e6 * median_time(infer, repeats, 500)
+    return {"actor_fwd_bwd_ms": step_ms, "actor_infer_us": infer_us}
+
+
+def run_coopnav(bench, repeats):
+    with tempfile.TemporaryDirectory() as d:
+        out = os.path.join(d, "nn.json")
+        subprocess.run([bench, "nn", "--repeats", str(repeats), "--json", out], check=True, stdout=subprocess.DEVNULL)
+        with open(out) as f:
+            return json.load(f)["nn"]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--bench", default="build/apps/coopnav-bench", help="path to coopnav-bench")
+    ap.add_argument("--rounds", type=int, default=5, help="alternating rounds (medians reported)")
+    ap.add_argument("--repeats", type=int, default=5, help="timed repeats inside each run")
+    ap.add_argument("--json", help="write the medians and ratios to this file")
+    args = ap.parse_args()
+
+    rows = {"coopnav": [], "torch_1t": [], "torch_2t": []}
+    for r in range(args.rounds):
+        rows["coopnav"].append(run_coopnav(args.bench, args.repeats))
+        rows["torch_1t"].append(run_torch(1, args.repeats))
+        rows["torch_2t"].append(run_torch(2, args.repeats))
+        c, t1, t2 = rows["coopnav"][-1], rows["torch_1t"][-1], rows["torch_2t"][-1]
+        print(f"round {r + 1}/{args.rounds}: step ms coopnav {c['actor_fwd_bwd_ms']:.2f} torch1 "
+              f"{t1['actor_fwd_bwd_ms']:.2f} torch2 {t2['actor_fwd_bwd_ms']:.2f} | infer us coopnav "
+              f"{c['actor_infer_us']:.1f} torch1 {t1['actor_infer_us']:.1f} torch2 {t2['actor_infer_us']:.1f}",
+              file=sys.stderr)
+
+    def med(who, key):
+        return statistics.median(x[key] for x in rows[who])
+
+    result = {"torch_version": torch.__version__, "rounds": args.rounds}
+    for key in ("actor_fwd_bwd_ms", "actor_infer_us"):
+        c, t1, t2 = med("coopnav", key), med("torch_1t", key), med("torch_2t", key)
+        best = min(t1, t2)
+        result[key] = {"coopnav_1t": c, "torch_1t": t1, "torch_2t": t2, "torch_best": best,
+                       "speedup_vs_torch_1t": t1 / c, "speedup_vs_torch_best": best / c}
+    for key in ("gflops", "gemm_peak_gflops"):
+        result[key] = med("coopnav", key)
+    result["gemm_fraction"] = result["gflops"] / result["gemm_peak_gflops"]
+
+    print(f"{'':22}{'coopnav 1t':>12}{'torch 1t':>12}{'torch 2t':>12}{'speedup':>12}")
+    for key, unit in (("actor_fwd_bwd_ms", "ms"), ("actor_infer_us", "us")):
+        v = result[key]
+        print(f"{key + ' (' + unit + ')':22}{v['coopnav_1t']:12.2f}{v['torch_1t']:12.2f}{v['torch_2t']:12.2f}"
+              f"{v['speedup_vs_torch_best']:11.2f}x")
+    print(f"coopnav achieved {result['gflops']:.1f} GFLOP/s = {100 * result['gemm_fraction']:.0f}% of Eigen's "
+          f"GEMM rate {result['gemm_peak_gflops']:.1f} GFLOP/s; torch {torch.__version__}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(result, f, indent=2)
+            f.write("\n")
+
+
+if __name__ == "__main__":
+    main()
