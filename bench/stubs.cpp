@@ -5,6 +5,6 @@
 
 namespace coopnav::bench {
 
-nlohmann::json RunNnBench(const BenchOptions&) { COOPNAV_THROW("the nn benchmark is not built yet"); }
+// Every suite (env, nn, update) has its own file now.
 
 }  // namespace coopnav::bench
