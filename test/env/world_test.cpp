@@ -217,3 +217,16 @@ TEST_CASE("Extra agents can be added for scaling", "[env][world]") {
   for (int i = 0; i < 16; ++i) CHECK_FALSE(model.CollidesStatic(s.position[i]));
   model.Step(Eigen::MatrixX3d::Zero(16, 3), &s);
 }
+
+TEST_CASE("SimConfig parses from JSON and rejects bad fields", "[env][config]") {
+  const SimConfig c = ParseSimConfig(R"({"dt":0.05,"uav":{"radius":0.25},"lidar":{"num_rays":360}})", "sim.json");
+  CHECK(c.dt == 0.05);
+  CHECK(c.uav.radius == 0.25);
+  CHECK(c.uav.v_max_xy == 2.0);
+  CHECK(c.lidar.num_rays == 360);
+  REQUIRE_THROWS_WITH(ParseSimConfig(R"({"uav":{"radius":-1}})", "sim.json"), Catch::Contains("sim.json: /uav/radius"));
+  REQUIRE_THROWS_WITH(ParseSimConfig(R"({"lidar":{"rays":3}})", "sim.json"), Catch::Contains("/lidar/rays: unknown key"));
+  const SimConfig back = ParseSimConfig(SimConfigToJson(c), "round.json");
+  CHECK(back.lidar.num_rays == 360);
+  CHECK(back.dt == 0.05);
+}

@@ -31,3 +31,15 @@ struct SimConfig {
 };
 
 }  // namespace coopnav
+
+#include <string>
+
+namespace coopnav {
+
+// Parses a JSON object with the fields above ({"dt":..,"uav":{..},"lidar":{..},
+// "terminate_on_collision":..}); missing fields keep their defaults, unknown keys and
+// out-of-range values throw naming `source` and the JSON pointer.
+SimConfig ParseSimConfig(const std::string& json_text, const std::string& source);
+std::string SimConfigToJson(const SimConfig& config);
+
+}  // namespace coopnav
