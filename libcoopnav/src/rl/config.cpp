@@ -1,4 +1,5 @@
 #include "coopnav/rl/config.hpp"
+#include "rl/config_json.hpp"
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
@@ -55,15 +56,23 @@ void MasacConfig::Validate(const std::string& source) const {
   COOPNAV_THROW_UNLESS(threads >= 1, source << ": /threads: expected >= 1, got " << threads);
 }
 
-MasacConfig ParseMasacConfig(const std::string& json_text, const std::string& source) {
-  const detail::Json root = detail::ParseJsonStrict(json_text, source);
-  const detail::JsonView view(root, source);
+namespace detail {
+
+void ReadMasacConfig(const JsonView& view, MasacConfig* out) {
   view.ExpectObject();
-  MasacConfig config;
-  detail::FieldReader r(view);
+  MasacConfig& config = *out;
+  FieldReader r(view);
   COOPNAV_MASAC_FIELDS(COOPNAV_READ_NUM, COOPNAV_READ_INT, COOPNAV_READ_BOOL)
   r.Finish();
-  config.Validate(source);
+  config.Validate(view.Where());
+}
+
+}  // namespace detail
+
+MasacConfig ParseMasacConfig(const std::string& json_text, const std::string& source) {
+  const detail::Json root = detail::ParseJsonStrict(json_text, source);
+  MasacConfig config;
+  detail::ReadMasacConfig(detail::JsonView(root, source), &config);
   return config;
 }
 

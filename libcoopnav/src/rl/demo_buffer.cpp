@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "coopnav/core/error.hpp"
+#include "rl/tensor_io.hpp"
 #include "coopnav/obs/layout.hpp"
 
 namespace coopnav {
@@ -246,6 +247,77 @@ void DemoBuffers::SampleBc(Rng& rng, BcBatch* batch) const {
       batch->weights[k](mc + r, 0) = config_.bc_lambda / static_cast<float>(mi);
     }
   }
+}
+
+// ---- checkpoints ----------------------------------------------------------------------------
+
+void CoopDemoBuffer::SaveTensors(const std::string& prefix, nn::TensorMap* out) const {
+  std::vector<std::uint64_t> meta = {entries_.size(), next_serial_};
+  for (std::size_t j = 0; j < entries_.size(); ++j) {
+    const CoopEntry& e = entries_[j];
+    const std::string p = prefix + std::to_string(j) + ".";
+    (*out)[p + "observations"] = detail::MatrixTensor(e.observations);
+    (*out)[p + "actions"] = detail::MatrixTensor(e.actions);
+    (*out)[p + "meta"] = detail::PackU64({detail::DoubleBits(e.score), static_cast<std::uint64_t>(e.copies),
+                                          static_cast<std::uint64_t>(e.scenario_id), static_cast<std::uint64_t>(e.pair_id), e.serial});
+  }
+  (*out)[prefix + "meta"] = detail::PackU64(meta);
+}
+
+void CoopDemoBuffer::LoadTensors(const nn::TensorMap& in, const std::string& prefix, const std::string& source) {
+  const std::vector<std::uint64_t> meta = detail::UnpackU64(detail::NeedTensor(in, prefix + "meta", source), 2, source + ": " + prefix + "meta");
+  COOPNAV_THROW_UNLESS(meta[0] <= 1000000, source << ": " << prefix << "meta: implausible entry count " << meta[0]);
+  std::vector<CoopEntry> entries(meta[0]);
+  for (std::size_t j = 0; j < entries.size(); ++j) {
+    CoopEntry& e = entries[j];
+    const std::string p = prefix + std::to_string(j) + ".";
+    detail::TensorMatrix(detail::NeedTensor(in, p + "observations", source), -1, num_agents_ * kObsDim, source + ": " + p + "observations", &e.observations);
+    detail::TensorMatrix(detail::NeedTensor(in, p + "actions", source), e.observations.rows(), num_agents_ * kActionDim, source + ": " + p + "actions", &e.actions);
+    const std::vector<std::uint64_t> m = detail::UnpackU64(detail::NeedTensor(in, p + "meta", source), 5, source + ": " + p + "meta");
+    e.score = detail::BitsDouble(m[0]);
+    e.copies = static_cast<int>(m[1]);
+    e.scenario_id = static_cast<int>(m[2]);
+    e.pair_id = static_cast<int>(m[3]);
+    e.serial = m[4];
+  }
+  entries_ = std::move(entries);
+  next_serial_ = meta[1];
+  RebuildPrefix();
+}
+
+void IndividualDemoBuffer::SaveTensors(const std::string& prefix, nn::TensorMap* out) const {
+  (*out)[prefix + "meta"] = detail::PackU64({obs_.size()});
+  for (std::size_t j = 0; j < obs_.size(); ++j) {
+    (*out)[prefix + std::to_string(j) + ".observations"] = detail::MatrixTensor(obs_[j]);
+    (*out)[prefix + std::to_string(j) + ".actions"] = detail::MatrixTensor(act_[j]);
+  }
+}
+
+void IndividualDemoBuffer::LoadTensors(const nn::TensorMap& in, const std::string& prefix, const std::string& source) {
+  const std::uint64_t count = detail::UnpackU64(detail::NeedTensor(in, prefix + "meta", source), 1, source + ": " + prefix + "meta")[0];
+  COOPNAV_THROW_UNLESS(count <= 1000000, source << ": " << prefix << "meta: implausible trajectory count " << count);
+  std::vector<RlMatrix> obs(count), act(count);
+  int occupancy = 0;
+  for (std::size_t j = 0; j < count; ++j) {
+    const std::string p = prefix + std::to_string(j) + ".";
+    detail::TensorMatrix(detail::NeedTensor(in, p + "observations", source), -1, kObsDim, source + ": " + p + "observations", &obs[j]);
+    detail::TensorMatrix(detail::NeedTensor(in, p + "actions", source), obs[j].rows(), kActionDim, source + ": " + p + "actions", &act[j]);
+    occupancy += static_cast<int>(obs[j].rows());
+  }
+  COOPNAV_THROW_UNLESS(occupancy <= capacity_, source << ": " << prefix << ": " << occupancy << " transitions exceed the capacity " << capacity_);
+  obs_ = std::move(obs);
+  act_ = std::move(act);
+  occupancy_ = occupancy;
+}
+
+void DemoBuffers::SaveTensors(const std::string& prefix, nn::TensorMap* out) const {
+  coop_.SaveTensors(prefix + "coop.", out);
+  for (std::size_t i = 0; i < individual_.size(); ++i) individual_[i].SaveTensors(prefix + "individual." + std::to_string(i) + ".", out);
+}
+
+void DemoBuffers::LoadTensors(const nn::TensorMap& in, const std::string& prefix, const std::string& source) {
+  coop_.LoadTensors(in, prefix + "coop.", source);
+  for (std::size_t i = 0; i < individual_.size(); ++i) individual_[i].LoadTensors(in, prefix + "individual." + std::to_string(i) + ".", source);
 }
 
 }  // namespace coopnav

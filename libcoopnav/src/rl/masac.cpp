@@ -7,6 +7,7 @@
 #include "coopnav/nn/ops.hpp"
 #include "coopnav/nn/safetensors.hpp"
 #include "coopnav/obs/layout.hpp"
+#include "rl/tensor_io.hpp"
 
 namespace coopnav {
 
@@ -236,30 +237,15 @@ const RlMatrix& MasacLearner::last_gate(int agent) const { return agents_.at(sta
 
 // ---- checkpoints ----------------------------------------------------------------------------
 namespace {
-// A u64 as four exact 16-bit pieces in float32.
 nn::Tensor RngTensor(const Rng& rng) {
-  nn::Tensor t;
-  t.shape = {16};
-  for (std::uint64_t w : rng.state())
-    for (int k = 0; k < 4; ++k) t.data.push_back(static_cast<float>((w >> (16 * k)) & 0xffffu));
-  return t;
+  return detail::PackU64(std::vector<std::uint64_t>(rng.state().begin(), rng.state().end()));
 }
 Rng::State RngFromTensor(const nn::Tensor& t, const std::string& source, const std::string& name) {
-  COOPNAV_THROW_UNLESS(t.shape == std::vector<std::int64_t>{16} && t.data.size() == 16,
-                       source << ": " << name << ": expected shape [16]");
-  Rng::State s{};
-  for (int w = 0; w < 4; ++w)
-    for (int k = 0; k < 4; ++k) {
-      const float v = t.data[static_cast<std::size_t>(4 * w + k)];
-      COOPNAV_THROW_UNLESS(v >= 0.0f && v <= 65535.0f && v == std::floor(v), source << ": " << name << ": bad value " << v);
-      s[static_cast<std::size_t>(w)] |= static_cast<std::uint64_t>(v) << (16 * k);
-    }
-  return s;
+  const std::vector<std::uint64_t> w = detail::UnpackU64(t, 4, source + ": " + name);
+  return Rng::State{w[0], w[1], w[2], w[3]};
 }
 const nn::Tensor& Need(const nn::TensorMap& m, const std::string& name, const std::string& source) {
-  const auto it = m.find(name);
-  COOPNAV_THROW_UNLESS(it != m.end(), source << ": missing tensor " << name);
-  return it->second;
+  return detail::NeedTensor(m, name, source);
 }
 }  // namespace
 

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "coopnav/core/error.hpp"
+#include "rl/tensor_io.hpp"
 
 namespace coopnav {
 
@@ -128,6 +129,63 @@ void ReplayBuffer::Gather(const std::vector<int>& positions, ReplayBatch* batch)
     COOPNAV_THROW_UNLESS(p >= 0 && p < size_, "ReplayBuffer::Gather: position " << p << " outside [0, " << size_ << ")");
     FillSample(b, Slot(p), batch);
   }
+}
+
+void ReplayBuffer::SaveTensors(const std::string& prefix, nn::TensorMap* out) const {
+  // Slots [0, size_) are exactly the used ones (the ring fills from slot 0).
+  (*out)[prefix + "obs"] = detail::MatrixTensor(obs_.topRows(size_));
+  (*out)[prefix + "next_obs"] = detail::MatrixTensor(next_obs_.topRows(size_));
+  (*out)[prefix + "actions"] = detail::MatrixTensor(actions_.topRows(size_));
+  std::vector<float> reward(reward_.begin(), reward_.begin() + size_), done, scenario, pair, step;
+  for (int k = 0; k < size_; ++k) {
+    done.push_back(done_[k]);
+    scenario.push_back(static_cast<float>(scenario_[k]));
+    pair.push_back(static_cast<float>(pair_[k]));
+    step.push_back(static_cast<float>(step_in_episode_[k]));
+  }
+  (*out)[prefix + "reward"] = detail::VectorTensor(reward);
+  (*out)[prefix + "done"] = detail::VectorTensor(done);
+  (*out)[prefix + "scenario"] = detail::VectorTensor(scenario);
+  (*out)[prefix + "pair"] = detail::VectorTensor(pair);
+  (*out)[prefix + "step_in_episode"] = detail::VectorTensor(step);
+  (*out)[prefix + "meta"] = detail::VectorTensor({static_cast<float>(head_), static_cast<float>(size_),
+                                                  static_cast<float>(capacity_), static_cast<float>(num_agents_)});
+}
+
+void ReplayBuffer::LoadTensors(const nn::TensorMap& in, const std::string& prefix, const std::string& source) {
+  const nn::Tensor& meta = detail::NeedTensor(in, prefix + "meta", source);
+  COOPNAV_THROW_UNLESS(meta.data.size() == 4, source << ": " << prefix << "meta: expected 4 values");
+  const int head = static_cast<int>(meta.data[0]), size = static_cast<int>(meta.data[1]);
+  COOPNAV_THROW_UNLESS(static_cast<int>(meta.data[2]) == capacity_ && static_cast<int>(meta.data[3]) == num_agents_,
+                       source << ": replay buffer of capacity " << meta.data[2] << " for " << meta.data[3]
+                              << " agents, this run has " << capacity_ << " for " << num_agents_);
+  COOPNAV_THROW_UNLESS(size >= 0 && size <= capacity_ && head >= 0 && head < capacity_, source << ": bad replay meta");
+  RlMatrix m;
+  detail::TensorMatrix(detail::NeedTensor(in, prefix + "obs", source), size, obs_.cols(), source + ": " + prefix + "obs", &m);
+  obs_.topRows(size) = m;
+  detail::TensorMatrix(detail::NeedTensor(in, prefix + "next_obs", source), size, next_obs_.cols(), source + ": " + prefix + "next_obs", &m);
+  next_obs_.topRows(size) = m;
+  detail::TensorMatrix(detail::NeedTensor(in, prefix + "actions", source), size, actions_.cols(), source + ": " + prefix + "actions", &m);
+  actions_.topRows(size) = m;
+  auto vec = [&](const char* name) -> const std::vector<float>& {
+    const nn::Tensor& t = detail::NeedTensor(in, prefix + name, source);
+    COOPNAV_THROW_UNLESS(static_cast<int>(t.data.size()) == size, source << ": " << prefix << name << ": expected " << size << " values");
+    return t.data;
+  };
+  const auto& reward = vec("reward");
+  const auto& done = vec("done");
+  const auto& scenario = vec("scenario");
+  const auto& pair = vec("pair");
+  const auto& step = vec("step_in_episode");
+  for (int k = 0; k < size; ++k) {
+    reward_[k] = reward[k];
+    done_[k] = done[k] != 0.0f;
+    scenario_[k] = static_cast<int>(scenario[k]);
+    pair_[k] = static_cast<int>(pair[k]);
+    step_in_episode_[k] = static_cast<int>(step[k]);
+  }
+  head_ = head;
+  size_ = size;
 }
 
 }  // namespace coopnav

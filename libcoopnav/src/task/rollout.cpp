@@ -5,6 +5,7 @@
 
 #include "core/json.hpp"
 #include "coopnav/core/error.hpp"
+#include "coopnav/env/planning.hpp"
 #include "coopnav/env/render.hpp"
 
 namespace coopnav {
@@ -19,6 +20,16 @@ RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episode
   report.policy = policy->name();
   report.intervention = env->task_config().intervention.enabled;
   report.episodes = episodes;
+  // A* lengths for SPL, once per variant (obstacles inflated by the UAV radius, S5).
+  const OccupancyGrid grid(model.scenario(), env->sim_config().uav.takeoff_z, env->sim_config().uav.radius);
+  std::vector<std::vector<double>> shortest(static_cast<std::size_t>(num_variants));
+  for (int v = 0; v < num_variants; ++v) {
+    const PairVariant& pv = model.variants()[v];
+    for (std::size_t i = 0; i < pv.starts.size(); ++i) {
+      const auto path = grid.ShortestPath(pv.starts[i], pv.goals[i]);
+      shortest[v].push_back(path ? path->length : 0.0);
+    }
+  }
   std::uint64_t seed_stream = seed;
   Eigen::MatrixX3d actions;
   std::vector<EpisodeRecord> records;
@@ -42,6 +53,11 @@ RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episode
       for (int i = 0; i < n; ++i) ep.trajectories[i].push_back(last[i]);
     while (!env->done()) {
       policy->Act(*obs, rng, &actions);
+      if (const Eigen::MatrixXd* gate = policy->gate_weights()) {
+        if (rec.gate_weight_sum.empty()) rec.gate_weight_sum.assign(n, std::vector<double>(gate->cols(), 0.0));
+        for (int i = 0; i < n; ++i)
+          for (Eigen::Index k = 0; k < gate->cols(); ++k) rec.gate_weight_sum[i][k] += (*gate)(i, k);
+      }
       const StepResult& r = env->Step(actions);
       obs = &r.obs;
       ep.team_return += r.reward;
@@ -59,7 +75,8 @@ RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episode
     rec.arrival_step = s.arrival_step;
     rec.terminal_distance.resize(n);
     rec.collisions.assign(n, 0);
-    rec.shortest_path.assign(n, 0.0);  // unknown here; SPL is the evaluator's business
+    rec.shortest_path.assign(n, 0.0);
+    for (int i = 0; i < n && i < static_cast<int>(shortest[variant].size()); ++i) rec.shortest_path[i] = shortest[variant][i];
     for (int i = 0; i < n; ++i) {
       rec.terminal_distance[i] = (s.goal[i] - s.position[i]).norm();
       for (int c : s.collision_count[i]) rec.collisions[i] += c;

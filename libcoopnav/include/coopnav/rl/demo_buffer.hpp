@@ -29,7 +29,10 @@
 #include <cstdint>
 #include <vector>
 
+#include <string>
+
 #include "coopnav/core/rng.hpp"
+#include "coopnav/nn/safetensors.hpp"
 #include "coopnav/rl/config.hpp"
 #include "coopnav/rl/masac.hpp"
 #include "coopnav/rl/replay_buffer.hpp"
@@ -96,6 +99,10 @@ class CoopDemoBuffer {
   // (entry, step) of `m` transitions drawn uniformly over all stored copies.
   void SampleSteps(int m, Rng& rng, std::vector<std::pair<int, int>>* out) const;
 
+  // Checkpoint I/O: the buffer's contents as tensors named `prefix` + "...".
+  void SaveTensors(const std::string& prefix, nn::TensorMap* out) const;
+  void LoadTensors(const nn::TensorMap& in, const std::string& prefix, const std::string& source);
+
  private:
   void RebuildPrefix();
 
@@ -120,6 +127,10 @@ class IndividualDemoBuffer {
   const RlMatrix& trajectory_actions(int j) const { return act_[static_cast<std::size_t>(j)]; }
   void SampleSteps(int m, Rng& rng, std::vector<std::pair<int, int>>* out) const;
 
+  // Checkpoint I/O: the buffer's contents as tensors named `prefix` + "...".
+  void SaveTensors(const std::string& prefix, nn::TensorMap* out) const;
+  void LoadTensors(const nn::TensorMap& in, const std::string& prefix, const std::string& source);
+
  private:
   int capacity_;
   std::vector<RlMatrix> obs_, act_;  // oldest first
@@ -139,6 +150,10 @@ class DemoBuffers {
 
   const CoopDemoBuffer& coop() const { return coop_; }
   const IndividualDemoBuffer& individual(int agent) const { return individual_.at(static_cast<std::size_t>(agent)); }
+
+  // Checkpoint I/O: the buffer's contents as tensors named `prefix` + "...".
+  void SaveTensors(const std::string& prefix, nn::TensorMap* out) const;
+  void LoadTensors(const nn::TensorMap& in, const std::string& prefix, const std::string& source);
 
  private:
   MasacConfig config_;

@@ -15,7 +15,10 @@
 #include <cstdint>
 #include <vector>
 
+#include <string>
+
 #include "coopnav/core/rng.hpp"
+#include "coopnav/nn/safetensors.hpp"
 #include "coopnav/nn/tape.hpp"
 
 namespace coopnav {
@@ -60,6 +63,11 @@ class ReplayBuffer {
   void Sample(int batch_size, Rng& rng, ReplayBatch* batch) const;
   // The steps at logical positions (0 = oldest stored, size()-1 = newest); for tests and replays.
   void Gather(const std::vector<int>& positions, ReplayBatch* batch) const;
+
+  // Checkpoint I/O: the stored steps as tensors named `prefix` + "...".
+  void SaveTensors(const std::string& prefix, nn::TensorMap* out) const;
+  // Restores what SaveTensors wrote; throws naming `source` if shapes disagree with this buffer.
+  void LoadTensors(const nn::TensorMap& in, const std::string& prefix, const std::string& source);
 
   int size() const { return size_; }
   int capacity() const { return capacity_; }

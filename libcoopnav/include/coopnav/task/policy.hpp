@@ -19,6 +19,9 @@ class Policy {
   virtual void Reset(int num_agents) {}
   // One action per agent into `actions` (resized to (N, 3)), in [-1, 1]. Randomness only from `rng`.
   virtual void Act(const MultiAgentObs& obs, Rng& rng, Eigen::MatrixX3d* actions) = 0;
+  // The gate weights of the last Act, (N, experts), for policies that have a gate (the MoE
+  // actor); null otherwise. Rollouts average them into the gate-weight metric (S12).
+  virtual const Eigen::MatrixXd* gate_weights() const { return nullptr; }
 };
 
 // Uniform actions in [-1, 1]^3.

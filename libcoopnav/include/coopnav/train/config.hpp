@@ -1,0 +1,47 @@
+// A training run's whole configuration: one JSON file (data/configs/paper.json, quick.json) with
+// one section per module. Every run writes its resolved config next to its outputs.
+//   {"seed": 1, "episodes": 3000, "sim": {...}, "obs": {...}, "reward": {...},
+//    "intervention": {...}, "rl": {...}, "curriculum": {...}, "eval": {...}, "train": {...}}
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "coopnav/env/config.hpp"
+#include "coopnav/rl/config.hpp"
+#include "coopnav/task/config.hpp"
+#include "coopnav/train/curriculum.hpp"
+
+namespace coopnav {
+
+// How the curriculum's evaluations fly (their episode count is curriculum.eval_episodes).
+struct EvalConfig {
+  bool intervention = true;   // the intervention is part of the deployed system (S8)
+  bool deterministic = true;  // tanh(mu)
+};
+
+struct TrainLoopConfig {
+  int checkpoint_interval = 50;      // episodes between checkpoints
+  int log_window = 20;               // training episodes in the "recent eta/xi" of the log
+  int max_nonfinite_updates = 5;     // consecutive skipped (non-finite) updates before stopping
+  std::vector<std::string> final_eval = {};  // scenarios evaluated when training ends
+};
+
+struct TrainConfig {
+  std::uint64_t seed = 1;
+  int episodes = 3000;  // training episode budget (prefill and evaluation episodes not counted)
+  SimConfig sim;
+  TaskConfig task;
+  MasacConfig rl;
+  CurriculumConfig curriculum;
+  EvalConfig eval;
+  TrainLoopConfig train;
+};
+
+TrainConfig ParseTrainConfig(const std::string& json_text, const std::string& source);
+TrainConfig LoadTrainConfig(const std::string& path);
+// The resolved config (every field), as pretty-printed JSON; ParseTrainConfig reads it back.
+std::string TrainConfigToJson(const TrainConfig& config);
+
+}  // namespace coopnav

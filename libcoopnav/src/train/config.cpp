@@ -1,0 +1,106 @@
+#include "coopnav/train/config.hpp"
+
+#include "coopnav/core/io.hpp"
+#include "core/json.hpp"
+#include "env/config_json.hpp"
+#include "rl/config_json.hpp"
+#include "task/config_json.hpp"
+
+namespace coopnav {
+namespace {
+
+using detail::FieldReader;
+using detail::Json;
+using detail::JsonView;
+
+std::vector<std::string> ReadStrings(const JsonView& v) {
+  v.ExpectArray();
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < v.Size(); ++i) out.push_back(v[i].String());
+  return out;
+}
+
+void ReadCurriculum(const JsonView& v, CurriculumConfig* c) {
+  FieldReader r(v);
+  if (r.Has("stages")) {
+    c->stages = ReadStrings(v["stages"]);
+    if (c->stages.empty()) v["stages"].Fail("expected at least one stage");
+  }
+  r.Integer("eval_interval", &c->eval_interval, 1, 1000000);
+  r.Integer("eval_episodes", &c->eval_episodes, 1, 100000);
+  r.Number("p_hist", &c->p_hist, 0.0, 1.0);
+  r.Integer("prefill_episodes", &c->prefill_episodes, 0, 100000);
+  r.Bool("safety_condition", &c->safety_condition);
+  r.Bool("retrospective", &c->retrospective);
+  r.Finish();
+}
+
+void ReadEval(const JsonView& v, EvalConfig* c) {
+  FieldReader r(v);
+  r.Bool("intervention", &c->intervention);
+  r.Bool("deterministic", &c->deterministic);
+  r.Finish();
+}
+
+void ReadLoop(const JsonView& v, TrainLoopConfig* c) {
+  FieldReader r(v);
+  r.Integer("checkpoint_interval", &c->checkpoint_interval, 1, 1000000);
+  r.Integer("log_window", &c->log_window, 1, 100000);
+  r.Integer("max_nonfinite_updates", &c->max_nonfinite_updates, 1, 1000000);
+  if (r.Has("final_eval")) c->final_eval = ReadStrings(v["final_eval"]);
+  r.Finish();
+}
+
+}  // namespace
+
+TrainConfig ParseTrainConfig(const std::string& json_text, const std::string& source) {
+  const Json root = detail::ParseJsonStrict(json_text, source);
+  const JsonView view(root, source);
+  TrainConfig c;
+  FieldReader r(view);
+  if (r.Has("seed")) c.seed = static_cast<std::uint64_t>(view["seed"].IntegerIn(0, INT64_MAX));
+  r.Integer("episodes", &c.episodes, 1, 100000000);
+  if (r.Has("sim")) detail::ReadSimConfig(view["sim"], &c.sim);
+  if (r.Has("obs")) detail::ReadObsConfig(view["obs"], &c.task.obs);
+  if (r.Has("reward")) detail::ReadRewardConfig(view["reward"], &c.task.reward);
+  if (r.Has("intervention")) detail::ReadInterventionConfig(view["intervention"], &c.task.intervention);
+  if (r.Has("rl")) detail::ReadMasacConfig(view["rl"], &c.rl);
+  if (r.Has("curriculum")) ReadCurriculum(view["curriculum"], &c.curriculum);
+  if (r.Has("eval")) ReadEval(view["eval"], &c.eval);
+  if (r.Has("train")) ReadLoop(view["train"], &c.train);
+  r.Has("description");  // free text, ignored
+  r.Finish();
+  if (c.task.obs.history != c.rl.window) {
+    view["rl"].Fail("window (" + std::to_string(c.rl.window) + ") must equal obs.history (" +
+                    std::to_string(c.task.obs.history) + ")");
+  }
+  return c;
+}
+
+TrainConfig LoadTrainConfig(const std::string& path) { return ParseTrainConfig(ReadFile(path), path); }
+
+std::string TrainConfigToJson(const TrainConfig& c) {
+  Json j = Json::object();
+  j["seed"] = c.seed;
+  j["episodes"] = c.episodes;
+  j["sim"] = detail::SimConfigJson(c.sim);
+  j["obs"] = detail::ObsConfigJson(c.task.obs);
+  j["reward"] = detail::RewardConfigJson(c.task.reward);
+  j["intervention"] = detail::InterventionConfigJson(c.task.intervention);
+  j["rl"] = Json::parse(MasacConfigToJson(c.rl));
+  j["curriculum"] = {{"stages", c.curriculum.stages},
+                     {"eval_interval", c.curriculum.eval_interval},
+                     {"eval_episodes", c.curriculum.eval_episodes},
+                     {"p_hist", c.curriculum.p_hist},
+                     {"prefill_episodes", c.curriculum.prefill_episodes},
+                     {"safety_condition", c.curriculum.safety_condition},
+                     {"retrospective", c.curriculum.retrospective}};
+  j["eval"] = {{"intervention", c.eval.intervention}, {"deterministic", c.eval.deterministic}};
+  j["train"] = {{"checkpoint_interval", c.train.checkpoint_interval},
+                {"log_window", c.train.log_window},
+                {"max_nonfinite_updates", c.train.max_nonfinite_updates},
+                {"final_eval", c.train.final_eval}};
+  return j.dump(2) + "\n";
+}
+
+}  // namespace coopnav
