@@ -146,6 +146,7 @@ std::string RolloutTrajectorySvg(const Scenario& scenario, const RolloutEpisode&
   options.title = title;
   options.trajectories = episode.trajectories;
   options.astar_paths = false;
+  options.height_profile = true;
   for (std::size_t v = 0; v < scenario.Variants().size(); ++v)
     if (scenario.Variants()[v].id == record.variant) options.variant = static_cast<int>(v);
   return RenderScenarioSvg(scenario, options);

@@ -1,0 +1,123 @@
+// The training procedure of the paper's Algorithm 1 (SPEC S10-S11), end to end:
+//   warm-up with uniform actions; the intervention override (inside NavEnv); replay tagging with
+//   scenario and pair ids; end-of-episode demo-buffer routing; history mixing p_hist; an
+//   evaluation of the current stage every T_eval episodes under the dual condition;
+//   retrospective evaluation with reinstatement; K_prefill episodes per mastered stage; a startup
+//   evaluation when resuming; updates_per_interval gradient steps every T_update env steps.
+//
+// A run directory holds: config.json (resolved), episodes.csv (one row per training episode),
+// events.jsonl (evaluations, stage passes, prefills, checkpoints), checkpoint-<episode>/ with
+// learner.safetensors (networks, Adam moments, per-agent RNG streams), buffers.safetensors
+// (replay and demo buffers) and state.json (counters, curriculum, RNG states, checksums),
+// LATEST naming the newest complete checkpoint, and policy.safetensors (the final actors).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "coopnav/train/config.hpp"
+#include "coopnav/task/metrics.hpp"
+
+namespace coopnav {
+
+class MasacLearner;
+class NavEnv;
+
+// One training episode, as logged.
+struct EpisodeLog {
+  int episode = 0;              // 1-based count of training episodes
+  std::string stage;            // the curriculum stage being learned
+  std::string scenario;         // the scenario this episode flew (a mastered one under p_hist)
+  std::string variant;
+  int steps = 0;
+  double team_return = 0.0;     // sum of r_t
+  bool all_arrived = false;
+  int collisions = 0;
+  double intervention_rate = 0.0;
+  double recent_eta = 0.0;      // over the last log_window training episodes
+  double recent_xi = 0.0;
+  long env_steps = 0;           // total training env steps so far
+  long updates = 0;
+  double critic_loss = 0.0;     // means over this episode's updates (0 if none)
+  double actor_loss = 0.0;
+  double bc_loss = 0.0;
+  double alpha = 0.0;
+  double beta_coop = 0.0;
+  int replay_size = 0;
+  int coop_occupancy = 0;
+  int ind_occupancy = 0;        // summed over agents
+  double seconds = 0.0;         // wall-clock since the run (or resume) started
+};
+
+struct TrainSummary {
+  int episodes = 0;
+  long env_steps = 0;
+  long updates = 0;
+  bool finished_curriculum = false;
+  bool interrupted = false;
+  std::vector<std::string> mastered;
+  double seconds = 0.0;
+};
+
+class Trainer {
+ public:
+  // Creates (or reuses) `run_dir` and writes config.json. Builds the learner, buffers and envs.
+  Trainer(const TrainConfig& config, std::string run_dir);
+  ~Trainer();
+
+  // Loads the newest checkpoint of the run directory and runs the startup evaluation.
+  // Throws if there is none or it does not match the config.
+  void Resume();
+
+  // Trains until every stage is mastered, `max_episodes` training episodes have run in total
+  // (<= 0: the config's budget) or *stop is set (checked between steps). Writes a checkpoint and
+  // the final policy before returning.
+  TrainSummary Run(int max_episodes = 0, const std::atomic<bool>* stop = nullptr,
+                   const std::function<void(const EpisodeLog&)>& on_episode = {});
+
+  // Writes checkpoint-<episode>/ and then LATEST (atomically), and removes older checkpoints.
+  void SaveCheckpoint();
+
+  // Evaluates the current policy (deterministic, evaluation intervention setting) on a scenario.
+  MetricSummary Evaluate(const std::string& scenario, int episodes, std::uint64_t seed);
+
+  const TrainConfig& config() const { return config_; }
+  const std::string& run_dir() const { return run_dir_; }
+  int episode() const { return episode_; }
+  long env_steps() const { return env_steps_; }
+  long updates() const { return updates_; }
+  const Curriculum& curriculum() const { return curriculum_; }
+  MasacLearner& learner();
+  // FNV-1a over every parameter of every actor and critic (determinism checks).
+  std::uint64_t ParameterHash() const;
+
+ private:
+  struct Impl;
+  struct EpisodeResult;
+  EpisodeResult RunEpisode(int stage, bool training, const std::atomic<bool>* stop);
+  StageEvaluation EvaluateStage(int stage);
+  void Prefill(const std::vector<int>& stages, const std::atomic<bool>* stop);
+  void HandleEvaluation(const std::atomic<bool>* stop);
+  void LogEvent(const std::string& json_line);
+  void AppendEpisodeRow(const EpisodeLog& log);
+
+  TrainConfig config_;
+  std::string run_dir_;
+  Curriculum curriculum_;
+  std::unique_ptr<Impl> impl_;
+  int episode_ = 0;
+  long env_steps_ = 0;
+  long updates_ = 0;
+  int evaluations_ = 0;
+};
+
+// Loads a trained team for evaluation: `path` is a run directory (config.json +
+// policy.safetensors, or its newest checkpoint) or a learner/policy .safetensors file with a
+// config.json beside it.
+std::unique_ptr<MasacLearner> LoadTrainedLearner(const std::string& path, TrainConfig* config_out = nullptr);
+
+}  // namespace coopnav

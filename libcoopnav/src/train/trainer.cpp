@@ -1,0 +1,556 @@
+#include "coopnav/train/trainer.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "coopnav/core/error.hpp"
+#include "coopnav/core/io.hpp"
+#include "coopnav/env/scenario.hpp"
+#include "coopnav/obs/layout.hpp"
+#include "coopnav/rl/demo_buffer.hpp"
+#include "coopnav/rl/masac.hpp"
+#include "coopnav/rl/replay_buffer.hpp"
+#include "coopnav/task/nav_env.hpp"
+#include "coopnav/task/rollout.hpp"
+#include "coopnav/train/learned_policy.hpp"
+#include "core/json.hpp"
+#include "rl/tensor_io.hpp"
+
+namespace coopnav {
+namespace fs = std::filesystem;
+using detail::Json;
+
+namespace {
+
+constexpr const char* kEpisodeCsvHeader =
+    "episode,stage,scenario,variant,steps,team_return,all_arrived,collisions,intervention_rate,recent_eta,recent_xi,"
+    "env_steps,updates,critic_loss,actor_loss,bc_loss,alpha,beta_coop,replay_size,coop_occupancy,ind_occupancy,seconds";
+
+std::uint64_t Fnv1a(const std::string& bytes, std::uint64_t h = 1469598103934665603ULL) {
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+std::string Hex(std::uint64_t x) {
+  std::ostringstream s;
+  s << std::hex << x;
+  return s.str();
+}
+
+Json RngJson(const Rng& rng) {
+  Json a = Json::array();
+  for (std::uint64_t w : rng.state()) a.push_back(Hex(w));
+  return a;
+}
+
+Rng::State RngFromJson(const detail::JsonView& v) {
+  v.ExpectArray();
+  if (v.Size() != 4) v.Fail("expected 4 hex words");
+  Rng::State s{};
+  for (std::size_t k = 0; k < 4; ++k) s[k] = std::stoull(v[k].String(), nullptr, 16);
+  return s;
+}
+
+bool Finite(const UpdateStats& s) {
+  bool ok = std::isfinite(s.critic_loss);
+  for (float x : s.actor_loss) ok = ok && std::isfinite(x);
+  return ok;
+}
+
+}  // namespace
+
+struct Trainer::Impl {
+  Impl(const TrainConfig& c, int num_agents, Rng& root)
+      : learner(c.rl, num_agents, root),
+        replay(c.rl.replay_capacity, num_agents, c.rl.window),
+        demos(c.rl, num_agents, c.rl.window),
+        train_env(c.sim, c.task),
+        eval_env(c.sim, [&] {
+          TaskConfig t = c.task;
+          t.intervention.enabled = c.eval.intervention;
+          return t;
+        }()),
+        acting(&learner, /*deterministic=*/false),
+        evaluating(&learner, c.eval.deterministic) {}
+
+  MasacLearner learner;
+  ReplayBuffer replay;
+  DemoBuffers demos;
+  NavEnv train_env;
+  NavEnv eval_env;
+  LearnedPolicy acting;
+  LearnedPolicy evaluating;
+  Rng episode_rng{0};  // stage, variant and seed of each episode
+  Rng warmup_rng{0};   // uniform warm-up actions
+  Rng sample_rng{0};   // replay and demo minibatches
+  ReplayBatch batch;
+  BcBatch bc;
+  std::deque<std::pair<bool, bool>> recent;  // (all arrived, any collision) of recent episodes
+  int nonfinite_in_a_row = 0;
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+};
+
+struct Trainer::EpisodeResult {
+  EpisodeRecord record;
+  double team_return = 0.0;
+  double critic_loss = 0.0, actor_loss = 0.0, bc_loss = 0.0, alpha = 0.0;
+  int updates = 0;
+  bool interrupted = false;
+};
+
+namespace {
+std::vector<StageThresholds> Thresholds(const CurriculumConfig& c, double radius) {
+  std::vector<StageThresholds> t;
+  for (const auto& name : c.stages) {
+    const Scenario s = LoadScenario(name, radius);
+    t.push_back({s.tau_eta, s.tau_xi});
+  }
+  return t;
+}
+
+int NumAgents(const CurriculumConfig& c, double radius) {
+  COOPNAV_THROW_UNLESS(!c.stages.empty(), "curriculum.stages: expected at least one stage");
+  const int n = LoadScenario(c.stages.front(), radius).num_agents();
+  for (const auto& name : c.stages) {
+    COOPNAV_THROW_UNLESS(LoadScenario(name, radius).num_agents() == n,
+                         "curriculum.stages: every stage needs the same number of agents (" << name << ")");
+  }
+  return n;
+}
+}  // namespace
+
+Trainer::Trainer(const TrainConfig& config, std::string run_dir)
+    : config_(config),
+      run_dir_(std::move(run_dir)),
+      curriculum_(config.curriculum, Thresholds(config.curriculum, config.sim.uav.radius)) {
+  std::error_code ec;
+  fs::create_directories(run_dir_, ec);
+  COOPNAV_THROW_UNLESS(!ec && fs::is_directory(run_dir_), run_dir_ << ": cannot create the run directory (" << ec.message() << ")");
+  Rng root(config_.seed);
+  Rng learner_rng = root.Fork(1);
+  impl_ = std::make_unique<Impl>(config_, NumAgents(config_.curriculum, config_.sim.uav.radius), learner_rng);
+  impl_->episode_rng = root.Fork(2);
+  impl_->warmup_rng = root.Fork(3);
+  impl_->sample_rng = root.Fork(4);
+  for (const auto& name : config_.curriculum.stages) {
+    impl_->train_env.ScenarioIndex(name);
+    impl_->eval_env.ScenarioIndex(name);
+  }
+  WriteFileAtomic(run_dir_ + "/config.json", TrainConfigToJson(config_));
+  if (!fs::exists(run_dir_ + "/episodes.csv")) WriteFileAtomic(run_dir_ + "/episodes.csv", std::string(kEpisodeCsvHeader) + "\n");
+}
+
+Trainer::~Trainer() = default;
+
+MasacLearner& Trainer::learner() { return impl_->learner; }
+
+std::uint64_t Trainer::ParameterHash() const {
+  const nn::TensorMap t = impl_->learner.StateTensors();
+  std::uint64_t h = 1469598103934665603ULL;
+  for (const auto& [name, tensor] : t) {
+    h = Fnv1a(name, h);
+    h = Fnv1a(std::string(reinterpret_cast<const char*>(tensor.data.data()), tensor.data.size() * sizeof(float)), h);
+  }
+  return h;
+}
+
+void Trainer::LogEvent(const std::string& json_line) {
+  std::ofstream out(run_dir_ + "/events.jsonl", std::ios::app);
+  out << json_line << "\n";
+}
+
+void Trainer::AppendEpisodeRow(const EpisodeLog& l) {
+  std::ofstream out(run_dir_ + "/episodes.csv", std::ios::app);
+  out << l.episode << "," << l.stage << "," << l.scenario << "," << l.variant << "," << l.steps << "," << l.team_return << ","
+      << l.all_arrived << "," << l.collisions << "," << l.intervention_rate << "," << l.recent_eta << "," << l.recent_xi << ","
+      << l.env_steps << "," << l.updates << "," << l.critic_loss << "," << l.actor_loss << "," << l.bc_loss << "," << l.alpha
+      << "," << l.beta_coop << "," << l.replay_size << "," << l.coop_occupancy << "," << l.ind_occupancy << "," << l.seconds
+      << "\n";
+}
+
+Trainer::EpisodeResult Trainer::RunEpisode(int stage, bool training, const std::atomic<bool>* stop) {
+  Impl& m = *impl_;
+  NavEnv& env = m.train_env;
+  const WorldModel& model = env.model(stage);
+  const int num_variants = static_cast<int>(model.variants().size());
+  const int variant = static_cast<int>(m.episode_rng.UniformInt(static_cast<std::uint64_t>(num_variants)));
+  const std::uint64_t seed = m.episode_rng.NextU64();
+  const MultiAgentObs* obs = &env.Reset(seed, stage, variant);
+  const int n = env.num_agents();
+  EpisodeResult result;
+  EpisodeRecord& rec = result.record;
+  rec.scenario = model.scenario().name;
+  rec.variant = model.variants()[variant].id;
+  rec.intervention_steps.assign(n, 0);
+  rec.path_length.assign(n, 0.0);
+
+  EpisodeTrajectory trajectory;
+  trajectory.scenario_id = stage;
+  trajectory.pair_id = variant;
+  const int horizon = model.scenario().max_steps;
+  trajectory.observations.resize(horizon, n * kObsDim);
+  trajectory.actions.resize(horizon, n * kActionDim);
+
+  RlMatrix obs_now(n, kObsDim), obs_next(n, kObsDim), executed(n, kActionDim);
+  Eigen::MatrixX3d actions(n, 3);
+  const MasacConfig& rl = config_.rl;
+  int t = 0;
+  std::vector<Eigen::Vector3d> last = env.state().position;
+  while (!env.done()) {
+    if (stop && stop->load()) {
+      result.interrupted = true;
+      break;
+    }
+    obs_now = obs->current;
+    if (training && env_steps_ < rl.warmup_steps) {
+      for (int i = 0; i < n; ++i)
+        for (int c = 0; c < 3; ++c) actions(i, c) = m.warmup_rng.Uniform(-1.0, 1.0);
+    } else {
+      m.acting.Act(*obs, m.warmup_rng, &actions);
+    }
+    const StepResult& r = env.Step(actions);
+    obs = &r.obs;
+    obs_next = r.obs.current;
+    executed = r.info.executed_actions.cast<float>();
+    const bool terminal = env.state().AllArrived() || (r.done && !env.state().truncated);
+    TeamStep step;
+    step.obs = &obs_now;
+    step.next_obs = &obs_next;
+    step.action = &executed;
+    step.reward = static_cast<float>(r.reward);
+    step.done = terminal;
+    step.episode_start = t == 0;
+    step.scenario_id = stage;
+    step.pair_id = variant;
+    m.replay.Add(step);
+    for (int i = 0; i < n; ++i) {
+      trajectory.observations.block(t, i * kObsDim, 1, kObsDim) = obs_now.row(i);
+      trajectory.actions.block(t, i * kActionDim, 1, kActionDim) = executed.row(i);
+      rec.intervention_steps[i] += r.info.intervention_active[i];
+      rec.path_length[i] += (env.state().position[i] - last[i]).norm();
+      last[i] = env.state().position[i];
+    }
+    result.team_return += r.reward;
+    ++t;
+    if (!training) continue;
+    ++env_steps_;
+    if (env_steps_ >= rl.warmup_steps && env_steps_ % rl.update_interval == 0 && m.replay.size() >= rl.batch_size) {
+      for (int u = 0; u < rl.updates_per_interval; ++u) {
+        m.replay.Sample(rl.batch_size, m.sample_rng, &m.batch);
+        const BcBatch* bc = nullptr;
+        if (rl.bc && rl.demo_buffers) {
+          m.demos.SampleBc(m.sample_rng, &m.bc);
+          bc = &m.bc;
+        }
+        const UpdateStats s = m.learner.Update(m.batch, bc);
+        ++updates_;
+        if (!Finite(s)) {
+          ++m.nonfinite_in_a_row;
+          LogEvent(Json({{"event", "nonfinite_update"}, {"episode", episode_}, {"update", updates_}}).dump());
+          COOPNAV_THROW_UNLESS(m.nonfinite_in_a_row < config_.train.max_nonfinite_updates,
+                               "training stopped: " << m.nonfinite_in_a_row << " non-finite updates in a row at update " << updates_);
+          continue;
+        }
+        m.nonfinite_in_a_row = 0;
+        ++result.updates;
+        result.critic_loss += s.critic_loss;
+        double actor = 0, bcl = 0, alpha = 0;
+        for (int i = 0; i < n; ++i) {
+          actor += s.actor_loss[i];
+          bcl += s.bc_loss[i];
+          alpha += s.alpha[i];
+        }
+        result.actor_loss += actor / n;
+        result.bc_loss += bcl / n;
+        result.alpha += alpha / n;
+      }
+    }
+  }
+  if (result.updates > 0) {
+    result.critic_loss /= result.updates;
+    result.actor_loss /= result.updates;
+    result.bc_loss /= result.updates;
+    result.alpha /= result.updates;
+  }
+  const WorldState& s = env.state();
+  rec.steps = s.step;
+  rec.arrived = s.arrived;
+  rec.arrival_step = s.arrival_step;
+  rec.terminal_distance.resize(n);
+  rec.collisions.assign(n, 0);
+  trajectory.arrival_step.assign(n, -1);
+  for (int i = 0; i < n; ++i) {
+    rec.terminal_distance[i] = (s.goal[i] - s.position[i]).norm();
+    for (int c : s.collision_count[i]) rec.collisions[i] += c;
+    trajectory.collisions += rec.collisions[i];
+    // The demo buffers count arrival as the step index t of the transition that arrived.
+    if (s.arrival_step[i] > 0) trajectory.arrival_step[i] = s.arrival_step[i] - 1;
+  }
+  if (!result.interrupted && t > 0) {
+    trajectory.observations.conservativeResize(t, Eigen::NoChange);
+    trajectory.actions.conservativeResize(t, Eigen::NoChange);
+    // Individual demos only from the stage being learned (Algorithm 1: "same stage and pair").
+    StageInfo info;
+    info.scenario_id = curriculum_.current_stage();
+    info.pair_id = variant;
+    m.demos.OnEpisodeEnd(trajectory, info);
+  }
+  return result;
+}
+
+StageEvaluation Trainer::EvaluateStage(int stage) {
+  const MetricSummary s = Evaluate(config_.curriculum.stages.at(stage), config_.curriculum.eval_episodes,
+                                   config_.seed * 1000003ULL + static_cast<std::uint64_t>(++evaluations_));
+  return {s.eta, s.xi};
+}
+
+MetricSummary Trainer::Evaluate(const std::string& scenario, int episodes, std::uint64_t seed) {
+  NavEnv& env = impl_->eval_env;
+  const int index = env.ScenarioIndex(scenario);
+  return RunRollouts(&env, index, &impl_->evaluating, episodes, seed).summary;
+}
+
+void Trainer::Prefill(const std::vector<int>& stages, const std::atomic<bool>* stop) {
+  for (int s : stages) {
+    for (int k = 0; k < config_.curriculum.prefill_episodes; ++k) {
+      if (stop && stop->load()) return;
+      RunEpisode(s, /*training=*/false, stop);
+    }
+    LogEvent(Json({{"event", "prefill"}, {"episode", episode_}, {"stage", config_.curriculum.stages[s]},
+                   {"episodes", config_.curriculum.prefill_episodes}, {"replay_size", impl_->replay.size()}})
+                 .dump());
+  }
+}
+
+void Trainer::HandleEvaluation(const std::atomic<bool>* stop) {
+  const int stage = curriculum_.current_stage();
+  const StageEvaluation current = EvaluateStage(stage);
+  const CurriculumEvent e = curriculum_.OnEvaluation(current, [this](int s) { return EvaluateStage(s); });
+  Json j = {{"event", "evaluation"}, {"episode", episode_}, {"env_steps", env_steps_},
+            {"stage", config_.curriculum.stages[stage]}, {"eta", current.eta}, {"xi", current.xi}, {"passed", e.passed}};
+  if (e.passed) {
+    Json retro = Json::array();
+    for (std::size_t k = 0; k < e.retrospective.size(); ++k) {
+      retro.push_back({{"stage", config_.curriculum.stages[e.retrospective[k]]},
+                       {"eta", e.retrospective_results[k].eta},
+                       {"xi", e.retrospective_results[k].xi}});
+    }
+    Json reinstated = Json::array();
+    for (int s : e.reinstated) reinstated.push_back(config_.curriculum.stages[s]);
+    j["retrospective"] = retro;
+    j["reinstated"] = reinstated;
+    j["next_stage"] = e.next_stage >= 0 ? Json(config_.curriculum.stages[e.next_stage]) : Json(nullptr);
+  }
+  LogEvent(j.dump());
+  if (e.passed && !curriculum_.finished()) Prefill(e.prefill, stop);
+}
+
+TrainSummary Trainer::Run(int max_episodes, const std::atomic<bool>* stop, const std::function<void(const EpisodeLog&)>& on_episode) {
+  Impl& m = *impl_;
+  const int budget = max_episodes > 0 ? max_episodes : config_.episodes;
+  TrainSummary summary;
+  while (episode_ < budget && !curriculum_.finished()) {
+    if (stop && stop->load()) break;
+    const int stage = curriculum_.NextEpisodeStage(m.episode_rng);
+    EpisodeResult r = RunEpisode(stage, /*training=*/true, stop);
+    if (r.interrupted) break;
+    ++episode_;
+    m.recent.emplace_back(r.record.AllArrived(), r.record.AnyCollision());
+    while (static_cast<int>(m.recent.size()) > config_.train.log_window) m.recent.pop_front();
+    EpisodeLog log;
+    log.episode = episode_;
+    log.stage = config_.curriculum.stages[curriculum_.current_stage()];
+    log.scenario = r.record.scenario;
+    log.variant = r.record.variant;
+    log.steps = r.record.steps;
+    log.team_return = r.team_return;
+    log.all_arrived = r.record.AllArrived();
+    for (int c : r.record.collisions) log.collisions += c;
+    int overridden = 0;
+    for (int c : r.record.intervention_steps) overridden += c;
+    log.intervention_rate = r.record.steps > 0 ? static_cast<double>(overridden) / (r.record.steps * r.record.num_agents()) : 0.0;
+    for (const auto& [arrived, collided] : m.recent) {
+      log.recent_eta += arrived;
+      log.recent_xi += collided;
+    }
+    log.recent_eta /= m.recent.size();
+    log.recent_xi /= m.recent.size();
+    log.env_steps = env_steps_;
+    log.updates = updates_;
+    log.critic_loss = r.critic_loss;
+    log.actor_loss = r.actor_loss;
+    log.bc_loss = r.bc_loss;
+    log.alpha = r.alpha;
+    log.beta_coop = m.demos.Beta();
+    log.replay_size = m.replay.size();
+    log.coop_occupancy = m.demos.coop().occupancy();
+    for (int i = 0; i < m.learner.num_agents(); ++i) log.ind_occupancy += m.demos.individual(i).occupancy();
+    log.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - m.start).count();
+    AppendEpisodeRow(log);
+    if (on_episode) on_episode(log);
+    if (episode_ % config_.curriculum.eval_interval == 0) HandleEvaluation(stop);
+    if (episode_ % config_.train.checkpoint_interval == 0) SaveCheckpoint();
+  }
+  summary.interrupted = stop && stop->load();
+  SaveCheckpoint();
+  m.learner.Save(run_dir_ + "/policy.safetensors");
+  summary.episodes = episode_;
+  summary.env_steps = env_steps_;
+  summary.updates = updates_;
+  summary.finished_curriculum = curriculum_.finished();
+  for (int s : curriculum_.mastered()) summary.mastered.push_back(config_.curriculum.stages[s]);
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - m.start).count();
+  LogEvent(Json({{"event", "end"}, {"episode", episode_}, {"env_steps", env_steps_}, {"updates", updates_},
+                 {"finished_curriculum", summary.finished_curriculum}, {"interrupted", summary.interrupted},
+                 {"mastered", summary.mastered}, {"seconds", summary.seconds}})
+               .dump());
+  return summary;
+}
+
+void Trainer::SaveCheckpoint() {
+  Impl& m = *impl_;
+  const std::string name = "checkpoint-" + std::to_string(episode_);
+  const std::string dir = run_dir_ + "/" + name;
+  fs::create_directories(dir);
+  const std::string learner_bytes = nn::EncodeSafetensors(m.learner.StateTensors());
+  nn::TensorMap buffers;
+  m.replay.SaveTensors("replay.", &buffers);
+  m.demos.SaveTensors("demo.", &buffers);
+  const std::string buffer_bytes = nn::EncodeSafetensors(buffers);
+  WriteFileAtomic(dir + "/learner.safetensors", learner_bytes);
+  WriteFileAtomic(dir + "/buffers.safetensors", buffer_bytes);
+  Json state = {{"episode", episode_},
+                {"env_steps", env_steps_},
+                {"updates", updates_},
+                {"evaluations", evaluations_},
+                {"mastered", curriculum_.mastered()},
+                {"queue", curriculum_.queue()},
+                {"episode_rng", RngJson(m.episode_rng)},
+                {"warmup_rng", RngJson(m.warmup_rng)},
+                {"sample_rng", RngJson(m.sample_rng)},
+                {"learner_fnv1a", Hex(Fnv1a(learner_bytes))},
+                {"buffers_fnv1a", Hex(Fnv1a(buffer_bytes))}};
+  Json recent = Json::array();
+  for (const auto& [a, c] : m.recent) recent.push_back({a, c});
+  state["recent"] = recent;
+  const std::string body = state.dump(2);
+  // The checksum covers the state itself, so a torn or edited state.json is refused.
+  const Json wrapped = {{"state", state}, {"state_fnv1a", Hex(Fnv1a(body))}};
+  WriteFileAtomic(dir + "/state.json", wrapped.dump(2) + "\n");
+  WriteFileAtomic(run_dir_ + "/LATEST", name + "\n");
+  // Older checkpoints are removed only after LATEST names the new one.
+  for (const auto& entry : fs::directory_iterator(run_dir_)) {
+    const std::string f = entry.path().filename().string();
+    if (entry.is_directory() && f.rfind("checkpoint-", 0) == 0 && f != name) fs::remove_all(entry.path());
+  }
+  LogEvent(Json({{"event", "checkpoint"}, {"episode", episode_}, {"path", name}}).dump());
+}
+
+namespace {
+// Reads LATEST and checks the state checksum; returns the checkpoint directory and its state.
+std::pair<std::string, Json> ReadLatestCheckpoint(const std::string& run_dir) {
+  const std::string latest_path = run_dir + "/LATEST";
+  COOPNAV_THROW_UNLESS(fs::exists(latest_path), run_dir << ": no checkpoint to resume from (LATEST is missing)");
+  std::string name = ReadFile(latest_path, 4096);
+  while (!name.empty() && (name.back() == '\n' || name.back() == ' ')) name.pop_back();
+  COOPNAV_THROW_UNLESS(name.rfind("checkpoint-", 0) == 0 && name.find('/') == std::string::npos,
+                       latest_path << ": not a checkpoint name: \"" << name << "\"");
+  const std::string dir = run_dir + "/" + name;
+  const std::string state_path = dir + "/state.json";
+  const Json wrapped = detail::ParseJsonStrict(ReadFile(state_path), state_path);
+  const detail::JsonView root(wrapped, state_path);
+  root.ExpectOnlyKeys({"state", "state_fnv1a"});
+  const Json& state = root["state"].json();
+  COOPNAV_THROW_UNLESS(Hex(Fnv1a(state.dump(2))) == root["state_fnv1a"].String(),
+                       state_path << ": checksum mismatch (the file is corrupt or was edited)");
+  return {dir, state};
+}
+}  // namespace
+
+void Trainer::Resume() {
+  Impl& m = *impl_;
+  const auto [dir, state] = ReadLatestCheckpoint(run_dir_);
+  const std::string source = dir + "/state.json";
+  const detail::JsonView v(state, source);
+  const std::string learner_bytes = ReadFile(dir + "/learner.safetensors", std::size_t{4} << 30);
+  const std::string buffer_bytes = ReadFile(dir + "/buffers.safetensors", std::size_t{16} << 30);
+  COOPNAV_THROW_UNLESS(Hex(Fnv1a(learner_bytes)) == v["learner_fnv1a"].String(),
+                       dir << "/learner.safetensors: checksum mismatch with state.json");
+  COOPNAV_THROW_UNLESS(Hex(Fnv1a(buffer_bytes)) == v["buffers_fnv1a"].String(),
+                       dir << "/buffers.safetensors: checksum mismatch with state.json");
+  m.learner.LoadStateTensors(nn::DecodeSafetensors(learner_bytes, dir + "/learner.safetensors").tensors,
+                             dir + "/learner.safetensors");
+  const nn::TensorMap buffers = nn::DecodeSafetensors(buffer_bytes, dir + "/buffers.safetensors").tensors;
+  m.replay.LoadTensors(buffers, "replay.", dir + "/buffers.safetensors");
+  m.demos.LoadTensors(buffers, "demo.", dir + "/buffers.safetensors");
+  episode_ = static_cast<int>(v["episode"].Integer());
+  env_steps_ = v["env_steps"].Integer();
+  updates_ = v["updates"].Integer();
+  evaluations_ = static_cast<int>(v["evaluations"].Integer());
+  auto ints = [&](const char* key) {
+    std::vector<int> out;
+    const detail::JsonView a = v[key];
+    for (std::size_t k = 0; k < a.Size(); ++k) out.push_back(static_cast<int>(a[k].Integer()));
+    return out;
+  };
+  curriculum_.Restore(ints("mastered"), ints("queue"));
+  m.episode_rng.set_state(RngFromJson(v["episode_rng"]));
+  m.warmup_rng.set_state(RngFromJson(v["warmup_rng"]));
+  m.sample_rng.set_state(RngFromJson(v["sample_rng"]));
+  m.recent.clear();
+  const detail::JsonView recent = v["recent"];
+  for (std::size_t k = 0; k < recent.Size(); ++k) m.recent.emplace_back(recent[k][0].Bool(), recent[k][1].Bool());
+  // Rows logged after this checkpoint belong to a run that was cut off: drop them, so the log
+  // continues exactly where the state does.
+  {
+    std::istringstream in(ReadFile(run_dir_ + "/episodes.csv", std::size_t{1} << 30));
+    std::string line, kept;
+    while (std::getline(in, line)) {
+      const auto comma = line.find(',');
+      const std::string first = line.substr(0, comma);
+      const bool header = first == "episode";
+      if (header || (!first.empty() && std::stoll(first) <= episode_)) kept += line + "\n";
+    }
+    WriteFileAtomic(run_dir_ + "/episodes.csv", kept);
+  }
+  LogEvent(Json({{"event", "resume"}, {"episode", episode_}, {"checkpoint", dir}}).dump());
+  // Startup evaluation (Algorithm 1): mastered stages are re-checked and prefilled.
+  const CurriculumEvent e = curriculum_.StartupEvaluation([this](int s) { return EvaluateStage(s); });
+  Json reinstated = Json::array();
+  for (int s : e.reinstated) reinstated.push_back(config_.curriculum.stages[s]);
+  LogEvent(Json({{"event", "startup_evaluation"}, {"episode", episode_}, {"reinstated", reinstated}}).dump());
+  Prefill(e.prefill, nullptr);
+}
+
+std::unique_ptr<MasacLearner> LoadTrainedLearner(const std::string& path, TrainConfig* config_out) {
+  std::string dir = path, weights;
+  if (fs::is_directory(path)) {
+    weights = path + "/policy.safetensors";
+    if (!fs::exists(weights) && fs::exists(path + "/LATEST")) weights = ReadLatestCheckpoint(path).first + "/learner.safetensors";
+  } else {
+    weights = path;
+    dir = fs::path(path).parent_path().string();
+    if (dir.empty()) dir = ".";
+    // A checkpoint's config lives one level up, in the run directory.
+    if (!fs::exists(dir + "/config.json") && fs::exists(dir + "/../config.json")) dir += "/..";
+  }
+  COOPNAV_THROW_UNLESS(fs::exists(weights), weights << ": no trained policy here");
+  const std::string config_path = dir + "/config.json";
+  COOPNAV_THROW_UNLESS(fs::exists(config_path), config_path << ": missing (a policy needs the config it was trained with)");
+  const TrainConfig config = LoadTrainConfig(config_path);
+  Rng rng(config.seed);
+  const int n = NumAgents(config.curriculum, config.sim.uav.radius);
+  auto learner = std::make_unique<MasacLearner>(config.rl, n, rng);
+  learner->Load(weights);
+  if (config_out) *config_out = config;
+  return learner;
+}
+
+}  // namespace coopnav
