@@ -1,0 +1,194 @@
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+
+#include "coopnav/core/error.hpp"
+#include "coopnav/core/io.hpp"
+#include "coopnav/rl/masac.hpp"
+#include "coopnav/train/trainer.hpp"
+
+using namespace coopnav;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string TempDir(const std::string& name) {
+  const std::string d = std::string(COOPNAV_BINARY_DIR) + "/test_runs/" + name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// A small open arena with short episodes, and a tiny learner: a whole run takes about a second.
+TrainConfig TinyConfig(const std::string& dir) {
+  const std::string scenario = dir + "/tiny_arena.json";
+  WriteFileAtomic(scenario, R"({"name":"tiny","type":"basic","bounds":{"min":[0,0,0],"max":[12,12,3]},"max_steps":40,
+    "obstacles":[{"box":{"center":[6,6,1.5],"size":[1,1,3]}}],
+    "pairs":[{"starts":[[2,3],[2,9]],"goals":[[10,3],[10,9]]},{"starts":[[3,2],[9,2]],"goals":[[3,10],[9,10]]}]})");
+  TrainConfig c;
+  c.seed = 7;
+  c.episodes = 6;
+  c.task.obs.history = 4;
+  c.rl.window = 4;
+  c.rl.hidden = 16;
+  c.rl.critic_hidden = 16;
+  c.rl.num_experts = 2;
+  c.rl.warmup_steps = 60;
+  c.rl.update_interval = 20;
+  c.rl.updates_per_interval = 2;
+  c.rl.batch_size = 16;
+  c.rl.bc_batch_size = 8;
+  c.rl.replay_capacity = 1000;
+  c.rl.coop_capacity = 400;
+  c.rl.scenario_quota = 400;
+  c.rl.pair_quota = 200;
+  c.rl.ind_capacity = 200;
+  c.curriculum.stages = {scenario};
+  c.curriculum.eval_interval = 3;
+  c.curriculum.eval_episodes = 2;
+  c.curriculum.prefill_episodes = 1;
+  c.train.checkpoint_interval = 100;
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("Training writes the run directory: config, episode log, events, checkpoint, policy", "[train][trainer]") {
+  const std::string dir = TempDir("smoke");
+  const TrainConfig c = TinyConfig(dir);
+  Trainer trainer(c, dir + "/run");
+  const TrainSummary s = trainer.Run();
+  CHECK(s.episodes == 6);
+  CHECK(s.env_steps > 0);
+  CHECK(s.updates > 0);
+  for (const char* f : {"config.json", "episodes.csv", "events.jsonl", "LATEST", "policy.safetensors"})
+    CHECK(fs::exists(dir + "/run/" + std::string(f)));
+  // Header + one row per episode.
+  std::ifstream csv(dir + "/run/episodes.csv");
+  int lines = 0;
+  for (std::string l; std::getline(csv, l);) ++lines;
+  CHECK(lines == 7);
+  // Evaluations every 3 episodes were logged.
+  const std::string events = ReadFile(dir + "/run/events.jsonl");
+  CHECK(events.find("\"event\":\"evaluation\"") != std::string::npos);
+  // The resolved config reads back.
+  const TrainConfig back = LoadTrainConfig(dir + "/run/config.json");
+  CHECK(back.rl.hidden == 16);
+  CHECK(back.curriculum.stages == c.curriculum.stages);
+  // The final policy loads for evaluation.
+  TrainConfig loaded;
+  auto learner = LoadTrainedLearner(dir + "/run", &loaded);
+  CHECK(learner->num_agents() == 2);
+}
+
+TEST_CASE("The same seed gives the same training trace and a different seed does not", "[train][trainer][determinism]") {
+  const std::string dir = TempDir("determinism");
+  const TrainConfig c = TinyConfig(dir);
+  Trainer a(c, dir + "/a"), b(c, dir + "/b");
+  a.Run(4);
+  b.Run(4);
+  CHECK(a.ParameterHash() == b.ParameterHash());
+  CHECK(a.env_steps() == b.env_steps());
+  TrainConfig c2 = c;
+  c2.seed = 8;
+  Trainer d(c2, dir + "/d");
+  d.Run(4);
+  CHECK(d.ParameterHash() != a.ParameterHash());
+}
+
+TEST_CASE("A run of 2n episodes equals n, checkpoint, resume, n more", "[train][trainer][resume]") {
+  const std::string dir = TempDir("resume");
+  TrainConfig c = TinyConfig(dir);
+  // Keep the evaluation schedule out of the comparison's way: the resumed run's startup
+  // evaluation and prefill change the buffers, as Algorithm 1 prescribes; with nothing mastered
+  // they are no-ops, which holds here because the tiny policy never passes.
+  Trainer straight(c, dir + "/straight");
+  straight.Run(6);
+  {
+    Trainer first(c, dir + "/split");
+    first.Run(3);
+  }
+  Trainer second(c, dir + "/split");
+  second.Resume();
+  CHECK(second.episode() == 3);
+  second.Run(6);
+  CHECK(second.episode() == 6);
+  CHECK(second.env_steps() == straight.env_steps());
+  CHECK(second.updates() == straight.updates());
+  CHECK(second.ParameterHash() == straight.ParameterHash());
+  CHECK(ReadFile(dir + "/split/episodes.csv").size() > 0);
+}
+
+TEST_CASE("A stop request saves a checkpoint and returns", "[train][trainer][interrupt]") {
+  const std::string dir = TempDir("interrupt");
+  const TrainConfig c = TinyConfig(dir);
+  Trainer trainer(c, dir + "/run");
+  std::atomic<bool> stop{false};
+  const TrainSummary s = trainer.Run(0, &stop, [&](const EpisodeLog& l) {
+    if (l.episode == 2) stop.store(true);
+  });
+  CHECK(s.interrupted);
+  CHECK(s.episodes == 2);
+  Trainer resumed(c, dir + "/run");
+  resumed.Resume();
+  CHECK(resumed.episode() == 2);
+}
+
+TEST_CASE("Corrupted checkpoints are refused with a clear message", "[train][trainer][checkpoint]") {
+  const std::string dir = TempDir("corrupt");
+  const TrainConfig c = TinyConfig(dir);
+  {
+    Trainer t(c, dir + "/run");
+    t.Run(2);
+  }
+  const std::string ckpt = dir + "/run/" + [&] {
+    std::string n = ReadFile(dir + "/run/LATEST");
+    n.pop_back();
+    return n;
+  }();
+  SECTION("edited state") {
+    std::string state = ReadFile(ckpt + "/state.json");
+    state.replace(state.find("\"episode\": 2"), 12, "\"episode\": 9");
+    WriteFileAtomic(ckpt + "/state.json", state);
+    Trainer t(c, dir + "/run");
+    REQUIRE_THROWS_WITH(t.Resume(), Catch::Contains("state.json: checksum mismatch"));
+  }
+  SECTION("bit flip in the weights") {
+    std::string w = ReadFile(ckpt + "/learner.safetensors", std::size_t{1} << 30);
+    w[w.size() - 5] ^= 0x10;
+    WriteFileAtomic(ckpt + "/learner.safetensors", w);
+    Trainer t(c, dir + "/run");
+    REQUIRE_THROWS_WITH(t.Resume(), Catch::Contains("learner.safetensors: checksum mismatch"));
+  }
+  SECTION("truncated buffers") {
+    std::string b = ReadFile(ckpt + "/buffers.safetensors", std::size_t{1} << 30);
+    WriteFileAtomic(ckpt + "/buffers.safetensors", b.substr(0, b.size() / 2));
+    Trainer t(c, dir + "/run");
+    REQUIRE_THROWS_WITH(t.Resume(), Catch::Contains("buffers.safetensors: checksum mismatch"));
+  }
+  SECTION("a different architecture") {
+    TrainConfig other = c;
+    other.rl.hidden = 24;
+    Trainer t(other, dir + "/run");
+    REQUIRE_THROWS_AS(t.Resume(), Error);
+  }
+  SECTION("no checkpoint at all") {
+    Trainer t(c, dir + "/empty");
+    REQUIRE_THROWS_WITH(t.Resume(), Catch::Contains("no checkpoint to resume from"));
+  }
+}
+
+TEST_CASE("Training configs parse strictly and the shipped ones load", "[train][config]") {
+  for (const char* f : {"quick.json"}) {
+    const TrainConfig c = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/" + f);
+    CHECK(c.rl.window == c.task.obs.history);
+  }
+  REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"rl":{"hidden":-3}})", "t.json"), Catch::Contains("t.json: /rl"));
+  REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"curriculum":{"p_hist":2}})", "t.json"), Catch::Contains("/curriculum/p_hist"));
+  REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"bogus":1})", "t.json"), Catch::Contains("/bogus: unknown key"));
+  REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"rl":{"window":8}})", "t.json"), Catch::Contains("must equal obs.history"));
+  const TrainConfig round = ParseTrainConfig(TrainConfigToJson(TrainConfig{}), "round.json");
+  CHECK(round.rl.hidden == 128);
+}
