@@ -33,4 +33,17 @@ check lidar-bad-pos nonzero "$bin/coopnav-inspect" lidar maze_01 --pos 1,2
 check bench-env-quick 0 "$bin/coopnav-bench" env --quick --repeats 1 --json "$tmp/b.json"
 python3 -c 'import json,sys; d=json.load(open(sys.argv[1]))["env"]; assert d["team_steps_per_s"]>0 and len(d["scaling"])>=5' "$tmp/b.json" \
   || { echo "FAIL bench json"; fail=1; }
+# Training smoke run, resume, and evaluation of the result (S13).
+check train-smoke 0 "$bin/coopnav-train" --config "$src/test/data/configs/smoke.json" --out "$tmp/run"
+for f in config.json episodes.csv events.jsonl LATEST policy.safetensors; do
+  [ -f "$tmp/run/$f" ] || { echo "FAIL train-smoke: $f missing"; fail=1; }
+done
+check train-resume 0 "$bin/coopnav-train" --out "$tmp/run" --resume --episodes 4
+check train-bad-config nonzero "$bin/coopnav-train" --config "$src/test/data/bad_scenarios/03_bad_type.json" --out "$tmp/bad"
+check eval-run 0 "$bin/coopnav-eval" --run "$tmp/run" --scenario maze_01 --episodes 2 --seed 1 --json "$tmp/e.json" --svg "$tmp/e.svg"
+python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); need={"scenario","episodes","eta","xi","terminal_distance","arrival_gap","spl","intervention_rate","gate_weights","per_agent","ci"}; assert need <= set(d), need - set(d); assert len(d["gate_weights"])==2 and len(d["gate_weights"][0])==2' "$tmp/e.json" \
+  || { echo "FAIL eval json keys"; fail=1; }
+check eval-greedy 0 "$bin/coopnav-eval" --policy greedy --scenario maze_05 --episodes 4 --seed 1
+check eval-no-policy nonzero "$bin/coopnav-eval" --scenario maze_05
+check eval-bad-scenario nonzero "$bin/coopnav-eval" --policy random --scenario "$src/test/data/bad_scenarios/10_start_in_wall.json"
 exit $fail
