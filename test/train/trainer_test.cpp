@@ -181,7 +181,7 @@ TEST_CASE("Corrupted checkpoints are refused with a clear message", "[train][tra
 }
 
 TEST_CASE("Training configs parse strictly and the shipped ones load", "[train][config]") {
-  for (const char* f : {"quick.json"}) {
+  for (const char* f : {"quick.json", "paper.json"}) {
     const TrainConfig c = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/" + f);
     CHECK(c.rl.window == c.task.obs.history);
   }

@@ -401,6 +401,15 @@ TrainSummary Trainer::Run(int max_episodes, const std::atomic<bool>* stop, const
   summary.interrupted = stop && stop->load();
   SaveCheckpoint();
   m.learner.Save(run_dir_ + "/policy.safetensors");
+  if (!summary.interrupted) {
+    // Zero-shot evaluation on held-out scenarios (e.g. maze_mix), after training.
+    for (const auto& name : config_.train.final_eval) {
+      const MetricSummary e = Evaluate(name, config_.curriculum.eval_episodes, config_.seed * 7919ULL + 1);
+      LogEvent(Json({{"event", "final_evaluation"}, {"episode", episode_}, {"scenario", name}, {"eta", e.eta}, {"xi", e.xi},
+                     {"terminal_distance", e.terminal_distance}, {"spl", e.spl}, {"intervention_rate", e.intervention_rate}})
+                   .dump());
+    }
+  }
   summary.episodes = episode_;
   summary.env_steps = env_steps_;
   summary.updates = updates_;
