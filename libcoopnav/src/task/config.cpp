@@ -23,12 +23,12 @@ constexpr double kBig = 1e6;  // generous upper bound for coefficients: catches 
   BOOL(enabled) NUM(hover_span, 0, 100) NUM(block_distance, 0, 1000) NUM(min_progress, -10, 10)           \
   NUM(block_reading, 0, 1) NUM(wander_distance, 0, 1000) NUM(wander_span, 0, 1000) NUM(goal_margin, 0, 100) \
   INT(duration, 1, 10000) INT(cooldown, 0, 10000) INT(num_candidates, 1, 360) NUM(probe_near, 0, 100)       \
-  NUM(probe_far, 0, 100) NUM(probe_step, 0.01, 100) NUM(half_width, 0, 100) NUM(w_novelty, 0, kBig) \
+  NUM(probe_far, 0, 100) NUM(probe_step, 0.01, 100) NUM(probe_radius, 0, 100) NUM(half_width, 0, 100) NUM(w_novelty, 0, kBig) \
   NUM(w_clearance, 0, kBig) NUM(w_penalty, 0, kBig) NUM(dead_end_clearance, 0, 100) INT(dead_end_count, 0, 360) \
   NUM(dead_w_novelty, 0, kBig) NUM(dead_w_clearance, 0, kBig) NUM(dead_w_penalty, 0, kBig)                  \
   NUM(replan_clearance, 0, 100) NUM(clearance_horizon, 0.01, 1000) INT(max_level, 1, 1000)                  \
-  NUM(escalation_progress, 0, 1000) BOOL(release_on_goal_visible) INT(min_override, 0, 10000)              \
-  BOOL(rescore_each_step) NUM(switch_margin, 0, kBig) NUM(speed, 0, 1) NUM(altitude_gain, 0, 100) NUM(motion_decay, 0, 1)
+  NUM(escalation_progress, 0, 1000) BOOL(release_on_goal_visible) INT(min_override, 0, 10000) BOOL(hold_until_goal_visible) INT(max_override, 1, 100000)              \
+  BOOL(rescore_each_step) NUM(switch_margin, 0, kBig) NUM(speed, 0, 1) NUM(altitude_gain, 0, 100) NUM(motion_decay, 0, 1) NUM(goal_regress, 0, kBig)
 
 #define COOPNAV_MEMORY_FIELDS(NUM, INT, BOOL) \
   NUM(cell, 0.01, 100) INT(window, 2, 100000) NUM(span_scale, 0.01, 1000) NUM(rho_target, 0, 1)

@@ -12,6 +12,19 @@ namespace {
 constexpr double kTwoPi = 6.283185307179586476925;
 constexpr double kMinMotion = 1e-3;  // m; a smaller window displacement has no direction
 
+// Visits under the probe disk: the most-visited cell among the centre and 8 rim points that lie
+// inside the grid.
+int ProbeCount(const VisitMemory& memory, const Eigen::Vector2d& p, double radius) {
+  int count = memory.Count(p);
+  if (radius <= 0.0) return count;
+  for (int j = 0; j < 8; ++j) {
+    const double a = kTwoPi * j / 8;
+    const Eigen::Vector2d q = p + radius * Eigen::Vector2d(std::cos(a), std::sin(a));
+    if (memory.Contains(q)) count = std::max(count, memory.Count(q));
+  }
+  return count;
+}
+
 }  // namespace
 
 LocalOptimaFlags DiagnoseLocalOptima(const WindowSummary& w, const InterventionConfig& c, double rho_target) {
@@ -41,10 +54,11 @@ double DirectionalClearance(const float* ranges, int num_rays, double angle, dou
 
 void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& memory, const float* ranges,
                            int num_rays, double lidar_range, const Eigen::Vector2d& recent_motion,
-                           const InterventionConfig& c, EscapeChoice* choice) {
+                           const InterventionConfig& c, EscapeChoice* choice, const Eigen::Vector2d& goal_direction) {
   COOPNAV_THROW_UNLESS(c.num_candidates >= 1, "intervention: num_candidates must be >= 1");
   choice->candidates.resize(c.num_candidates);
   const double motion_norm = recent_motion.norm();
+  const double goal_norm = goal_direction.norm();
   int blocked = 0;
   for (int k = 0; k < c.num_candidates; ++k) {
     EscapeCandidate& e = choice->candidates[k];
@@ -63,13 +77,14 @@ void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& m
         ++revisits;  // unreachable counts against the direction like a revisit
         continue;
       }
-      const int count = memory.Count(p);
+      const int count = ProbeCount(memory, p, c.probe_radius);
       novelty += CountNovelty(count);
       revisits += count > 0 ? 1 : 0;
     }
     e.novelty = probes > 0 ? novelty / probes : 0.0;
     const double backtrack = motion_norm > kMinMotion ? std::max(0.0, -dir.dot(recent_motion) / motion_norm) : 0.0;
-    e.penalty = backtrack + (probes > 0 ? static_cast<double>(revisits) / probes : 0.0);
+    const double regress = goal_norm > kMinMotion ? std::max(0.0, -dir.dot(goal_direction) / goal_norm) : 0.0;
+    e.penalty = backtrack + (probes > 0 ? static_cast<double>(revisits) / probes : 0.0) + c.goal_regress * regress;
   }
   choice->num_blocked = blocked;
   choice->dead_end = blocked >= c.dead_end_count;
@@ -109,7 +124,8 @@ void LocalOptimaMonitor::Reset() {
   best_at_trigger_ = best_distance_ = std::numeric_limits<double>::infinity();
 }
 
-bool LocalOptimaMonitor::Update(double distance, double goal_reading, const VisitMemory& memory, double r_goal) {
+bool LocalOptimaMonitor::Update(double distance, double goal_reading, const VisitMemory& memory, double r_goal,
+                                bool hold) {
   if (static_cast<int>(distances_.size()) >= window_) {
     distances_.erase(distances_.begin());
     readings_.erase(readings_.begin());
@@ -131,6 +147,7 @@ bool LocalOptimaMonitor::Update(double distance, double goal_reading, const Visi
   if (stopped_) return false;
   if (timer_ > 0) {
     ++elapsed_;
+    if (timer_ == 1 && hold && elapsed_ < config_.max_override) return false;  // held
     if (--timer_ == 0) cooldown_ = config_.cooldown;
     return false;
   }

@@ -136,7 +136,8 @@ void NavEnv::BuildObservations() {
 
 void NavEnv::ChooseEscape(int i) {
   ChooseEscapeDirection(state_.position[i].head<2>(), memory_[i], state_.lidar_ranges.row(i).data(),
-                        sim_.lidar.num_rays, sim_.lidar.range, motion_[i], task_.intervention, &escape_);
+                        sim_.lidar.num_rays, sim_.lidar.range, motion_[i], task_.intervention, &escape_,
+                        (state_.goal[i] - state_.position[i]).head<2>());
   monitors_[i].set_escape_angle(escape_.angle());
   result_.info.dead_end[i] = escape_.dead_end ? 1 : 0;
 }
@@ -197,15 +198,18 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
       monitors_[i].Stop();
     } else {
       const int k = SectorOfDirection(to_goal.x(), to_goal.y());
-      triggered = monitors_[i].Update(d, state_.lidar_sectors(i, k), memory_[i], sim_.uav.r_goal);
-      if (triggered && ic.enabled) ChooseEscape(i);
-      // Task-aware release: the goal in line of sight means the policy can take over again.
+      // Line of sight to the goal: the body corridor towards it is free up to the goal (or the
+      // LiDAR range). Only needed while an override runs.
       const double goal_distance_xy = to_goal.head<2>().norm();
       const bool goal_visible =
           monitors_[i].active() &&
           DirectionalClearance(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
                                std::atan2(to_goal.y(), to_goal.x()), ic.half_width) >=
               std::min(goal_distance_xy, sim_.lidar.range);
+      const bool hold = ic.hold_until_goal_visible && monitors_[i].active() && !goal_visible;
+      triggered = monitors_[i].Update(d, state_.lidar_sectors(i, k), memory_[i], sim_.uav.r_goal, hold);
+      if (triggered && ic.enabled) ChooseEscape(i);
+      // Task-aware release: the goal in line of sight means the policy can take over again.
       if (!triggered && ic.release_on_goal_visible && monitors_[i].active() &&
           monitors_[i].overridden_steps() >= ic.min_override && goal_visible)
         monitors_[i].Release();

@@ -28,6 +28,10 @@ struct InterventionConfig {
   double probe_near = 1.0;         // m, first novelty probe along the direction
   double probe_far = 4.0;          // m, last novelty probe
   double probe_step = 1.0;         // m, spacing of the probes
+  // A probe reads the most-visited cell under a disk of this radius (centre and 8 points on the
+  // rim), not just the cell of its centre: a path flown along a cell boundary must not look new
+  // from 0.2 m beside it. 0 = the centre cell only.
+  double probe_radius = 0.45;      // m
   double half_width = 0.5;         // m, UAV radius + margin: the corridor a direction's clearance is measured in
   double w_novelty = 1.0;          // w_nu
   double w_clearance = 1.0;        // w_cl (clearance normalised by the LiDAR range)
@@ -50,6 +54,11 @@ struct InterventionConfig {
   // line of sight (DirectionalClearance towards the goal reaches the goal distance).
   bool release_on_goal_visible = true;
   int min_override = 5;            // steps
+  // Task-aware hold: when the graded duration runs out while the goal is still hidden, the
+  // override goes on (the policy would fly straight back into the structure it escaped) until
+  // the goal comes into line of sight, for at most max_override steps in all.
+  bool hold_until_goal_visible = true;
+  int max_override = 150;          // steps
   // Re-score the candidates at every overridden step; switch when another direction beats the
   // current one by switch_margin (hysteresis against dithering).
   bool rescore_each_step = true;
@@ -61,6 +70,10 @@ struct InterventionConfig {
   // displacement with this decay, so that it still points the way the agent came after 30 steps
   // of hovering against a wall (a plain window displacement would be ~0 exactly then).
   double motion_decay = 0.95;
+  // Task term of pen: moving away from the goal, max(0, -cos(phi_k, goal direction)), weighted
+  // by this inside pen (so w_r scales it, and the dead-end mode, w_r = 0, ignores it). The escape
+  // is to get round the structure, not to flee the goal.
+  double goal_regress = 1.0;
 };
 
 struct LocalOptimaFlags {
@@ -90,7 +103,7 @@ struct EscapeCandidate {
   double angle = 0.0;      // rad from +x, CCW
   double novelty = 0.0;    // nu: mean 1/sqrt(c + 1) over the probed cells (0 outside the grid)
   double clearance = 0.0;  // m, free length of the half_width corridor along the angle (LiDAR)
-  double penalty = 0.0;    // pen: backtracking + revisit fraction, each in [0, 1]
+  double penalty = 0.0;    // pen: backtracking + revisit fraction + goal_regress * regress, each in [0, 1]
   double score = 0.0;      // f, eq. (escape_score)
 };
 
@@ -110,9 +123,11 @@ double DirectionalClearance(const float* ranges, int num_rays, double angle, dou
 
 // Scores the candidates of eq. (escape_score) and picks the best. `recent_motion` is the mean
 // horizontal motion (backtracking = moving against it).
+// `goal_direction` (horizontal, any length; zero = unknown) feeds the goal_regress term.
 void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& memory, const float* ranges,
                            int num_rays, double lidar_range, const Eigen::Vector2d& recent_motion,
-                           const InterventionConfig& config, EscapeChoice* choice);
+                           const InterventionConfig& config, EscapeChoice* choice,
+                           const Eigen::Vector2d& goal_direction = Eigen::Vector2d::Zero());
 
 // The override action: fly `angle` at config.speed of full speed, hold altitude `hold_z`.
 Eigen::Vector3d OverrideAction(double angle, double z, double hold_z, const InterventionConfig& config);
@@ -127,7 +142,9 @@ class LocalOptimaMonitor {
   // Call after each step with the agent's state and its (already updated) visit memory.
   // Returns true when the diagnosis triggers at this step (penalty due; the override starts
   // at the next step if the intervention is enabled). `flags()` gives the raw conditions.
-  bool Update(double distance, double goal_reading, const VisitMemory& memory, double r_goal);
+  // `hold` = keep a running override from expiring at this step (the task-aware hold; the
+  // caller decides, the monitor only enforces max_override).
+  bool Update(double distance, double goal_reading, const VisitMemory& memory, double r_goal, bool hold = false);
 
   // True while the next action is to be overridden.
   bool active() const { return config_.enabled && timer_ > 0; }
