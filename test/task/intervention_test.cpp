@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -162,6 +163,48 @@ TEST_CASE("LocalOptimaMonitor timer and cooldown", "[task][intervention]") {
   }
 }
 
+TEST_CASE("Task-aware hold keeps the override running until released or max_override", "[task][intervention]") {
+  MemoryConfig mc;
+  VisitMemory memory({0.0, 0.0}, {20.0, 20.0}, mc);
+  memory.Reset({5.0, 5.0, 1.8});
+  InterventionConfig config;
+  config.max_override = 40;
+  // Held at every step: the first override (level 1, 15 steps) runs to max_override = 40 steps.
+  LocalOptimaMonitor monitor(config, mc.window);
+  monitor.Reset();
+  int active_steps = 0, first = -1;
+  for (int k = 1; k <= 120; ++k) {
+    if (k > 1) memory.Visit({5.0, 5.0, 1.8});
+    const bool hold = monitor.active();
+    if (monitor.Update(10.0, 1.0, memory, kRGoal, hold) && first < 0) first = k;
+    if (first > 0 && k <= first + 50) active_steps += monitor.active() ? 1 : 0;
+  }
+  CHECK(first == 30);
+  CHECK(active_steps == 40);
+
+  SECTION("released early: the hold does not outlive a Release") {
+    LocalOptimaMonitor m2(config, mc.window);
+    m2.Reset();
+    int active = 0;
+    for (int k = 1; k <= 60; ++k) {
+      m2.Update(10.0, 1.0, memory, kRGoal, m2.active());
+      if (k == 50) m2.Release();
+      active += m2.active() ? 1 : 0;
+    }
+    CHECK(active == 50 - 30);  // updates 30..49 active, released at 50
+    CHECK(m2.cooldown() == config.cooldown - 10);
+  }
+  SECTION("disabled: hold never extends the penalty pacing") {
+    InterventionConfig off = config;
+    off.enabled = false;
+    LocalOptimaMonitor m3(off, mc.window);
+    m3.Reset();
+    int trig = 0;
+    for (int k = 1; k <= 100; ++k) trig += m3.Update(10.0, 1.0, memory, kRGoal, true) ? 1 : 0;
+    CHECK(trig == 3);  // updates 30, 56, 82, as without hold
+  }
+}
+
 TEST_CASE("DirectionalClearance is the free length of the body corridor, wrapping at 0", "[task][intervention]") {
   std::vector<float> ranges(500, 12.0f);
   // Ray 5 (3.6 degrees) hits at 2 m: 0.126 m to the side, inside a 0.5 m half width.
@@ -207,6 +250,52 @@ TEST_CASE("Escape direction avoids visited cells", "[task][intervention]") {
   CHECK_FALSE(choice.dead_end);
   CHECK(choice.best == 12);  // 270 degrees
   CHECK(choice.angle() == Approx(1.5 * kPi));
+}
+
+TEST_CASE("Novelty probes read the cells under a disk: a path along a cell boundary is not new beside it",
+          "[task][intervention]") {
+  MemoryConfig mc;
+  VisitMemory memory({0.0, 0.0}, {20.0, 20.0}, mc);
+  // Came along y = 10.0 (the boundary between cell rows 9 and 10) from x = 2 to 12; now 0.2 m
+  // below it, in the never-visited row 9.
+  memory.Reset({2.0, 10.0, 1.8});
+  for (double x = 2.2; x <= 12.0; x += 0.2) memory.Visit({x, 10.0, 1.8});
+  const std::vector<float> open(500, 12.0f);
+  const Eigen::Vector2d p(12.0, 9.8);
+  const int back = 8;  // 180 degrees: straight back along the path
+  EscapeChoice footprint, centre;
+  ChooseEscapeDirection(p, memory, open.data(), 500, 12.0, Eigen::Vector2d::Zero(), InterventionConfig{}, &footprint);
+  InterventionConfig point;
+  point.probe_radius = 0.0;
+  ChooseEscapeDirection(p, memory, open.data(), 500, 12.0, Eigen::Vector2d::Zero(), point, &centre);
+  CHECK(centre.candidates[back].novelty == Approx(1.0));  // the centre cells (row 9) look new
+  CHECK(footprint.candidates[back].novelty < 0.5);        // the disk sees row 10, visited
+  CHECK(std::cos(footprint.angle()) > -0.9);              // so the escape does not fly back
+}
+
+TEST_CASE("Goal-regress term: in open space the escape does not fly away from the goal", "[task][intervention]") {
+  MemoryConfig mc;
+  VisitMemory memory({0.0, 0.0}, {20.0, 20.0}, mc);
+  memory.Reset({10.5, 10.5, 1.8});
+  const std::vector<float> open(500, 12.0f);
+  const Eigen::Vector2d goal_dir(-1.0, 0.0);  // goal at 180 degrees
+  EscapeChoice with, without;
+  ChooseEscapeDirection({10.5, 10.5}, memory, open.data(), 500, 12.0, Eigen::Vector2d::Zero(), InterventionConfig{},
+                        &with, goal_dir);
+  // Without a goal every fresh candidate ties and the first (0 degrees, away from the goal) wins.
+  ChooseEscapeDirection({10.5, 10.5}, memory, open.data(), 500, 12.0, Eigen::Vector2d::Zero(), InterventionConfig{},
+                        &without);
+  CHECK(without.best == 0);
+  CHECK(std::cos(with.angle()) <= 1e-9);  // not away from the goal
+  CHECK(with.candidates[0].penalty == Approx(InterventionConfig{}.goal_regress));
+  CHECK(with.candidates[8].penalty == Approx(0.0));
+  // The dead-end mode (w_r = 0) ignores it.
+  InterventionConfig dead;
+  dead.dead_end_count = 0;
+  EscapeChoice d;
+  ChooseEscapeDirection({10.5, 10.5}, memory, open.data(), 500, 12.0, Eigen::Vector2d::Zero(), dead, &d, goal_dir);
+  CHECK(d.dead_end);
+  CHECK(d.candidates[0].score == Approx(d.candidates[8].score));
 }
 
 TEST_CASE("Escape direction avoids walls and backtracking", "[task][intervention]") {

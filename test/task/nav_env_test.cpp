@@ -1,7 +1,9 @@
 // API checks in the spirit of Gymnasium's check_env and PettingZoo's parallel_api_test.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/task/nav_env.hpp"
@@ -149,6 +151,48 @@ TEST_CASE("NavEnv: the intervention overrides a stuck greedy agent and reports i
   CHECK(triggered > 0);
   CHECK(overridden > 0);
   CHECK(env.override_steps() == overridden);
+}
+
+TEST_CASE("NavEnv: an override ends only with the goal in line of sight (or at max_override)", "[task][nav_env]") {
+  TaskConfig task;
+  const InterventionConfig& ic = task.intervention;
+  REQUIRE(ic.hold_until_goal_visible);
+  NavEnv env(SimConfig{}, task);
+  const int sc = env.ScenarioIndex("maze_06");
+  GreedyPolicy greedy(env.model(sc).scenario().diagonal());
+  Rng rng(1);
+  const MultiAgentObs* obs = &env.Reset(1, sc, 0);
+  const int n = env.num_agents();
+  std::vector<char> was_active(n, 0);
+  Eigen::MatrixX3d actions;
+  int ends = 0, longest = 0;
+  std::vector<int> run(n, 0);
+  while (!env.done()) {
+    greedy.Act(*obs, rng, &actions);
+    const StepResult& r = env.Step(actions);
+    obs = &r.obs;
+    const WorldState& s = env.state();
+    for (int i = 0; i < n; ++i) {
+      run[i] = r.info.intervention_active[i] ? run[i] + 1 : 0;
+      longest = std::max(longest, run[i]);
+      const bool active = env.monitor(i).active();
+      if (was_active[i] && !active && !s.arrived[i]) {
+        ++ends;
+        const Eigen::Vector3d to_goal = s.goal[i] - s.position[i];
+        const double los = DirectionalClearance(s.lidar_ranges.row(i).data(), env.sim_config().lidar.num_rays,
+                                                std::atan2(to_goal.y(), to_goal.x()), ic.half_width);
+        INFO("agent " << i << " step " << s.step);
+        CHECK((los >= std::min(to_goal.head<2>().norm(), env.sim_config().lidar.range) ||
+               env.monitor(i).overridden_steps() >= ic.max_override));
+      }
+      was_active[i] = active;
+    }
+  }
+  CHECK(ends > 0);
+  CHECK(longest > ic.duration);  // held past the first graded duration
+  CHECK(longest <= ic.max_override);
+  // The point of the hold: greedy + intervention gets both UAVs out of the maze_06 pockets.
+  CHECK(env.state().AllArrived());
 }
 
 TEST_CASE("RunRollouts reports the S12 metrics and their JSON keys", "[task][nav_env]") {

@@ -147,7 +147,7 @@ bool LocalOptimaMonitor::Update(double distance, double goal_reading, const Visi
   if (stopped_) return false;
   if (timer_ > 0) {
     ++elapsed_;
-    if (timer_ == 1 && hold && elapsed_ < config_.max_override) return false;  // held
+    if (timer_ == 1 && hold && config_.enabled && elapsed_ < config_.max_override) return false;  // held
     if (--timer_ == 0) cooldown_ = config_.cooldown;
     return false;
   }
