@@ -24,12 +24,20 @@ import time
 
 def ensure_torch():
     try:
-        import torch  # noqa: F401
+        import torch
+        return torch
     except ImportError:
+        pass
+    system_python = "/usr/bin/python3"
+    have = subprocess.run([system_python, "-c", "import torch"], capture_output=True).returncode == 0
+    if not have:
         print("torch_peer: installing python3-torch with apt-get", file=sys.stderr)
         env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
         subprocess.run(["apt-get", "update"], check=True, env=env)
         subprocess.run(["apt-get", "install", "-y", "--no-install-recommends", "python3-torch"], check=True, env=env)
+    if os.path.realpath(sys.executable) != os.path.realpath(system_python):
+        # Debian's torch belongs to Debian's interpreter (another python3 may come first on PATH).
+        os.execv(system_python, [system_python] + sys.argv)
     import torch
     return torch
 
@@ -118,13 +126,48 @@ def run_coopnav(bench, repeats):
             return json.load(f)["nn"]
 
 
+def load_safetensors(path):
+    """A minimal independent safetensors reader (F32 only), so no extra package is needed."""
+    with open(path, "rb") as f:
+        data = f.read()
+    n = int.from_bytes(data[:8], "little")
+    header = json.loads(data[8:8 + n])
+    header.pop("__metadata__", None)
+    out = {}
+    for name, entry in header.items():
+        assert entry["dtype"] == "F32", name
+        begin, end = entry["data_offsets"]
+        buf = bytearray(data[8 + n + begin:8 + n + end])
+        out[name] = torch.frombuffer(buf, dtype=torch.float32).reshape(entry["shape"]) if buf else torch.zeros(entry["shape"])
+    return out
+
+
+def check_checkpoint(build_dir):
+    """Loads the actor checkpoint written by the nn tests into the torch module (strict names and
+    shapes) and compares its forward pass with libcoopnav's."""
+    actor = MoeActor()
+    actor.load_state_dict(load_safetensors(os.path.join(build_dir, "nn_moe_actor.safetensors")), strict=True)
+    ref = load_safetensors(os.path.join(build_dir, "nn_moe_actor_reference.safetensors"))
+    with torch.no_grad():
+        mu, log_sigma, gate = actor(ref["window"], ref["omega"])
+    errors = {k: float((a - ref[k]).abs().max()) for k, a in (("mu", mu), ("log_sigma", log_sigma), ("gate", gate))}
+    ok = all(e < 1e-5 for e in errors.values())
+    print(f"checkpoint check: torch load_state_dict(strict=True) ok; max |torch - coopnav| {errors}: "
+          f"{'OK' if ok else 'MISMATCH'}")
+    return ok
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--bench", default="build/apps/coopnav-bench", help="path to coopnav-bench")
     ap.add_argument("--rounds", type=int, default=5, help="alternating rounds (medians reported)")
     ap.add_argument("--repeats", type=int, default=5, help="timed repeats inside each run")
     ap.add_argument("--json", help="write the medians and ratios to this file")
+    ap.add_argument("--check-checkpoint", metavar="BUILD_DIR",
+                    help="only load the checkpoint the nn tests leave in BUILD_DIR into torch and compare outputs")
     args = ap.parse_args()
+    if args.check_checkpoint:
+        sys.exit(0 if check_checkpoint(args.check_checkpoint) else 1)
 
     rows = {"coopnav": [], "torch_1t": [], "torch_2t": []}
     for r in range(args.rounds):

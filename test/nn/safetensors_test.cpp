@@ -175,3 +175,31 @@ TEST_CASE("A module saves and loads by name and refuses a checkpoint that differ
   REQUIRE_THROWS_AS(LoadModule(path, &head), coopnav::Error);
   std::remove(path.c_str());
 }
+
+// Leaves a default-shape actor checkpoint and a reference forward pass in the build directory,
+// for `bench/torch_peer.py --check-checkpoint BUILD_DIR`, which loads the checkpoint into the
+// equivalent torch module with strict name checking and compares the outputs.
+TEST_CASE("A default actor checkpoint and its reference outputs are written for the torch check", "[nn][safetensors]") {
+  Rng rng(42);
+  MoeActorConfig config;
+  MoeActor actor(config, rng);
+  const std::string dir = COOPNAV_BINARY_DIR;
+  SaveModule(dir + "/nn_moe_actor.safetensors", actor, {{"kind", "moe_actor"}});
+  const Index batch = 3;
+  Matrix window(batch * config.window, config.obs_dim), omega(batch, config.omega_dim);
+  for (Index i = 0; i < window.size(); ++i) window.data()[i] = static_cast<float>(rng.Uniform(-1.0, 1.0));
+  for (Index i = 0; i < omega.size(); ++i) omega.data()[i] = static_cast<float>(rng.Uniform(0.0, 1.0));
+  ActorWorkspace ws;
+  actor.Infer(window, omega, &ws);
+  auto tensor = [](const Matrix& m, std::vector<std::int64_t> shape) {
+    return Tensor{std::move(shape), std::vector<float>(m.data(), m.data() + m.size())};
+  };
+  TensorMap reference;
+  reference["window"] = tensor(window, {batch, config.window, config.obs_dim});
+  reference["omega"] = tensor(omega, {batch, config.omega_dim});
+  reference["mu"] = tensor(ws.mu, {batch, config.action_dim});
+  reference["log_sigma"] = tensor(ws.log_sigma, {batch, config.action_dim});
+  reference["gate"] = tensor(ws.gate, {batch, config.num_experts});
+  SaveSafetensors(dir + "/nn_moe_actor_reference.safetensors", reference);
+  CHECK(LoadSafetensors(dir + "/nn_moe_actor.safetensors").tensors.size() == actor.NamedParameters().size());
+}
