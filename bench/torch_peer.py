@@ -31,10 +31,13 @@ def ensure_torch():
     system_python = "/usr/bin/python3"
     have = subprocess.run([system_python, "-c", "import torch"], capture_output=True).returncode == 0
     if not have:
-        print("torch_peer: installing python3-torch with apt-get", file=sys.stderr)
+        # Debian's torch calls the system BLAS (BLAS_INFO=generic); with the reference BLAS it
+        # would be several times slower than a normal PyTorch, so OpenBLAS comes with it.
+        print("torch_peer: installing python3-torch and OpenBLAS with apt-get", file=sys.stderr)
         env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
         subprocess.run(["apt-get", "update"], check=True, env=env)
-        subprocess.run(["apt-get", "install", "-y", "--no-install-recommends", "python3-torch"], check=True, env=env)
+        subprocess.run(["apt-get", "install", "-y", "--no-install-recommends", "python3-torch", "libopenblas0-pthread"],
+                       check=True, env=env)
     if os.path.realpath(sys.executable) != os.path.realpath(system_python):
         # Debian's torch belongs to Debian's interpreter (another python3 may come first on PATH).
         os.execv(system_python, [system_python] + sys.argv)
@@ -118,6 +121,15 @@ def run_torch(threads, repeats, batch=128, window=16):
     return {"actor_fwd_bwd_ms": step_ms, "actor_infer_us": infer_us}
 
 
+def run_torch_worker(threads, repeats):
+    """One torch measurement in a fresh process, so that OpenMP and OpenBLAS both use exactly
+    `threads` threads (OpenBLAS reads its count from the environment at load time)."""
+    env = dict(os.environ, OMP_NUM_THREADS=str(threads), OPENBLAS_NUM_THREADS=str(threads), MKL_NUM_THREADS=str(threads))
+    out = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", str(threads), "--repeats", str(repeats)],
+                         check=True, env=env, capture_output=True, text=True)
+    return json.loads(out.stdout)
+
+
 def run_coopnav(bench, repeats):
     with tempfile.TemporaryDirectory() as d:
         out = os.path.join(d, "nn.json")
@@ -163,17 +175,21 @@ def main():
     ap.add_argument("--rounds", type=int, default=5, help="alternating rounds (medians reported)")
     ap.add_argument("--repeats", type=int, default=5, help="timed repeats inside each run")
     ap.add_argument("--json", help="write the medians and ratios to this file")
+    ap.add_argument("--worker", type=int, metavar="THREADS", help=argparse.SUPPRESS)
     ap.add_argument("--check-checkpoint", metavar="BUILD_DIR",
                     help="only load the checkpoint the nn tests leave in BUILD_DIR into torch and compare outputs")
     args = ap.parse_args()
     if args.check_checkpoint:
         sys.exit(0 if check_checkpoint(args.check_checkpoint) else 1)
+    if args.worker:
+        print(json.dumps(run_torch(args.worker, args.repeats)))
+        return
 
     rows = {"coopnav": [], "torch_1t": [], "torch_2t": []}
     for r in range(args.rounds):
         rows["coopnav"].append(run_coopnav(args.bench, args.repeats))
-        rows["torch_1t"].append(run_torch(1, args.repeats))
-        rows["torch_2t"].append(run_torch(2, args.repeats))
+        rows["torch_1t"].append(run_torch_worker(1, args.repeats))
+        rows["torch_2t"].append(run_torch_worker(2, args.repeats))
         c, t1, t2 = rows["coopnav"][-1], rows["torch_1t"][-1], rows["torch_2t"][-1]
         print(f"round {r + 1}/{args.rounds}: step ms coopnav {c['actor_fwd_bwd_ms']:.2f} torch1 "
               f"{t1['actor_fwd_bwd_ms']:.2f} torch2 {t2['actor_fwd_bwd_ms']:.2f} | infer us coopnav "
@@ -183,7 +199,8 @@ def main():
     def med(who, key):
         return statistics.median(x[key] for x in rows[who])
 
-    result = {"torch_version": torch.__version__, "rounds": args.rounds}
+    result = {"torch_version": torch.__version__, "rounds": args.rounds,
+              "blas": os.path.realpath("/usr/lib/x86_64-linux-gnu/libblas.so.3")}
     for key in ("actor_fwd_bwd_ms", "actor_infer_us"):
         c, t1, t2 = med("coopnav", key), med("torch_1t", key), med("torch_2t", key)
         best = min(t1, t2)
