@@ -102,6 +102,10 @@ TEST_CASE("Initialisation follows PyTorch's bounds and is reproducible from the 
   CHECK(HashParameters(MoeActor(MoeActorConfig{}, a)) == HashParameters(MoeActor(MoeActorConfig{}, b)));
   Rng c(4);
   CHECK(HashParameters(MoeActor(MoeActorConfig{}, c)) != HashParameters(MoeActor(MoeActorConfig{}, a)));
+  // Across runs and machines: the Rng's distributions are the project's own, so this value only
+  // changes when the initialisation, the registry order or the names change (update it then).
+  Rng golden(3);
+  CHECK(HashParameters(MoeActor(MoeActorConfig{}, golden)) == 0x53c6c3898571ffd1ULL);
 }
 
 TEST_CASE("MoE actor parameters are named like the torch module in docs/nn.md", "[nn][actor]") {

@@ -15,6 +15,14 @@
 #include "coopnav/nn/optim.hpp"
 #include "nn/gradcheck.hpp"
 
+// Sanitizers bring their own malloc; the interposition (and the test) is only for normal builds.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define COOPNAV_NN_COUNT_MALLOC 0
+#else
+#define COOPNAV_NN_COUNT_MALLOC 1
+#endif
+
+#if COOPNAV_NN_COUNT_MALLOC
 extern "C" {
 void* __libc_malloc(std::size_t);
 void* __libc_calloc(std::size_t, std::size_t);
@@ -37,12 +45,21 @@ extern "C" void* realloc(void* p, std::size_t n) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   return __libc_realloc(p, n);
 }
+#else
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+#endif
 
 using namespace coopnav::nn;
 using coopnav::Rng;
 using coopnav::nn::test::RandomMatrix;
 
 TEST_CASE("Training steps and inference do not allocate in steady state", "[nn][perf]") {
+  if (!COOPNAV_NN_COUNT_MALLOC) {
+    WARN("allocation counting is off under sanitizers");
+    return;
+  }
   Rng rng(51);
   for (const bool moe : {true, false}) {
     MoeActorConfig config;
