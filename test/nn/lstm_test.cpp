@@ -2,7 +2,7 @@
 
 #include "coopnav/core/rng.hpp"
 #include "coopnav/nn/ops.hpp"
-#include "nn/gradcheck.hpp"
+#include "nn/gradcheck.hpp"  // libcoopnav/src/nn
 
 using namespace coopnav::nn;
 using coopnav::Rng;
@@ -47,10 +47,10 @@ TEST_CASE("Fused LSTM gradients match finite differences", "[nn][lstm]") {
   for (const Case c : {Case{1, 1, 2, 2}, Case{1, 4, 3, 2}, Case{3, 3, 2, 3}, Case{2, 5, 4, 2}}) {
     const Index h4 = 4 * c.hidden;
     auto f = [c](Tape&, const std::vector<Var>& v) { return LstmLastHidden(v[0], v[1], v[2], v[3], v[4], c.steps); };
-    CheckGradients("LstmLastHidden", f,
+    CHECK(CheckGradients("LstmLastHidden", f,
                    {RandomMatrix(rng, c.batch * c.steps, c.in), RandomMatrix(rng, h4, c.in),
                     RandomMatrix(rng, h4, c.hidden), RandomMatrix(rng, 1, h4), RandomMatrix(rng, 1, h4)},
-                   rng.NextU64());
+                   rng.NextU64()) == "");
   }
 }
 

@@ -6,7 +6,7 @@
 #include "coopnav/nn/moe_actor.hpp"
 #include "coopnav/nn/ops.hpp"
 #include "coopnav/nn/safetensors.hpp"
-#include "nn/gradcheck.hpp"
+#include "nn/gradcheck.hpp"  // libcoopnav/src/nn
 
 using namespace coopnav::nn;
 using coopnav::Rng;
@@ -237,7 +237,7 @@ TEST_CASE("Mlp inference equals the tape forward; the critic's shapes build", "[
   REQUIRE(q.rows() == 7);
   REQUIRE(q.cols() == 1);
   CHECK(qi.isApprox(q.value(), 1e-6f));
-  coopnav::nn::test::CheckGradients(
+  CHECK(coopnav::nn::test::CheckGradients(
       "Mlp", [&](Tape& t, const std::vector<Var>& v) { return critic.Forward(t, v[0]); },
-      {RandomMatrix(rng, 2, 108)}, 3);
+      {RandomMatrix(rng, 2, 108)}, 3) == "");
 }

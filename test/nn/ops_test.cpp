@@ -5,7 +5,7 @@
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/rng.hpp"
 #include "coopnav/nn/ops.hpp"
-#include "nn/gradcheck.hpp"
+#include "nn/gradcheck.hpp"  // libcoopnav/src/nn
 
 using namespace coopnav::nn;
 using coopnav::Rng;
@@ -49,16 +49,16 @@ TEST_CASE("Elementwise unary ops match finite differences", "[nn][ops]") {
   for (const auto& [name, op] : ops) {
     for (const Shape s : RandomShapes(rng)) {
       auto f = [op = op](Tape&, const std::vector<Var>& v) { return op(v[0]); };
-      CheckGradients(name, f, {RandomMatrix(rng, s.rows, s.cols, -2.0, 2.0)}, rng.NextU64());
+      CHECK(CheckGradients(name, f, {RandomMatrix(rng, s.rows, s.cols, -2.0, 2.0)}, rng.NextU64()) == "");
     }
   }
   for (const Shape s : RandomShapes(rng)) {
-    CheckGradients("Relu", [](Tape&, const std::vector<Var>& v) { return Relu(v[0]); },
-                   {AwayFrom(RandomMatrix(rng, s.rows, s.cols), 0.0f)}, rng.NextU64());
-    CheckGradients("Log", [](Tape&, const std::vector<Var>& v) { return Log(v[0]); },
-                   {RandomMatrix(rng, s.rows, s.cols, 0.3, 3.0)}, rng.NextU64());
-    CheckGradients("Clamp", [](Tape&, const std::vector<Var>& v) { return Clamp(v[0], -0.5f, 0.4f); },
-                   {AwayFrom(AwayFrom(RandomMatrix(rng, s.rows, s.cols), -0.5f), 0.4f)}, rng.NextU64());
+    CHECK(CheckGradients("Relu", [](Tape&, const std::vector<Var>& v) { return Relu(v[0]); },
+                   {AwayFrom(RandomMatrix(rng, s.rows, s.cols), 0.0f)}, rng.NextU64()) == "");
+    CHECK(CheckGradients("Log", [](Tape&, const std::vector<Var>& v) { return Log(v[0]); },
+                   {RandomMatrix(rng, s.rows, s.cols, 0.3, 3.0)}, rng.NextU64()) == "");
+    CHECK(CheckGradients("Clamp", [](Tape&, const std::vector<Var>& v) { return Clamp(v[0], -0.5f, 0.4f); },
+                   {AwayFrom(AwayFrom(RandomMatrix(rng, s.rows, s.cols), -0.5f), 0.4f)}, rng.NextU64()) == "");
   }
 }
 
@@ -98,8 +98,8 @@ TEST_CASE("Binary ops with broadcasting match finite differences", "[nn][ops]") 
           {{s.rows, 1}, {1, s.cols}}};
       for (const auto& [sa, sb] : pairs) {
         auto f = [op = op](Tape&, const std::vector<Var>& v) { return op(v[0], v[1]); };
-        CheckGradients(name, f, {RandomMatrix(rng, sa.rows, sa.cols), RandomMatrix(rng, sb.rows, sb.cols)},
-                       rng.NextU64());
+        CHECK(CheckGradients(name, f, {RandomMatrix(rng, sa.rows, sa.cols), RandomMatrix(rng, sb.rows, sb.cols)},
+                       rng.NextU64()) == "");
       }
     }
   }
@@ -109,8 +109,8 @@ TEST_CASE("Binary ops with broadcasting match finite differences", "[nn][ops]") 
     for (Index i = 0; i < a.size(); ++i) {  // no near-ties for the finite differences
       if (std::abs(a.data()[i] - b.data()[i]) < 0.05f) b.data()[i] = a.data()[i] + 0.1f;
     }
-    CheckGradients("Minimum", [](Tape&, const std::vector<Var>& v) { return Minimum(v[0], v[1]); }, {a, b},
-                   rng.NextU64());
+    CHECK(CheckGradients("Minimum", [](Tape&, const std::vector<Var>& v) { return Minimum(v[0], v[1]); }, {a, b},
+                   rng.NextU64()) == "");
   }
 }
 
@@ -126,27 +126,27 @@ TEST_CASE("Matrix products and Affine match finite differences", "[nn][ops]") {
   Rng rng(13);
   for (const Shape s : RandomShapes(rng)) {
     const Index k = 1 + static_cast<Index>(rng.UniformInt(4));
-    CheckGradients("MatMul", [](Tape&, const std::vector<Var>& v) { return MatMul(v[0], v[1]); },
-                   {RandomMatrix(rng, s.rows, k), RandomMatrix(rng, k, s.cols)}, rng.NextU64());
-    CheckGradients("MatMulTransposed", [](Tape&, const std::vector<Var>& v) { return MatMulTransposed(v[0], v[1]); },
-                   {RandomMatrix(rng, s.rows, k), RandomMatrix(rng, s.cols, k)}, rng.NextU64());
-    CheckGradients("Affine", [](Tape&, const std::vector<Var>& v) { return Affine(v[0], v[1], v[2]); },
+    CHECK(CheckGradients("MatMul", [](Tape&, const std::vector<Var>& v) { return MatMul(v[0], v[1]); },
+                   {RandomMatrix(rng, s.rows, k), RandomMatrix(rng, k, s.cols)}, rng.NextU64()) == "");
+    CHECK(CheckGradients("MatMulTransposed", [](Tape&, const std::vector<Var>& v) { return MatMulTransposed(v[0], v[1]); },
+                   {RandomMatrix(rng, s.rows, k), RandomMatrix(rng, s.cols, k)}, rng.NextU64()) == "");
+    CHECK(CheckGradients("Affine", [](Tape&, const std::vector<Var>& v) { return Affine(v[0], v[1], v[2]); },
                    {RandomMatrix(rng, s.rows, k), RandomMatrix(rng, s.cols, k), RandomMatrix(rng, 1, s.cols)},
-                   rng.NextU64());
+                   rng.NextU64()) == "");
   }
 }
 
 TEST_CASE("Concat and Slice match finite differences", "[nn][ops]") {
   Rng rng(14);
   for (const Shape s : RandomShapes(rng)) {
-    CheckGradients("Concat",
+    CHECK(CheckGradients("Concat",
                    [](Tape&, const std::vector<Var>& v) { return Concat({v[0], v[1], v[2]}); },
                    {RandomMatrix(rng, s.rows, s.cols), RandomMatrix(rng, s.rows, 1), RandomMatrix(rng, s.rows, 2)},
-                   rng.NextU64());
+                   rng.NextU64()) == "");
     const Index begin = static_cast<Index>(rng.UniformInt(static_cast<std::uint64_t>(s.cols)));
     const Index count = 1 + static_cast<Index>(rng.UniformInt(static_cast<std::uint64_t>(s.cols - begin)));
-    CheckGradients("Slice", [=](Tape&, const std::vector<Var>& v) { return Slice(v[0], begin, count); },
-                   {RandomMatrix(rng, s.rows, s.cols)}, rng.NextU64());
+    CHECK(CheckGradients("Slice", [=](Tape&, const std::vector<Var>& v) { return Slice(v[0], begin, count); },
+                   {RandomMatrix(rng, s.rows, s.cols)}, rng.NextU64()) == "");
   }
   Tape tape;
   REQUIRE_THROWS_WITH(Slice(tape.Constant(Matrix::Zero(2, 3)), 2, 2), Catch::Contains("outside"));
@@ -163,9 +163,9 @@ TEST_CASE("GaussianSample is mu + exp(log_sigma) * eps with matching gradients",
     for (Index i = 0; i < u.size(); ++i) {
       CHECK(u.data()[i] == Approx(mu.data()[i] + std::exp(ls.data()[i]) * eps.data()[i]).epsilon(1e-6));
     }
-    CheckGradients("GaussianSample",
+    CHECK(CheckGradients("GaussianSample",
                    [eps](Tape&, const std::vector<Var>& v) { return GaussianSample(v[0], v[1], eps); }, {mu, ls},
-                   rng.NextU64());
+                   rng.NextU64()) == "");
   }
 }
 
@@ -191,8 +191,8 @@ TEST_CASE("Squashed Gaussian log-probability composes and matches finite differe
     };
     const Matrix mu = RandomMatrix(rng, s.rows, 3, -0.5, 0.5);
     const Matrix ls = RandomMatrix(rng, s.rows, 3, -1.0, 0.0);
-    CheckGradients("log_prob naive", naive, {mu, ls}, rng.NextU64());
-    CheckGradients("log_prob stable", stable, {mu, ls}, rng.NextU64());
+    CHECK(CheckGradients("log_prob naive", naive, {mu, ls}, rng.NextU64()) == "");
+    CHECK(CheckGradients("log_prob stable", stable, {mu, ls}, rng.NextU64()) == "");
     Tape tape;
     const Matrix a = naive(tape, {tape.Constant(mu), tape.Constant(ls)}).value();
     const Matrix b = stable(tape, {tape.Constant(mu), tape.Constant(ls)}).value();

@@ -6,7 +6,7 @@
 #include "coopnav/nn/moe_actor.hpp"
 #include "coopnav/nn/ops.hpp"
 #include "coopnav/nn/optim.hpp"
-#include "nn/gradcheck.hpp"
+#include "nn/gradcheck.hpp"  // libcoopnav/src/nn
 
 using namespace coopnav::nn;
 using coopnav::Rng;

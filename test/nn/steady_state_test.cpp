@@ -13,7 +13,7 @@
 #include "coopnav/nn/moe_actor.hpp"
 #include "coopnav/nn/ops.hpp"
 #include "coopnav/nn/optim.hpp"
-#include "nn/gradcheck.hpp"
+#include "nn/gradcheck.hpp"  // libcoopnav/src/nn
 
 // Sanitizers bring their own malloc; the interposition (and the test) is only for normal builds.
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)

@@ -1,12 +1,13 @@
-// Finite-difference oracle for the autodiff tests. The op runs in float, as in the library; the
-// loss sum(y .* R) with a fixed random R is reduced in double outside the tape, and central
-// differences are taken in double on that reduction, so the reference is limited only by the
-// op's own float rounding.
+// Finite-difference oracle for autodiff tests (header-only, not part of the built library; the
+// nn tests use it and so can the tests of modules built on nn). The op runs in float, as in the
+// library; the loss sum(y .* R) with a fixed random R is reduced in double outside the tape, and
+// central differences are taken in double on that reduction, so the reference is limited only by
+// the op's own float rounding.
 #pragma once
 
-#include <catch2/catch.hpp>
-
+#include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <functional>
 #include <string>
 #include <vector>
@@ -38,8 +39,10 @@ inline double EvalLoss(const Builder& f, const std::vector<Matrix>& inputs, cons
   return WeightedSum(f(tape, vars).value(), r);
 }
 
-// Checks d sum(f(inputs) .* R) / d inputs from Backward against central differences with step h.
-inline void CheckGradients(const std::string& what, const Builder& f, std::vector<Matrix> inputs,
+// Compares d sum(f(inputs) .* R) / d inputs from Backward with central differences of step h.
+// Returns "" if every entry agrees within atol + rtol * max(|analytic|, |numeric|), else a
+// description of the first mismatches (use as CHECK(CheckGradients(...) == "")).
+inline std::string CheckGradients(const std::string& what, const Builder& f, std::vector<Matrix> inputs,
                            std::uint64_t seed = 1, double h = 1e-2, double rtol = 2e-2, double atol = 2e-3) {
   Rng rng(seed);
   Tape tape;
@@ -49,10 +52,13 @@ inline void CheckGradients(const std::string& what, const Builder& f, std::vecto
   const Matrix r = RandomMatrix(rng, y.rows(), y.cols());
   const Var loss = Sum(Mul(y, tape.Constant(r)));
   tape.Backward(loss);
+  std::ostringstream failures;
+  int failed = 0;
   for (std::size_t k = 0; k < inputs.size(); ++k) {
     const Matrix analytic = vars[k].grad();
-    REQUIRE(analytic.rows() == inputs[k].rows());
-    REQUIRE(analytic.cols() == inputs[k].cols());
+    if (analytic.rows() != inputs[k].rows() || analytic.cols() != inputs[k].cols()) {
+      return what + ": gradient of input " + std::to_string(k) + " has the wrong shape";
+    }
     for (Index i = 0; i < inputs[k].size(); ++i) {
       std::vector<Matrix> plus = inputs, minus = inputs;
       plus[k].data()[i] += static_cast<float>(h);
@@ -61,11 +67,16 @@ inline void CheckGradients(const std::string& what, const Builder& f, std::vecto
       const double step = static_cast<double>(plus[k].data()[i]) - minus[k].data()[i];
       const double numeric = (EvalLoss(f, plus, r) - EvalLoss(f, minus, r)) / step;
       const double a = analytic.data()[i];
-      INFO(what << ": input " << k << " (" << inputs[k].rows() << "x" << inputs[k].cols() << ") element " << i
-                << ": analytic " << a << ", numeric " << numeric);
-      CHECK(std::abs(a - numeric) <= atol + rtol * std::max(std::abs(a), std::abs(numeric)));
+      if (!(std::abs(a - numeric) <= atol + rtol * std::max(std::abs(a), std::abs(numeric)))) {
+        if (failed++ < 5) {
+          failures << what << ": input " << k << " (" << inputs[k].rows() << "x" << inputs[k].cols() << ") element "
+                   << i << ": analytic " << a << ", numeric " << numeric << "; ";
+        }
+      }
     }
   }
+  if (failed > 5) failures << "(" << failed << " mismatches in all)";
+  return failures.str();
 }
 
 }  // namespace coopnav::nn::test
