@@ -24,12 +24,23 @@ import time
 
 def ensure_torch():
     try:
-        import torch  # noqa: F401
+        import torch
+        return torch
     except ImportError:
-        print("torch_peer: installing python3-torch with apt-get", file=sys.stderr)
+        pass
+    system_python = "/usr/bin/python3"
+    have = subprocess.run([system_python, "-c", "import torch"], capture_output=True).returncode == 0
+    if not have:
+        # Debian's torch calls the system BLAS (BLAS_INFO=generic); with the reference BLAS it
+        # would be several times slower than a normal PyTorch, so OpenBLAS comes with it.
+        print("torch_peer: installing python3-torch and OpenBLAS with apt-get", file=sys.stderr)
         env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
         subprocess.run(["apt-get", "update"], check=True, env=env)
-        subprocess.run(["apt-get", "install", "-y", "--no-install-recommends", "python3-torch"], check=True, env=env)
+        subprocess.run(["apt-get", "install", "-y", "--no-install-recommends", "python3-torch", "libopenblas0-pthread"],
+                       check=True, env=env)
+    if os.path.realpath(sys.executable) != os.path.realpath(system_python):
+        # Debian's torch belongs to Debian's interpreter (another python3 may come first on PATH).
+        os.execv(system_python, [system_python] + sys.argv)
     import torch
     return torch
 
@@ -110,6 +121,15 @@ def run_torch(threads, repeats, batch=128, window=16):
     return {"actor_fwd_bwd_ms": step_ms, "actor_infer_us": infer_us}
 
 
+def run_torch_worker(threads, repeats):
+    """One torch measurement in a fresh process, so that OpenMP and OpenBLAS both use exactly
+    `threads` threads (OpenBLAS reads its count from the environment at load time)."""
+    env = dict(os.environ, OMP_NUM_THREADS=str(threads), OPENBLAS_NUM_THREADS=str(threads), MKL_NUM_THREADS=str(threads))
+    out = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", str(threads), "--repeats", str(repeats)],
+                         check=True, env=env, capture_output=True, text=True)
+    return json.loads(out.stdout)
+
+
 def run_coopnav(bench, repeats):
     with tempfile.TemporaryDirectory() as d:
         out = os.path.join(d, "nn.json")
@@ -118,19 +138,58 @@ def run_coopnav(bench, repeats):
             return json.load(f)["nn"]
 
 
+def load_safetensors(path):
+    """A minimal independent safetensors reader (F32 only), so no extra package is needed."""
+    with open(path, "rb") as f:
+        data = f.read()
+    n = int.from_bytes(data[:8], "little")
+    header = json.loads(data[8:8 + n])
+    header.pop("__metadata__", None)
+    out = {}
+    for name, entry in header.items():
+        assert entry["dtype"] == "F32", name
+        begin, end = entry["data_offsets"]
+        buf = bytearray(data[8 + n + begin:8 + n + end])
+        out[name] = torch.frombuffer(buf, dtype=torch.float32).reshape(entry["shape"]) if buf else torch.zeros(entry["shape"])
+    return out
+
+
+def check_checkpoint(build_dir):
+    """Loads the actor checkpoint written by the nn tests into the torch module (strict names and
+    shapes) and compares its forward pass with libcoopnav's."""
+    actor = MoeActor()
+    actor.load_state_dict(load_safetensors(os.path.join(build_dir, "nn_moe_actor.safetensors")), strict=True)
+    ref = load_safetensors(os.path.join(build_dir, "nn_moe_actor_reference.safetensors"))
+    with torch.no_grad():
+        mu, log_sigma, gate = actor(ref["window"], ref["omega"])
+    errors = {k: float((a - ref[k]).abs().max()) for k, a in (("mu", mu), ("log_sigma", log_sigma), ("gate", gate))}
+    ok = all(e < 1e-5 for e in errors.values())
+    print(f"checkpoint check: torch load_state_dict(strict=True) ok; max |torch - coopnav| {errors}: "
+          f"{'OK' if ok else 'MISMATCH'}")
+    return ok
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--bench", default="build/apps/coopnav-bench", help="path to coopnav-bench")
     ap.add_argument("--rounds", type=int, default=5, help="alternating rounds (medians reported)")
     ap.add_argument("--repeats", type=int, default=5, help="timed repeats inside each run")
     ap.add_argument("--json", help="write the medians and ratios to this file")
+    ap.add_argument("--worker", type=int, metavar="THREADS", help=argparse.SUPPRESS)
+    ap.add_argument("--check-checkpoint", metavar="BUILD_DIR",
+                    help="only load the checkpoint the nn tests leave in BUILD_DIR into torch and compare outputs")
     args = ap.parse_args()
+    if args.check_checkpoint:
+        sys.exit(0 if check_checkpoint(args.check_checkpoint) else 1)
+    if args.worker:
+        print(json.dumps(run_torch(args.worker, args.repeats)))
+        return
 
     rows = {"coopnav": [], "torch_1t": [], "torch_2t": []}
     for r in range(args.rounds):
         rows["coopnav"].append(run_coopnav(args.bench, args.repeats))
-        rows["torch_1t"].append(run_torch(1, args.repeats))
-        rows["torch_2t"].append(run_torch(2, args.repeats))
+        rows["torch_1t"].append(run_torch_worker(1, args.repeats))
+        rows["torch_2t"].append(run_torch_worker(2, args.repeats))
         c, t1, t2 = rows["coopnav"][-1], rows["torch_1t"][-1], rows["torch_2t"][-1]
         print(f"round {r + 1}/{args.rounds}: step ms coopnav {c['actor_fwd_bwd_ms']:.2f} torch1 "
               f"{t1['actor_fwd_bwd_ms']:.2f} torch2 {t2['actor_fwd_bwd_ms']:.2f} | infer us coopnav "
@@ -140,7 +199,8 @@ def main():
     def med(who, key):
         return statistics.median(x[key] for x in rows[who])
 
-    result = {"torch_version": torch.__version__, "rounds": args.rounds}
+    result = {"torch_version": torch.__version__, "rounds": args.rounds,
+              "blas": os.path.realpath("/usr/lib/x86_64-linux-gnu/libblas.so.3")}
     for key in ("actor_fwd_bwd_ms", "actor_infer_us"):
         c, t1, t2 = med("coopnav", key), med("torch_1t", key), med("torch_2t", key)
         best = min(t1, t2)

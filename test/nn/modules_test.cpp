@@ -6,7 +6,7 @@
 #include "coopnav/nn/moe_actor.hpp"
 #include "coopnav/nn/ops.hpp"
 #include "coopnav/nn/safetensors.hpp"
-#include "nn/gradcheck.hpp"
+#include "nn/gradcheck.hpp"  // libcoopnav/src/nn
 
 using namespace coopnav::nn;
 using coopnav::Rng;
@@ -102,6 +102,10 @@ TEST_CASE("Initialisation follows PyTorch's bounds and is reproducible from the 
   CHECK(HashParameters(MoeActor(MoeActorConfig{}, a)) == HashParameters(MoeActor(MoeActorConfig{}, b)));
   Rng c(4);
   CHECK(HashParameters(MoeActor(MoeActorConfig{}, c)) != HashParameters(MoeActor(MoeActorConfig{}, a)));
+  // Across runs and machines: the Rng's distributions are the project's own, so this value only
+  // changes when the initialisation, the registry order or the names change (update it then).
+  Rng golden(3);
+  CHECK(HashParameters(MoeActor(MoeActorConfig{}, golden)) == 0x53c6c3898571ffd1ULL);
 }
 
 TEST_CASE("MoE actor parameters are named like the torch module in docs/nn.md", "[nn][actor]") {
@@ -233,7 +237,7 @@ TEST_CASE("Mlp inference equals the tape forward; the critic's shapes build", "[
   REQUIRE(q.rows() == 7);
   REQUIRE(q.cols() == 1);
   CHECK(qi.isApprox(q.value(), 1e-6f));
-  coopnav::nn::test::CheckGradients(
+  CHECK(coopnav::nn::test::CheckGradients(
       "Mlp", [&](Tape& t, const std::vector<Var>& v) { return critic.Forward(t, v[0]); },
-      {RandomMatrix(rng, 2, 108)}, 3);
+      {RandomMatrix(rng, 2, 108)}, 3) == "");
 }
