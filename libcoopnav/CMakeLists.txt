@@ -38,7 +38,10 @@ if(COOPNAV_NATIVE)
 else()
   set(coopnav_align 32)
 endif()
-target_compile_definitions(coopnav PUBLIC EIGEN_MAX_ALIGN_BYTES=${coopnav_align})
+# Eigen's GEMM keeps its packing blocks on the stack up to this size (default 128 KiB, else a
+# malloc per product); the actor's products need a few hundred KiB. Every translation unit that
+# instantiates Eigen's GEMM must agree (one definition rule), so it is public too.
+target_compile_definitions(coopnav PUBLIC EIGEN_MAX_ALIGN_BYTES=${coopnav_align} EIGEN_STACK_ALLOCATION_LIMIT=2097152)
 set_target_properties(coopnav PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 
 # ---- install / export ------------------------------------------------------------------------
