@@ -32,6 +32,15 @@ int Curriculum::NextEpisodeStage(Rng& rng) const {
   return current;
 }
 
+void Curriculum::Recheck(const Evaluate& evaluate, CurriculumEvent* event) const {
+  for (int s : mastered_) {
+    const StageEvaluation r = evaluate(s);
+    event->retrospective.push_back(s);
+    event->retrospective_results.push_back(r);
+    if (!Passes(s, r)) event->reinstated.push_back(s);
+  }
+}
+
 void Curriculum::Reinstate(int stage) {
   mastered_.erase(std::remove(mastered_.begin(), mastered_.end(), stage), mastered_.end());
   queue_.insert(std::upper_bound(queue_.begin(), queue_.end(), stage), stage);
@@ -44,15 +53,7 @@ CurriculumEvent Curriculum::OnEvaluation(const StageEvaluation& current, const E
   event.result = current;
   event.passed = Passes(event.stage, current);
   if (event.passed) {
-    if (config_.retrospective) {
-      const std::vector<int> previous = mastered_;
-      for (int s : previous) {
-        const StageEvaluation r = evaluate(s);
-        event.retrospective.push_back(s);
-        event.retrospective_results.push_back(r);
-        if (!Passes(s, r)) event.reinstated.push_back(s);
-      }
-    }
+    if (config_.retrospective) Recheck(evaluate, &event);
     queue_.erase(queue_.begin());
     mastered_.push_back(event.stage);
     for (int s : event.reinstated) Reinstate(s);
@@ -65,13 +66,7 @@ CurriculumEvent Curriculum::OnEvaluation(const StageEvaluation& current, const E
 
 CurriculumEvent Curriculum::StartupEvaluation(const Evaluate& evaluate) {
   CurriculumEvent event;
-  const std::vector<int> previous = mastered_;
-  for (int s : previous) {
-    const StageEvaluation r = evaluate(s);
-    event.retrospective.push_back(s);
-    event.retrospective_results.push_back(r);
-    if (!Passes(s, r)) event.reinstated.push_back(s);
-  }
+  Recheck(evaluate, &event);
   for (int s : event.reinstated) Reinstate(s);
   event.prefill = config_.prefill_episodes > 0 ? mastered_ : std::vector<int>{};
   event.next_stage = current_stage();

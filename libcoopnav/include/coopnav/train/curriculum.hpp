@@ -78,6 +78,8 @@ class Curriculum {
   void Restore(const std::vector<int>& mastered, const std::vector<int>& queue);
 
  private:
+  // Evaluates every mastered stage into event->retrospective*, listing failures as reinstated.
+  void Recheck(const Evaluate& evaluate, CurriculumEvent* event) const;
   void Reinstate(int stage);
 
   CurriculumConfig config_;
