@@ -49,9 +49,13 @@ int main(int argc, char** argv) {
     if (resume) trainer.Resume();
     const bool tty = isatty(fileno(stderr));
     const int budget = config.episodes;
+    // Rates count this process's work only (a resumed run starts from the checkpoint's counters).
+    const long start_steps = trainer.env_steps();
+    const int start_episode = trainer.episode();
     auto progress = [&](const coopnav::EpisodeLog& l) {
-      const double rate = l.seconds > 0 ? l.env_steps / l.seconds : 0.0;
-      const double eta_s = l.episode > 0 ? l.seconds / l.episode * (budget - l.episode) : 0.0;
+      const double rate = l.seconds > 0 ? (l.env_steps - start_steps) / l.seconds : 0.0;
+      const int done = l.episode - start_episode;
+      const double eta_s = done > 0 ? l.seconds / done * (budget - l.episode) : 0.0;
       std::ostringstream line;
       line << std::fixed << std::setprecision(2) << "episode " << l.episode << "/" << budget << " stage " << l.stage
            << " eta " << l.recent_eta << " xi " << l.recent_xi << " return " << std::setprecision(1) << l.team_return
