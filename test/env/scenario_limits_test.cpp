@@ -44,7 +44,7 @@ TEST_CASE("Scenario limits on agents, obstacles and pairs are enforced", "[env][
 }
 
 TEST_CASE("A scenario nested 10^5 deep or larger than the file limit is refused", "[env][scenario][malformed]") {
-  const std::string deep = "{\"name\":" + std::string(100000, '{') + std::string(100000, '}') + "}";
+  const std::string deep = "{\"name\":" + std::string(100000, '[') + std::string(100000, ']') + "}";
   REQUIRE_THROWS_WITH(ParseScenario(deep, "deep.json"), Catch::Contains("deep.json") && Catch::Contains("nesting deeper than"));
   const std::string d = std::string(COOPNAV_BINARY_DIR) + "/test_runs/scenario_limits";
   fs::create_directories(d);
