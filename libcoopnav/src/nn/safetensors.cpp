@@ -245,8 +245,9 @@ void AssignModuleTensors(const TensorMap& tensors, const std::string& prefix, co
   for (const auto& [name, t] : tensors) {
     if (name.compare(0, prefix.size(), prefix) != 0) continue;
     ++under_prefix;
+    const std::string& tensor_name = name;  // clang < 16 cannot capture a structured binding
     const bool known = std::any_of(params.begin(), params.end(),
-                                   [&](const NamedParameter& p) { return prefix + p.name == name; });
+                                   [&](const NamedParameter& p) { return prefix + p.name == tensor_name; });
     if (!known && extra.empty()) extra = name;
   }
   COOPNAV_THROW_UNLESS(under_prefix == matched, source << ": checkpoint tensor \"" << extra
