@@ -40,6 +40,41 @@ for f in config.json episodes.csv events.jsonl LATEST policy.safetensors; do
 done
 check train-resume 0 "$bin/coopnav-train" --out "$tmp/run" --resume --episodes 4
 check train-bad-config nonzero "$bin/coopnav-train" --config "$src/test/data/bad_scenarios/03_bad_type.json" --out "$tmp/bad"
+# Malformed training configs (test/data/bad_configs): non-zero exit (no signal), exactly one
+# line on stderr, nothing on stdout.
+one_line_error() {  # one_line_error NAME CMD...
+  local name="$1"
+  shift
+  local rc lines
+  "$@" >"$tmp/stdout" 2>"$tmp/stderr"
+  rc=$?
+  lines=$(wc -l <"$tmp/stderr")
+  if [ $rc -eq 0 ] || [ $rc -ge 128 ] || [ "$lines" -ne 1 ] || [ -s "$tmp/stdout" ]; then
+    echo "FAIL $name: exit $rc, $lines stderr lines: $(head -c 300 "$tmp/stderr")"; fail=1
+  else
+    echo "ok   $name"
+  fi
+}
+for f in "$src"/test/data/bad_configs/*.json; do
+  case "$f" in *expected_errors.json) continue ;; esac
+  one_line_error "train-bad-config-$(basename "$f")" "$bin/coopnav-train" --config "$f" --out "$tmp/badcfg"
+done
+one_line_error train-missing-config "$bin/coopnav-train" --config "$tmp/no_such.json" --out "$tmp/badcfg"
+# A config referring to a scenario that does not exist (reference out of range).
+printf '{"curriculum": {"stages": ["maze_01", "maze_99"]}}' >"$tmp/unknown_stage.json"
+one_line_error train-unknown-stage "$bin/coopnav-train" --config "$tmp/unknown_stage.json" --out "$tmp/badstage"
+printf '{"train": {"final_eval": ["no_such_maze"]}, "episodes": 1}' >"$tmp/unknown_eval.json"
+one_line_error train-unknown-final-eval "$bin/coopnav-train" --config "$tmp/unknown_eval.json" --out "$tmp/badeval"
+# A run directory whose policy is a malformed safetensors file (test/data/bad_safetensors).
+for f in "$src"/test/data/bad_safetensors/*.safetensors; do
+  rm -rf "$tmp/badpolicy" && cp -r "$tmp/run" "$tmp/badpolicy" && cp "$f" "$tmp/badpolicy/policy.safetensors"
+  one_line_error "eval-bad-policy-$(basename "$f")" "$bin/coopnav-eval" --run "$tmp/badpolicy" --scenario maze_01 --episodes 1 --seed 1
+done
+# A checkpoint whose learner file is malformed: --resume refuses it with one line.
+latest="$(cat "$tmp/run/LATEST")"
+rm -rf "$tmp/badckpt" && cp -r "$tmp/run" "$tmp/badckpt"
+cp "$src/test/data/bad_safetensors/22_overlap.safetensors" "$tmp/badckpt/$latest/learner.safetensors"
+one_line_error train-resume-bad-checkpoint "$bin/coopnav-train" --out "$tmp/badckpt" --resume --episodes 6
 check eval-run 0 "$bin/coopnav-eval" --run "$tmp/run" --scenario maze_01 --episodes 2 --seed 1 --json "$tmp/e.json" --svg "$tmp/e.svg"
 python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); need={"scenario","episodes","eta","xi","terminal_distance","arrival_gap","spl","intervention_rate","gate_weights","per_agent","ci"}; assert need <= set(d), need - set(d); assert len(d["gate_weights"])==2 and len(d["gate_weights"][0])==2' "$tmp/e.json" \
   || { echo "FAIL eval json keys"; fail=1; }

@@ -3,3 +3,8 @@ add_test(NAME consumer:find_package_build COMMAND bash ${CMAKE_CURRENT_SOURCE_DI
 if(COOPNAV_BUILD_APPS)
   add_test(NAME cli:contract COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR})
 endif()
+if(COOPNAV_BUILD_APPS)
+  # SIGKILL at random moments, then --resume (5 kills here; docs/reliability.md runs 100+).
+  add_test(NAME cli:kill_resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume.sh ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR} 5)
+  set_tests_properties(cli:kill_resume PROPERTIES TIMEOUT 600)
+endif()
