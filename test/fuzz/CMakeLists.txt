@@ -10,6 +10,8 @@ if(NOT COOPNAV_SANITIZE MATCHES "address")
   message(WARNING "COOPNAV_FUZZ=ON without COOPNAV_SANITIZE=address,undefined: the library is not instrumented")
 endif()
 include(${PROJECT_SOURCE_DIR}/cmake/CoopnavFlags.cmake)
+# Coverage feedback from the library itself (the loaders live there), not just the harnesses.
+target_compile_options(coopnav PRIVATE -fsanitize=fuzzer-no-link)
 foreach(target scenario train_config safetensors)
   add_executable(coopnav_fuzz_${target} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${target}.cpp)
   coopnav_target_flags(coopnav_fuzz_${target})
