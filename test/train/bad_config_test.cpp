@@ -82,8 +82,10 @@ TEST_CASE("A missing training config names the path", "[train][config][malformed
 
 TEST_CASE("Every truncation of a valid training config is rejected or accepted, never crashes", "[train][config][malformed]") {
   const std::string text = ReadFile(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/quick.json");
+  const std::size_t end = text.rfind('}');  // prefixes shorter than the closing brace
+  REQUIRE(end != std::string::npos);
   int rejected = 0;
-  for (std::size_t n = 0; n < text.size(); ++n) {
+  for (std::size_t n = 0; n < end + 1; ++n) {
     try {
       ParseTrainConfig(text.substr(0, n), "cut.json");
     } catch (const InternalError& e) {
@@ -93,5 +95,6 @@ TEST_CASE("Every truncation of a valid training config is rejected or accepted, 
       CHECK_THAT(std::string(e.what()), Catch::StartsWith("cut.json"));
     }
   }
-  CHECK(rejected == static_cast<int>(text.size()));  // a prefix of an object is never complete
+  CHECK(rejected == static_cast<int>(end + 1));  // a proper prefix of an object is never complete
+  REQUIRE_NOTHROW(ParseTrainConfig(text.substr(0, end + 1), "whole.json"));
 }
