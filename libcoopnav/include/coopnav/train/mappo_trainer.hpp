@@ -1,0 +1,134 @@
+// The on-policy training loop of the MAPPO baseline (rl/mappo.hpp) over NavEnv: the same
+// environment, episodes (pair variants, horizon, rewards) and evaluation (RunRollouts, S12
+// metrics) as the full framework, without curriculum, demo buffers or behaviour cloning, and
+// with the execution-level intervention OFF by default (it is not part of that baseline).
+//
+// Per training episode the scenario is drawn uniformly from `scenarios`, the pair variant
+// uniformly from its variants; every `rl.rollout_episodes` finished episodes one PPO update runs
+// on them and the rollout is cleared. Every `eval.interval` episodes each training scenario is
+// evaluated (`eval.episodes` episodes, deterministic tanh(mu)); the run ends after `episodes`
+// training episodes with a zero-shot evaluation of `train.final_eval`.
+//
+// Config file (data/configs/mappo.json):
+//   {"algorithm": "mappo", "seed": 1, "episodes": 2000, "scenarios": ["maze_01"],
+//    "sim": {...}, "obs": {...}, "reward": {...}, "intervention": {...}, "rl": {MappoConfig},
+//    "eval": {"interval", "episodes", "intervention", "deterministic"},
+//    "train": {"log_window", "final_eval"}}
+// Run directory: config.json (resolved), episodes.csv (one row per training episode),
+// events.jsonl (evaluations, updates with non-finite losses, final evaluations, end) and
+// policy.safetensors (the MappoLearner state, rewritten at every evaluation and at the end).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "coopnav/env/config.hpp"
+#include "coopnav/rl/mappo.hpp"
+#include "coopnav/task/config.hpp"
+#include "coopnav/task/metrics.hpp"
+
+namespace coopnav {
+
+struct MappoEvalConfig {
+  int interval = 50;          // training episodes between evaluations
+  int episodes = 20;          // per scenario and evaluation (pair variants round-robin)
+  bool intervention = false;  // MAPPO is evaluated as trained: without the intervention
+  bool deterministic = true;  // tanh(mu)
+};
+
+struct MappoLoopConfig {
+  int log_window = 20;                       // episodes in the "recent eta/xi" of the log
+  std::vector<std::string> final_eval = {};  // scenarios evaluated zero-shot at the end
+};
+
+// TaskConfig with the intervention switched off, MAPPO's default.
+TaskConfig MappoDefaultTaskConfig();
+
+struct MappoTrainConfig {
+  std::uint64_t seed = 1;
+  int episodes = 2000;  // training episode budget (evaluation episodes not counted)
+  std::vector<std::string> scenarios = {"maze_01"};
+  SimConfig sim;
+  TaskConfig task = MappoDefaultTaskConfig();
+  MappoConfig rl;
+  MappoEvalConfig eval;
+  MappoLoopConfig train;
+};
+
+MappoTrainConfig ParseMappoTrainConfig(const std::string& json_text, const std::string& source);
+MappoTrainConfig LoadMappoTrainConfig(const std::string& path);
+// The resolved config (every field, with "algorithm": "mappo"); ParseMappoTrainConfig reads it back.
+std::string MappoTrainConfigToJson(const MappoTrainConfig& config);
+
+// The "algorithm" of a training config: "mappo" if the file says so, "masac" if the key is
+// absent (every MASAC config); throws on any other value. For the CLIs' dispatch.
+std::string TrainConfigAlgorithm(const std::string& json_text, const std::string& source);
+
+// One training episode, as logged (episodes.csv).
+struct MappoEpisodeLog {
+  int episode = 0;  // 1-based
+  std::string scenario;
+  std::string variant;
+  int steps = 0;
+  double team_return = 0.0;  // sum of r_t (unscaled)
+  bool all_arrived = false;
+  int collisions = 0;
+  double intervention_rate = 0.0;
+  double recent_eta = 0.0;  // over the last log_window training episodes
+  double recent_xi = 0.0;
+  long env_steps = 0;
+  long updates = 0;
+  MappoUpdateStats last_update;  // of the most recent update (zeros before the first)
+  double log_std = 0.0;          // mean log sigma over actors and action dimensions
+  double seconds = 0.0;
+};
+
+struct MappoTrainSummary {
+  int episodes = 0;
+  long env_steps = 0;
+  long updates = 0;
+  bool interrupted = false;
+  double seconds = 0.0;
+};
+
+class MappoTrainer {
+ public:
+  // Creates `run_dir`, writes config.json and the episodes.csv header; builds learner and envs.
+  MappoTrainer(const MappoTrainConfig& config, std::string run_dir);
+  ~MappoTrainer();
+
+  // Trains until `max_episodes` training episodes (<= 0: the config's budget) or *stop is set
+  // (checked between steps). Writes policy.safetensors before returning.
+  MappoTrainSummary Run(int max_episodes = 0, const std::atomic<bool>* stop = nullptr,
+                        const std::function<void(const MappoEpisodeLog&)>& on_episode = {});
+
+  // The current policy (eval.deterministic, eval.intervention) on a scenario.
+  MetricSummary Evaluate(const std::string& scenario, int episodes, std::uint64_t seed);
+
+  const MappoTrainConfig& config() const { return config_; }
+  const std::string& run_dir() const { return run_dir_; }
+  int episode() const { return episode_; }
+  long env_steps() const { return env_steps_; }
+  MappoLearner& learner();
+
+ private:
+  struct Impl;
+  void LogEvent(const std::string& json_line);
+
+  MappoTrainConfig config_;
+  std::string run_dir_;
+  std::unique_ptr<Impl> impl_;
+  int episode_ = 0;
+  long env_steps_ = 0;
+  int evaluations_ = 0;
+};
+
+// Loads a trained MAPPO team: `path` is a run directory (config.json + policy.safetensors) or a
+// policy .safetensors file with a config.json beside it.
+std::unique_ptr<MappoLearner> LoadMappoRun(const std::string& path, MappoTrainConfig* config_out = nullptr);
+
+}  // namespace coopnav

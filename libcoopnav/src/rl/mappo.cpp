@@ -1,0 +1,538 @@
+#include "coopnav/rl/mappo.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "coopnav/core/error.hpp"
+#include "coopnav/core/io.hpp"
+#include "coopnav/nn/ops.hpp"
+#include "core/json.hpp"
+#include "rl/tensor_io.hpp"
+
+namespace coopnav {
+namespace {
+
+constexpr double kBig = 1e6;
+constexpr float kLog2Pi = 1.8378770664093453f;
+
+// One list serves the reader and the writer. NUM(name, lo, hi), INT(name, lo, hi), BOOL(name).
+#define COOPNAV_MAPPO_FIELDS(NUM, INT, BOOL)                                                                 \
+  INT(hidden, 1, 65536) INT(critic_hidden, 1, 65536) BOOL(shared_actor) NUM(initial_log_std, -20, 5)          \
+  NUM(log_std_min, -20, 5) NUM(log_std_max, -20, 5) INT(rollout_episodes, 1, 100000) INT(epochs, 1, 10000)    \
+  INT(num_minibatches, 1, 100000) NUM(gamma, 0, 1) NUM(gae_lambda, 0, 1) NUM(clip_ratio, 0, 10)               \
+  NUM(value_clip, -kBig, kBig) NUM(entropy_coef, -kBig, kBig) NUM(value_coef, 0, kBig) NUM(reward_scale, 0, kBig) \
+  BOOL(normalize_advantages) NUM(actor_lr, 0, 1) NUM(critic_lr, 0, 1) NUM(max_grad_norm, -kBig, kBig)
+
+#define COOPNAV_READ_NUM(name, lo, hi) r.Number(#name, &config.name, lo, hi);
+#define COOPNAV_READ_INT(name, lo, hi) r.Integer(#name, &config.name, lo, hi);
+#define COOPNAV_READ_BOOL(name) r.Bool(#name, &config.name);
+#define COOPNAV_WRITE_NUM(name, lo, hi) j[#name] = c.name;
+#define COOPNAV_WRITE_INT(name, lo, hi) j[#name] = c.name;
+#define COOPNAV_WRITE_BOOL(name) j[#name] = c.name;
+
+nn::Tensor RngTensor(const Rng& rng) {
+  return detail::PackU64(std::vector<std::uint64_t>(rng.state().begin(), rng.state().end()));
+}
+Rng::State RngFromTensor(const nn::Tensor& t, const std::string& source, const std::string& name) {
+  const std::vector<std::uint64_t> w = detail::UnpackU64(t, 4, source + ": " + name);
+  return Rng::State{w[0], w[1], w[2], w[3]};
+}
+
+std::uint64_t Fnv1a(const void* data, std::size_t n, std::uint64_t h) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (std::size_t k = 0; k < n; ++k) {
+    h ^= p[k];
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+}  // namespace
+
+// ---- config -------------------------------------------------------------------------------------
+
+void MappoConfig::Validate(const std::string& source) const {
+  COOPNAV_THROW_UNLESS(hidden >= 1, source << ": /hidden: expected >= 1, got " << hidden);
+  COOPNAV_THROW_UNLESS(critic_hidden >= 1, source << ": /critic_hidden: expected >= 1, got " << critic_hidden);
+  COOPNAV_THROW_UNLESS(log_std_min < log_std_max,
+                       source << ": /log_std_max: expected > log_std_min (" << log_std_min << "), got " << log_std_max);
+  COOPNAV_THROW_UNLESS(initial_log_std >= log_std_min && initial_log_std <= log_std_max,
+                       source << ": /initial_log_std: expected in [log_std_min, log_std_max], got " << initial_log_std);
+  COOPNAV_THROW_UNLESS(rollout_episodes >= 1, source << ": /rollout_episodes: expected >= 1, got " << rollout_episodes);
+  COOPNAV_THROW_UNLESS(epochs >= 1, source << ": /epochs: expected >= 1, got " << epochs);
+  COOPNAV_THROW_UNLESS(num_minibatches >= 1, source << ": /num_minibatches: expected >= 1, got " << num_minibatches);
+  COOPNAV_THROW_UNLESS(gamma >= 0.0f && gamma <= 1.0f, source << ": /gamma: expected in [0, 1], got " << gamma);
+  COOPNAV_THROW_UNLESS(gae_lambda >= 0.0f && gae_lambda <= 1.0f,
+                       source << ": /gae_lambda: expected in [0, 1], got " << gae_lambda);
+  COOPNAV_THROW_UNLESS(clip_ratio > 0.0f && clip_ratio < 1.0f, source << ": /clip_ratio: expected in (0, 1), got " << clip_ratio);
+  COOPNAV_THROW_UNLESS(reward_scale > 0.0f, source << ": /reward_scale: expected > 0, got " << reward_scale);
+  COOPNAV_THROW_UNLESS(actor_lr > 0.0f, source << ": /actor_lr: expected > 0, got " << actor_lr);
+  COOPNAV_THROW_UNLESS(critic_lr > 0.0f, source << ": /critic_lr: expected > 0, got " << critic_lr);
+}
+
+namespace detail {
+// Section reader and writer for configs that embed MappoConfig ("rl": {...}); declared where
+// they are used (src/train/mappo_trainer.cpp), as the section readers of the other modules.
+void ReadMappoConfig(const JsonView& view, MappoConfig* out);
+Json MappoConfigJson(const MappoConfig& c);
+
+void ReadMappoConfig(const JsonView& view, MappoConfig* out) {
+  view.ExpectObject();
+  MappoConfig& config = *out;
+  FieldReader r(view);
+  COOPNAV_MAPPO_FIELDS(COOPNAV_READ_NUM, COOPNAV_READ_INT, COOPNAV_READ_BOOL)
+  r.Finish();
+  config.Validate(view.Where());
+}
+
+Json MappoConfigJson(const MappoConfig& c) {
+  Json j = Json::object();
+  COOPNAV_MAPPO_FIELDS(COOPNAV_WRITE_NUM, COOPNAV_WRITE_INT, COOPNAV_WRITE_BOOL)
+  return j;
+}
+}  // namespace detail
+
+MappoConfig ParseMappoConfig(const std::string& json_text, const std::string& source) {
+  const detail::Json root = detail::ParseJsonStrict(json_text, source);
+  MappoConfig config;
+  detail::ReadMappoConfig(detail::JsonView(root, source), &config);
+  return config;
+}
+
+MappoConfig LoadMappoConfig(const std::string& path) { return ParseMappoConfig(ReadFile(path), path); }
+
+std::string MappoConfigToJson(const MappoConfig& config) { return detail::MappoConfigJson(config).dump(2); }
+
+// ---- views, GAE ---------------------------------------------------------------------------------
+
+void MappoViews(const RlMatrix& obs, RlMatrix* views) {
+  COOPNAV_THROW_UNLESS(obs.cols() == kObsDim, "MappoViews: expected (N x " << kObsDim << "), got " << obs.cols() << " columns");
+  static const std::array<int, kMappoObsDim> kIndices = MappoObsIndices();
+  views->resize(obs.rows(), kMappoObsDim);
+  for (Eigen::Index i = 0; i < obs.rows(); ++i)
+    for (int k = 0; k < kMappoObsDim; ++k) (*views)(i, k) = obs(i, kIndices[static_cast<std::size_t>(k)]);
+}
+
+void ComputeGae(const std::vector<float>& rewards, const std::vector<float>& values,
+                const std::vector<float>& next_values, const std::vector<char>& terminated,
+                const std::vector<char>& ends, float gamma, float lambda, std::vector<float>* advantages,
+                std::vector<float>* returns) {
+  const std::size_t t_len = rewards.size();
+  COOPNAV_THROW_UNLESS(values.size() == t_len && next_values.size() == t_len && terminated.size() == t_len &&
+                           ends.size() == t_len,
+                       "ComputeGae: every sequence needs " << t_len << " entries");
+  COOPNAV_THROW_UNLESS(t_len == 0 || ends[t_len - 1], "ComputeGae: the last step must end its episode");
+  advantages->assign(t_len, 0.0f);
+  returns->assign(t_len, 0.0f);
+  // Accumulated in double: long episodes with lambda gamma ~ 0.94 sum many terms.
+  double next_adv = 0.0;
+  for (std::size_t k = t_len; k-- > 0;) {
+    const double bootstrap = terminated[k] ? 0.0 : static_cast<double>(gamma) * next_values[k];
+    const double delta = rewards[k] + bootstrap - values[k];
+    const double adv = delta + (ends[k] ? 0.0 : static_cast<double>(gamma) * lambda * next_adv);
+    (*advantages)[k] = static_cast<float>(adv);
+    (*returns)[k] = static_cast<float>(adv + values[k]);
+    next_adv = adv;
+  }
+}
+
+// ---- rollout buffer -----------------------------------------------------------------------------
+
+MappoRolloutBuffer::MappoRolloutBuffer(int num_agents, int reserve_steps) : num_agents_(num_agents) {
+  COOPNAV_THROW_UNLESS(num_agents >= 1, "MappoRolloutBuffer: num_agents: expected >= 1, got " << num_agents);
+  Grow(std::max(reserve_steps, 16));
+}
+
+void MappoRolloutBuffer::Grow(int capacity) {
+  const int n = num_agents_;
+  states_.conservativeResize(capacity, n * kObsDim);
+  next_states_.conservativeResize(capacity, n * kObsDim);
+  views_.conservativeResize(capacity, n * kMappoObsDim);
+  raw_actions_.conservativeResize(capacity, n * kActionDim);
+  log_probs_.conservativeResize(capacity, n);
+  active_.conservativeResize(capacity, n);
+  rewards_.resize(static_cast<std::size_t>(capacity));
+  terminated_.resize(static_cast<std::size_t>(capacity));
+  ends_.resize(static_cast<std::size_t>(capacity));
+}
+
+void MappoRolloutBuffer::Add(const MappoStep& s) {
+  const int n = num_agents_;
+  COOPNAV_THROW_UNLESS(s.obs && s.next_obs && s.raw_action && s.log_prob && s.active,
+                       "MappoRolloutBuffer::Add: every field of the step is required");
+  COOPNAV_THROW_UNLESS(s.obs->rows() == n && s.obs->cols() == kObsDim && s.next_obs->rows() == n &&
+                           s.next_obs->cols() == kObsDim && s.raw_action->rows() == n &&
+                           s.raw_action->cols() == kActionDim && s.log_prob->rows() == n &&
+                           static_cast<int>(s.active->size()) == n,
+                       "MappoRolloutBuffer::Add: shapes do not match " << n << " agents");
+  if (size_ == states_.rows()) Grow(2 * size_);
+  const int t = size_++;
+  // Row-major (N x 33) is the global state [o_1 || ... || o_N] in memory order.
+  states_.row(t) = Eigen::Map<const Eigen::RowVectorXf>(s.obs->data(), n * kObsDim);
+  next_states_.row(t) = Eigen::Map<const Eigen::RowVectorXf>(s.next_obs->data(), n * kObsDim);
+  MappoViews(*s.obs, &scratch_views_);
+  views_.row(t) = Eigen::Map<const Eigen::RowVectorXf>(scratch_views_.data(), n * kMappoObsDim);
+  raw_actions_.row(t) = Eigen::Map<const Eigen::RowVectorXf>(s.raw_action->data(), n * kActionDim);
+  for (int i = 0; i < n; ++i) {
+    log_probs_(t, i) = (*s.log_prob)(i, 0);
+    active_(t, i) = (*s.active)[static_cast<std::size_t>(i)] ? 1.0f : 0.0f;
+  }
+  rewards_[static_cast<std::size_t>(t)] = s.reward;
+  terminated_[static_cast<std::size_t>(t)] = s.terminated;
+  ends_[static_cast<std::size_t>(t)] = s.end || s.terminated;
+}
+
+// ---- losses -------------------------------------------------------------------------------------
+
+nn::Var GaussianLogProb(nn::Tape& tape, const nn::Matrix& u, nn::Var mu, nn::Var log_sigma) {
+  const nn::Var z = nn::Mul(nn::Sub(tape.Constant(u), mu), nn::Exp(-log_sigma));
+  const float a = static_cast<float>(u.cols());
+  return nn::Sub(nn::SumFeatures(nn::Square(z)) * -0.5f, nn::SumFeatures(log_sigma)) - 0.5f * a * kLog2Pi;
+}
+
+nn::Var ClippedSurrogateLoss(nn::Tape& tape, nn::Var log_prob, const nn::Matrix& old_log_prob,
+                             const nn::Matrix& advantages, float clip_ratio) {
+  const nn::Var ratio = nn::Exp(nn::Sub(log_prob, tape.Constant(old_log_prob)));
+  const nn::Var adv = tape.Constant(advantages);
+  // Unclipped term first: on a tie the gradient flows through it (Minimum's tie rule).
+  const nn::Var surrogate = nn::Minimum(ratio * adv, nn::Clamp(ratio, 1.0f - clip_ratio, 1.0f + clip_ratio) * adv);
+  return -nn::Mean(surrogate);
+}
+
+nn::Var ClippedValueLoss(nn::Tape& tape, nn::Var values, const nn::Matrix& old_values, const nn::Matrix& returns,
+                         float value_clip) {
+  const nn::Var r = tape.Constant(returns);
+  const nn::Var e1 = nn::Square(values - r);
+  if (value_clip <= 0.0f) return nn::Mean(e1) * 0.5f;
+  const nn::Var v_old = tape.Constant(old_values);
+  const nn::Var clipped = v_old + nn::Clamp(values - v_old, -value_clip, value_clip);
+  const nn::Var e2 = nn::Square(clipped - r);
+  // max(e1, e2) = -min(-e1, -e2); the unclipped error wins ties.
+  return nn::Mean(-nn::Minimum(-e1, -e2)) * 0.5f;
+}
+
+void SquashCorrection(const nn::Matrix& u, nn::Matrix* out) {
+  out->resize(u.rows(), 1);
+  for (Eigen::Index b = 0; b < u.rows(); ++b) {
+    double s = 0.0;
+    for (Eigen::Index j = 0; j < u.cols(); ++j) {
+      const double x = u(b, j);
+      // log(1 - tanh(x)^2) = 2 (log 2 - x - softplus(-2x)), stable for large |x|.
+      const double softplus = std::max(-2.0 * x, 0.0) + std::log1p(std::exp(-std::abs(2.0 * x)));
+      s += 2.0 * (std::log(2.0) - x - softplus);
+    }
+    (*out)(b, 0) = static_cast<float>(-s);
+  }
+}
+
+// ---- learner ------------------------------------------------------------------------------------
+
+struct MappoLearner::Actor {
+  nn::Mlp mlp;
+  nn::Parameter log_std{1, kActionDim, {kActionDim}};
+  std::unique_ptr<nn::Adam> adam;
+};
+
+MappoLearner::MappoLearner(const MappoConfig& config, int num_agents, Rng& rng)
+    : config_(config), num_agents_(num_agents) {
+  config_.Validate();
+  COOPNAV_THROW_UNLESS(num_agents >= 1, "MappoLearner: num_agents: expected >= 1, got " << num_agents);
+  const int num_actors = config_.shared_actor ? 1 : num_agents;
+  const nn::Index h = config_.hidden;
+  nn::AdamConfig actor_adam{config_.actor_lr};
+  actor_adam.max_grad_norm = config_.max_grad_norm;
+  for (int k = 0; k < num_actors; ++k) {
+    Rng init = rng.Fork(static_cast<std::uint64_t>(10 + k));
+    auto a = std::make_unique<Actor>();
+    a->mlp = nn::Mlp({kMappoObsDim, h, h, kActionDim}, init);
+    a->log_std.value.setConstant(config_.initial_log_std);
+    a->log_std.grad.setZero();
+    std::vector<nn::NamedParameter> params = a->mlp.NamedParameters();
+    params.push_back({"log_std", &a->log_std});
+    a->adam = std::make_unique<nn::Adam>(params, actor_adam);
+    actors_.push_back(std::move(a));
+  }
+  Rng critic_init = rng.Fork(2);
+  const nn::Index ch = config_.critic_hidden;
+  critic_ = nn::Mlp({static_cast<nn::Index>(num_agents) * kObsDim, ch, ch, 1}, critic_init);
+  nn::AdamConfig critic_adam{config_.critic_lr};
+  critic_adam.max_grad_norm = config_.max_grad_norm;
+  critic_adam_ = std::make_unique<nn::Adam>(critic_.NamedParameters(), critic_adam);
+  act_rng_ = rng.Fork(3);
+  update_rng_ = rng.Fork(4);
+}
+
+MappoLearner::~MappoLearner() = default;
+
+nn::Mlp& MappoLearner::actor(int k) { return actors_.at(static_cast<std::size_t>(k))->mlp; }
+nn::Parameter& MappoLearner::log_std(int k) { return actors_.at(static_cast<std::size_t>(k))->log_std; }
+
+void MappoLearner::Act(const RlMatrix& obs, bool deterministic, RlMatrix* actions, RlMatrix* raw, RlMatrix* log_prob) {
+  const int n = num_agents_;
+  COOPNAV_THROW_UNLESS(obs.rows() == n && obs.cols() == kObsDim,
+                       "MappoLearner::Act: expected (" << n << " x " << kObsDim << ") observations, got (" << obs.rows()
+                                                       << " x " << obs.cols() << ")");
+  MappoViews(obs, &views_);
+  actions->resize(n, kActionDim);
+  if (raw) raw->resize(n, kActionDim);
+  if (log_prob) log_prob->resize(n, 1);
+  for (int i = 0; i < n; ++i) {
+    const Actor& a = *actors_[static_cast<std::size_t>(actor_of(i))];
+    const nn::Matrix& mu = a.mlp.Infer(views_.row(i), &act_ws_);
+    double lp = 0.0;
+    for (int j = 0; j < kActionDim; ++j) {
+      const float ls = std::clamp(a.log_std.value(0, j), config_.log_std_min, config_.log_std_max);
+      // Every call draws the noise, deterministic or not, so the stream does not depend on it.
+      const float eps = static_cast<float>(act_rng_.Normal());
+      const float u = deterministic ? mu(0, j) : mu(0, j) + std::exp(ls) * eps;
+      const float e = deterministic ? 0.0f : eps;
+      lp += -0.5 * static_cast<double>(e) * e - ls - 0.5 * kLog2Pi;
+      (*actions)(i, j) = std::tanh(u);
+      if (raw) (*raw)(i, j) = u;
+    }
+    if (log_prob) (*log_prob)(i, 0) = static_cast<float>(lp);
+  }
+}
+
+void MappoLearner::Values(const RlMatrix& states, RlMatrix* values) const {
+  nn::MlpWorkspace ws;
+  *values = critic_.Infer(states, &ws);
+}
+
+MappoUpdateStats MappoLearner::Update(const MappoRolloutBuffer& buffer, const MappoUpdateNoise* noise) {
+  COOPNAV_THROW_UNLESS(buffer.num_agents() == num_agents_,
+                       "MappoLearner::Update: buffer has " << buffer.num_agents() << " agents, learner " << num_agents_);
+  COOPNAV_THROW_UNLESS(buffer.complete(), "MappoLearner::Update: the rollout ends inside an episode");
+  MappoUpdateStats stats;
+  const int t_len = buffer.size();
+  stats.steps = t_len;
+  if (t_len == 0) return stats;
+  const int n = num_agents_;
+  const float scale = config_.reward_scale;
+
+  // 1. Values with the pre-update critic, GAE.
+  RlMatrix v_old, v_next;
+  Values(buffer.states().topRows(t_len), &v_old);
+  Values(buffer.next_states().topRows(t_len), &v_next);
+  std::vector<float> rewards(t_len), values(t_len), next_values(t_len), adv, ret;
+  std::vector<char> terminated(buffer.terminated().begin(), buffer.terminated().begin() + t_len);
+  std::vector<char> ends(buffer.ends().begin(), buffer.ends().begin() + t_len);
+  for (int t = 0; t < t_len; ++t) {
+    rewards[t] = scale * buffer.rewards()[static_cast<std::size_t>(t)];
+    values[t] = v_old(t, 0);
+    next_values[t] = v_next(t, 0);
+  }
+  ComputeGae(rewards, values, next_values, terminated, ends, config_.gamma, config_.gae_lambda, &adv, &ret);
+
+  // 2. Statistics and advantage normalisation over the active agent-steps.
+  double sum = 0.0, sq = 0.0, count = 0.0, r_mean = 0.0, r_sq = 0.0, res_mean = 0.0, res_sq = 0.0;
+  for (int t = 0; t < t_len; ++t) {
+    const double w = buffer.active().row(t).sum();
+    sum += w * adv[t];
+    sq += w * adv[t] * adv[t];
+    count += w;
+    r_mean += ret[t];
+    r_sq += static_cast<double>(ret[t]) * ret[t];
+    const double res = ret[t] - values[t];
+    res_mean += res;
+    res_sq += res * res;
+  }
+  stats.return_mean = static_cast<float>(r_mean / t_len);
+  const double var_r = r_sq / t_len - (r_mean / t_len) * (r_mean / t_len);
+  const double var_res = res_sq / t_len - (res_mean / t_len) * (res_mean / t_len);
+  stats.explained_variance = var_r > 1e-12 ? static_cast<float>(1.0 - var_res / var_r) : 0.0f;
+  const double adv_mean = count > 0 ? sum / count : 0.0;
+  const double adv_std = count > 1 ? std::sqrt(std::max(sq / count - adv_mean * adv_mean, 0.0)) : 1.0;
+  stats.advantage_mean = static_cast<float>(adv_mean);
+  std::vector<float> adv_used(adv);
+  if (config_.normalize_advantages) {
+    for (float& a : adv_used) a = static_cast<float>((a - adv_mean) / (adv_std + 1e-8));
+  }
+
+  // 3. Epochs of minibatches of team steps.
+  const int num_mb = std::min(config_.num_minibatches, t_len);
+  std::vector<int> order(static_cast<std::size_t>(t_len));
+  nn::Matrix mb_states, mb_vold, mb_ret, mb_views, mb_u, mb_logp, mb_adv;
+  int value_terms = 0, policy_terms = 0;
+  double value_loss = 0.0, policy_loss = 0.0;
+  for (int epoch = 0; epoch < config_.epochs; ++epoch) {
+    if (noise && static_cast<int>(noise->permutations.size()) > epoch) {
+      order = noise->permutations[static_cast<std::size_t>(epoch)];
+      COOPNAV_THROW_UNLESS(static_cast<int>(order.size()) == t_len, "MappoLearner::Update: permutation of the wrong length");
+    } else {
+      for (int t = 0; t < t_len; ++t) order[static_cast<std::size_t>(t)] = t;
+      for (int t = t_len - 1; t > 0; --t) {  // Fisher-Yates
+        const int j = static_cast<int>(update_rng_.UniformInt(static_cast<std::uint64_t>(t + 1)));
+        std::swap(order[static_cast<std::size_t>(t)], order[static_cast<std::size_t>(j)]);
+      }
+    }
+    const bool last_epoch = epoch == config_.epochs - 1;
+    double kl_sum = 0.0, clipped = 0.0, kl_count = 0.0;
+    for (int mb = 0; mb < num_mb; ++mb) {
+      const int begin = static_cast<int>(static_cast<long>(t_len) * mb / num_mb);
+      const int end = static_cast<int>(static_cast<long>(t_len) * (mb + 1) / num_mb);
+      const int m = end - begin;
+      // Value step.
+      mb_states.resize(m, n * kObsDim);
+      mb_vold.resize(m, 1);
+      mb_ret.resize(m, 1);
+      for (int r = 0; r < m; ++r) {
+        const int t = order[static_cast<std::size_t>(begin + r)];
+        mb_states.row(r) = buffer.states().row(t);
+        mb_vold(r, 0) = values[t];
+        mb_ret(r, 0) = ret[t];
+      }
+      tape_.Reset();
+      const nn::Var v = critic_.Forward(tape_, tape_.Constant(mb_states));
+      const nn::Var vloss = ClippedValueLoss(tape_, v, mb_vold, mb_ret, config_.value_clip);
+      tape_.Backward(vloss * config_.value_coef);
+      critic_adam_->Step();
+      critic_adam_->ZeroGrad();
+      value_loss += vloss.value()(0, 0);
+      ++value_terms;
+      // Policy step of every actor on its agents' active rows.
+      for (int k = 0; k < num_actors(); ++k) {
+        Actor& a = *actors_[static_cast<std::size_t>(k)];
+        int rows = 0;
+        for (int r = 0; r < m; ++r)
+          for (int i = 0; i < n; ++i)
+            if (actor_of(i) == k && buffer.active()(order[static_cast<std::size_t>(begin + r)], i) > 0.5f) ++rows;
+        if (rows == 0) continue;
+        mb_views.resize(rows, kMappoObsDim);
+        mb_u.resize(rows, kActionDim);
+        mb_logp.resize(rows, 1);
+        mb_adv.resize(rows, 1);
+        int row = 0;
+        for (int r = 0; r < m; ++r) {
+          const int t = order[static_cast<std::size_t>(begin + r)];
+          for (int i = 0; i < n; ++i) {
+            if (actor_of(i) != k || buffer.active()(t, i) <= 0.5f) continue;
+            mb_views.row(row) = buffer.views().block(t, i * kMappoObsDim, 1, kMappoObsDim);
+            mb_u.row(row) = buffer.raw_actions().block(t, i * kActionDim, 1, kActionDim);
+            mb_logp(row, 0) = buffer.log_probs()(t, i);
+            mb_adv(row, 0) = adv_used[static_cast<std::size_t>(t)];
+            ++row;
+          }
+        }
+        tape_.Reset();
+        const nn::Var mu = a.mlp.Forward(tape_, tape_.Constant(mb_views));
+        const nn::Var ls = nn::Clamp(tape_.Param(&a.log_std), config_.log_std_min, config_.log_std_max);
+        const nn::Var logp = GaussianLogProb(tape_, mb_u, mu, ls);
+        const nn::Var surrogate = ClippedSurrogateLoss(tape_, logp, mb_logp, mb_adv, config_.clip_ratio);
+        // Entropy of the Gaussian: sum_j log sigma_j + A (1 + log 2 pi) / 2.
+        const nn::Var entropy = nn::SumFeatures(ls) + 0.5f * kActionDim * (1.0f + kLog2Pi);
+        tape_.Backward(surrogate - entropy * config_.entropy_coef);
+        a.adam->Step();
+        a.adam->ZeroGrad();
+        policy_loss += surrogate.value()(0, 0);
+        ++policy_terms;
+        if (last_epoch) {
+          const nn::Matrix& lp = logp.value();
+          for (int b = 0; b < rows; ++b) {
+            const double d = static_cast<double>(mb_logp(b, 0)) - lp(b, 0);
+            kl_sum += d;
+            clipped += std::abs(std::exp(-d) - 1.0) > config_.clip_ratio;
+            kl_count += 1.0;
+          }
+        }
+      }
+    }
+    if (last_epoch && kl_count > 0) {
+      stats.approx_kl = static_cast<float>(kl_sum / kl_count);
+      stats.clip_fraction = static_cast<float>(clipped / kl_count);
+    }
+  }
+  stats.value_loss = value_terms > 0 ? static_cast<float>(value_loss / value_terms) : 0.0f;
+  stats.policy_loss = policy_terms > 0 ? static_cast<float>(policy_loss / policy_terms) : 0.0f;
+  double ent = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const Actor& a = *actors_[static_cast<std::size_t>(actor_of(i))];
+    for (int j = 0; j < kActionDim; ++j)
+      ent += std::clamp(a.log_std.value(0, j), config_.log_std_min, config_.log_std_max) + 0.5 * (1.0 + kLog2Pi);
+  }
+  stats.entropy = static_cast<float>(ent / n);
+  ++updates_;
+  return stats;
+}
+
+// ---- checkpoints --------------------------------------------------------------------------------
+
+nn::TensorMap MappoLearner::StateTensors() const {
+  nn::TensorMap out;
+  auto merge = [&out](nn::TensorMap m) {
+    for (auto& kv : m) out.emplace(kv.first, std::move(kv.second));
+  };
+  for (int k = 0; k < num_actors(); ++k) {
+    const Actor& a = *actors_[static_cast<std::size_t>(k)];
+    const std::string p = std::to_string(k);
+    merge(nn::ModuleTensors(a.mlp, "actor" + p + "."));
+    out["log_std" + p] = nn::Tensor{{kActionDim}, std::vector<float>(a.log_std.value.data(), a.log_std.value.data() + kActionDim)};
+    merge(a.adam->StateTensors("actor_adam" + p + "."));
+  }
+  merge(nn::ModuleTensors(critic_, "critic."));
+  merge(critic_adam_->StateTensors("critic_adam."));
+  out["act_rng"] = RngTensor(act_rng_);
+  out["update_rng"] = RngTensor(update_rng_);
+  out["updates"] = detail::PackU64({static_cast<std::uint64_t>(updates_)});
+  return out;
+}
+
+void MappoLearner::LoadStateTensors(const nn::TensorMap& tensors, const std::string& source) {
+  for (int k = 0; k < num_actors(); ++k) {
+    Actor& a = *actors_[static_cast<std::size_t>(k)];
+    const std::string p = std::to_string(k);
+    nn::AssignModuleTensors(tensors, "actor" + p + ".", source, &a.mlp);
+    const nn::Tensor& ls = detail::NeedTensor(tensors, "log_std" + p, source);
+    COOPNAV_THROW_UNLESS(ls.data.size() == static_cast<std::size_t>(kActionDim),
+                         source << ": log_std" << p << ": expected shape [" << kActionDim << "]");
+    for (int j = 0; j < kActionDim; ++j) a.log_std.value(0, j) = ls.data[static_cast<std::size_t>(j)];
+    a.adam->LoadStateTensors(tensors, "actor_adam" + p + ".", source);
+  }
+  nn::AssignModuleTensors(tensors, "critic.", source, &critic_);
+  critic_adam_->LoadStateTensors(tensors, "critic_adam.", source);
+  act_rng_.set_state(RngFromTensor(detail::NeedTensor(tensors, "act_rng", source), source, "act_rng"));
+  update_rng_.set_state(RngFromTensor(detail::NeedTensor(tensors, "update_rng", source), source, "update_rng"));
+  updates_ = static_cast<long>(detail::UnpackU64(detail::NeedTensor(tensors, "updates", source), 1, source + ": updates")[0]);
+}
+
+void MappoLearner::Save(const std::string& path) const {
+  nn::SaveSafetensors(path, StateTensors(),
+                      {{"format", "coopnav.mappo.v1"},
+                       {"num_agents", std::to_string(num_agents_)},
+                       {"shared_actor", config_.shared_actor ? "1" : "0"}});
+}
+
+void MappoLearner::Load(const std::string& path) {
+  const nn::SafetensorsContents c = nn::LoadSafetensors(path);
+  const auto format = c.metadata.find("format");
+  COOPNAV_THROW_UNLESS(format != c.metadata.end() && format->second == "coopnav.mappo.v1",
+                       path << ": not a MAPPO learner file (metadata format must be coopnav.mappo.v1)");
+  LoadStateTensors(c.tensors, path);
+}
+
+std::uint64_t MappoLearner::Hash() const {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (const auto& [name, tensor] : StateTensors()) {
+    h = Fnv1a(name.data(), name.size(), h);
+    h = Fnv1a(tensor.data.data(), tensor.data.size() * sizeof(float), h);
+  }
+  return h;
+}
+
+// ---- Policy adapter -----------------------------------------------------------------------------
+
+MappoPolicy::MappoPolicy(MappoLearner* learner, bool deterministic, std::string name)
+    : learner_(learner), deterministic_(deterministic), name_(std::move(name)) {
+  COOPNAV_THROW_UNLESS(learner_ != nullptr, "MappoPolicy: null learner");
+}
+
+void MappoPolicy::Act(const MultiAgentObs& obs, Rng& /*rng: the learner's acting stream*/, Eigen::MatrixX3d* actions) {
+  COOPNAV_THROW_UNLESS(obs.num_agents() == learner_->num_agents(),
+                       "MappoPolicy: " << obs.num_agents() << " agents in the observation, the policy was trained for "
+                                       << learner_->num_agents());
+  obs_ = obs.current;
+  learner_->Act(obs_, deterministic_, &actions_);
+  *actions = actions_.cast<double>();
+}
+
+}  // namespace coopnav

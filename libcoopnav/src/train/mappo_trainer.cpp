@@ -1,0 +1,352 @@
+#include "coopnav/train/mappo_trainer.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+
+#include "coopnav/core/error.hpp"
+#include "coopnav/core/io.hpp"
+#include "coopnav/env/scenario.hpp"
+#include "coopnav/obs/layout.hpp"
+#include "coopnav/task/nav_env.hpp"
+#include "coopnav/task/rollout.hpp"
+#include "core/json.hpp"
+#include "env/config_json.hpp"
+#include "task/config_json.hpp"
+
+namespace coopnav {
+namespace detail {
+// Defined in src/rl/mappo.cpp.
+void ReadMappoConfig(const JsonView& view, MappoConfig* out);
+Json MappoConfigJson(const MappoConfig& c);
+}  // namespace detail
+
+namespace fs = std::filesystem;
+using detail::FieldReader;
+using detail::Json;
+using detail::JsonView;
+
+namespace {
+
+// The MASAC trainer's columns where they mean the same; critic_loss / actor_loss are MAPPO's
+// value and surrogate losses, and the MASAC-only columns give way to PPO diagnostics.
+constexpr const char* kMappoCsvHeader =
+    "episode,stage,scenario,variant,steps,team_return,all_arrived,collisions,intervention_rate,recent_eta,recent_xi,"
+    "env_steps,updates,critic_loss,actor_loss,entropy,approx_kl,clip_fraction,explained_variance,log_std,seconds";
+
+std::vector<std::string> ReadStrings(const JsonView& v) {
+  v.ExpectArray();
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < v.Size(); ++i) out.push_back(v[i].String());
+  return out;
+}
+
+int NumAgents(const std::vector<std::string>& scenarios, double radius) {
+  COOPNAV_THROW_UNLESS(!scenarios.empty(), "scenarios: expected at least one scenario");
+  const int n = LoadScenario(scenarios.front(), radius).num_agents();
+  for (const auto& name : scenarios) {
+    COOPNAV_THROW_UNLESS(LoadScenario(name, radius).num_agents() == n,
+                         "scenarios: every scenario needs the same number of agents (" << name << ")");
+  }
+  return n;
+}
+
+}  // namespace
+
+TaskConfig MappoDefaultTaskConfig() {
+  TaskConfig t;
+  t.intervention.enabled = false;
+  return t;
+}
+
+MappoTrainConfig ParseMappoTrainConfig(const std::string& json_text, const std::string& source) {
+  const Json root = detail::ParseJsonStrict(json_text, source);
+  const JsonView view(root, source);
+  view.ExpectObject();
+  MappoTrainConfig c;
+  FieldReader r(view);
+  if (r.Has("algorithm")) {
+    const std::string a = view["algorithm"].String();
+    if (a != "mappo") view["algorithm"].Fail("expected \"mappo\", got \"" + a + "\"");
+  }
+  if (r.Has("seed")) c.seed = static_cast<std::uint64_t>(view["seed"].IntegerIn(0, INT64_MAX));
+  r.Integer("episodes", &c.episodes, 1, 100000000);
+  if (r.Has("scenarios")) {
+    c.scenarios = ReadStrings(view["scenarios"]);
+    if (c.scenarios.empty()) view["scenarios"].Fail("expected at least one scenario");
+  }
+  if (r.Has("sim")) detail::ReadSimConfig(view["sim"], &c.sim);
+  if (r.Has("obs")) detail::ReadObsConfig(view["obs"], &c.task.obs);
+  if (r.Has("reward")) detail::ReadRewardConfig(view["reward"], &c.task.reward);
+  if (r.Has("intervention")) detail::ReadInterventionConfig(view["intervention"], &c.task.intervention);
+  if (r.Has("rl")) detail::ReadMappoConfig(view["rl"], &c.rl);
+  if (r.Has("eval")) {
+    const JsonView e = view["eval"];
+    FieldReader er(e);
+    er.Integer("interval", &c.eval.interval, 1, 100000000);
+    er.Integer("episodes", &c.eval.episodes, 1, 100000);
+    er.Bool("intervention", &c.eval.intervention);
+    er.Bool("deterministic", &c.eval.deterministic);
+    er.Finish();
+  }
+  if (r.Has("train")) {
+    const JsonView t = view["train"];
+    FieldReader tr(t);
+    tr.Integer("log_window", &c.train.log_window, 1, 100000);
+    if (tr.Has("final_eval")) c.train.final_eval = ReadStrings(t["final_eval"]);
+    tr.Finish();
+  }
+  r.Has("description");  // free text, ignored
+  r.Finish();
+  return c;
+}
+
+MappoTrainConfig LoadMappoTrainConfig(const std::string& path) { return ParseMappoTrainConfig(ReadFile(path), path); }
+
+std::string MappoTrainConfigToJson(const MappoTrainConfig& c) {
+  Json j = Json::object();
+  j["algorithm"] = "mappo";
+  j["seed"] = c.seed;
+  j["episodes"] = c.episodes;
+  j["scenarios"] = c.scenarios;
+  j["sim"] = detail::SimConfigJson(c.sim);
+  j["obs"] = detail::ObsConfigJson(c.task.obs);
+  j["reward"] = detail::RewardConfigJson(c.task.reward);
+  j["intervention"] = detail::InterventionConfigJson(c.task.intervention);
+  j["rl"] = detail::MappoConfigJson(c.rl);
+  j["eval"] = {{"interval", c.eval.interval},
+               {"episodes", c.eval.episodes},
+               {"intervention", c.eval.intervention},
+               {"deterministic", c.eval.deterministic}};
+  j["train"] = {{"log_window", c.train.log_window}, {"final_eval", c.train.final_eval}};
+  return j.dump(2) + "\n";
+}
+
+std::string TrainConfigAlgorithm(const std::string& json_text, const std::string& source) {
+  const Json root = detail::ParseJsonStrict(json_text, source);
+  const JsonView view(root, source);
+  view.ExpectObject();
+  if (!view.Has("algorithm")) return "masac";
+  const std::string a = view["algorithm"].String();
+  if (a != "mappo" && a != "masac") view["algorithm"].Fail("expected \"mappo\" or \"masac\", got \"" + a + "\"");
+  return a;
+}
+
+// ---- trainer ------------------------------------------------------------------------------------
+
+struct MappoTrainer::Impl {
+  Impl(const MappoTrainConfig& c, int num_agents, Rng& root)
+      : learner(c.rl, num_agents, root),
+        buffer(num_agents, 4096),
+        train_env(c.sim, c.task),
+        eval_env(c.sim, [&] {
+          TaskConfig t = c.task;
+          t.intervention.enabled = c.eval.intervention;
+          return t;
+        }()),
+        evaluating(&learner, c.eval.deterministic) {}
+
+  MappoLearner learner;
+  MappoRolloutBuffer buffer;
+  NavEnv train_env;
+  NavEnv eval_env;
+  MappoPolicy evaluating;
+  std::vector<int> scenario_index;  // train_env index of each training scenario
+  Rng episode_rng{0};               // scenario, variant and seed of each episode
+  int episodes_in_buffer = 0;
+  long updates = 0;
+  int nonfinite = 0;
+  MappoUpdateStats last;
+  std::deque<std::pair<bool, bool>> recent;
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+};
+
+MappoTrainer::MappoTrainer(const MappoTrainConfig& config, std::string run_dir)
+    : config_(config), run_dir_(std::move(run_dir)) {
+  std::error_code ec;
+  fs::create_directories(run_dir_, ec);
+  COOPNAV_THROW_UNLESS(!ec && fs::is_directory(run_dir_),
+                       run_dir_ << ": cannot create the run directory (" << ec.message() << ")");
+  Rng root(config_.seed);
+  Rng learner_rng = root.Fork(1);
+  impl_ = std::make_unique<Impl>(config_, NumAgents(config_.scenarios, config_.sim.uav.radius), learner_rng);
+  impl_->episode_rng = root.Fork(2);
+  for (const auto& name : config_.scenarios) {
+    impl_->scenario_index.push_back(impl_->train_env.ScenarioIndex(name));
+    impl_->eval_env.ScenarioIndex(name);
+  }
+  WriteFileAtomic(run_dir_ + "/config.json", MappoTrainConfigToJson(config_));
+  WriteFileAtomic(run_dir_ + "/episodes.csv", std::string(kMappoCsvHeader) + "\n");
+}
+
+MappoTrainer::~MappoTrainer() = default;
+
+MappoLearner& MappoTrainer::learner() { return impl_->learner; }
+
+void MappoTrainer::LogEvent(const std::string& json_line) {
+  std::ofstream out(run_dir_ + "/events.jsonl", std::ios::app);
+  out << json_line << "\n";
+}
+
+MetricSummary MappoTrainer::Evaluate(const std::string& scenario, int episodes, std::uint64_t seed) {
+  NavEnv& env = impl_->eval_env;
+  const int index = env.ScenarioIndex(scenario);
+  return RunRollouts(&env, index, &impl_->evaluating, episodes, seed).summary;
+}
+
+MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* stop,
+                                    const std::function<void(const MappoEpisodeLog&)>& on_episode) {
+  Impl& m = *impl_;
+  const int budget = max_episodes > 0 ? max_episodes : config_.episodes;
+  MappoTrainSummary summary;
+  NavEnv& env = m.train_env;
+  const int n = m.learner.num_agents();
+  RlMatrix obs_now(n, kObsDim), obs_next(n, kObsDim), action, raw, log_prob;
+  std::vector<char> active(static_cast<std::size_t>(n));
+  Eigen::MatrixX3d actions(n, 3);
+  bool interrupted = false;
+  while (episode_ < budget && !interrupted) {
+    const int k = static_cast<int>(m.episode_rng.UniformInt(m.scenario_index.size()));
+    const int scenario = m.scenario_index[static_cast<std::size_t>(k)];
+    const WorldModel& model = env.model(scenario);
+    const int variant = static_cast<int>(m.episode_rng.UniformInt(model.variants().size()));
+    const std::uint64_t seed = m.episode_rng.NextU64();
+    const MultiAgentObs* obs = &env.Reset(seed, scenario, variant);
+    double team_return = 0.0;
+    int overridden = 0;
+    while (!env.done()) {
+      if (stop && stop->load()) {
+        interrupted = true;
+        break;
+      }
+      obs_now = obs->current;
+      for (int i = 0; i < n; ++i) active[static_cast<std::size_t>(i)] = !env.state().arrived[static_cast<std::size_t>(i)];
+      m.learner.Act(obs_now, /*deterministic=*/false, &action, &raw, &log_prob);
+      actions = action.cast<double>();
+      const StepResult& r = env.Step(actions);
+      obs = &r.obs;
+      obs_next = r.obs.current;
+      // As the MASAC trainer: terminal = all arrived or a terminating collision; the horizon is a
+      // truncation and bootstraps from V(s_T).
+      const bool terminal = env.state().AllArrived() || (r.done && !env.state().truncated);
+      MappoStep step;
+      step.obs = &obs_now;
+      step.next_obs = &obs_next;
+      step.raw_action = &raw;
+      step.log_prob = &log_prob;
+      step.active = &active;
+      step.reward = static_cast<float>(r.reward);
+      step.terminated = terminal;
+      step.end = r.done;
+      m.buffer.Add(step);
+      for (int i = 0; i < n; ++i) overridden += r.info.intervention_active[static_cast<std::size_t>(i)];
+      team_return += r.reward;
+      ++env_steps_;
+    }
+    if (interrupted) break;
+    ++episode_;
+    if (++m.episodes_in_buffer >= config_.rl.rollout_episodes) {
+      const MappoUpdateStats s = m.learner.Update(m.buffer);
+      m.buffer.Clear();
+      m.episodes_in_buffer = 0;
+      ++m.updates;
+      if (!std::isfinite(s.value_loss) || !std::isfinite(s.policy_loss)) {
+        LogEvent(Json({{"event", "nonfinite_update"}, {"episode", episode_}, {"update", m.updates}}).dump());
+        COOPNAV_THROW_UNLESS(++m.nonfinite < 5, "training stopped: 5 non-finite MAPPO updates in a row at update " << m.updates);
+      } else {
+        m.nonfinite = 0;
+      }
+      m.last = s;
+    }
+    const WorldState& st = env.state();
+    MappoEpisodeLog log;
+    log.episode = episode_;
+    log.scenario = model.scenario().name;
+    log.variant = model.variants()[static_cast<std::size_t>(variant)].id;
+    log.steps = st.step;
+    log.team_return = team_return;
+    log.all_arrived = st.AllArrived();
+    for (int i = 0; i < n; ++i)
+      for (int c : st.collision_count[static_cast<std::size_t>(i)]) log.collisions += c;
+    log.intervention_rate = st.step > 0 ? static_cast<double>(overridden) / (st.step * n) : 0.0;
+    m.recent.emplace_back(log.all_arrived, log.collisions > 0);
+    while (static_cast<int>(m.recent.size()) > config_.train.log_window) m.recent.pop_front();
+    for (const auto& [arrived, collided] : m.recent) {
+      log.recent_eta += arrived;
+      log.recent_xi += collided;
+    }
+    log.recent_eta /= m.recent.size();
+    log.recent_xi /= m.recent.size();
+    log.env_steps = env_steps_;
+    log.updates = m.updates;
+    log.last_update = m.last;
+    for (int a = 0; a < m.learner.num_actors(); ++a) log.log_std += m.learner.log_std(a).value.mean();
+    log.log_std /= m.learner.num_actors();
+    log.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - m.start).count();
+    {
+      std::ofstream out(run_dir_ + "/episodes.csv", std::ios::app);
+      const MappoUpdateStats& u = log.last_update;
+      out << log.episode << "," << log.scenario << "," << log.scenario << "," << log.variant << "," << log.steps << ","
+          << log.team_return << "," << log.all_arrived << "," << log.collisions << "," << log.intervention_rate << ","
+          << log.recent_eta << "," << log.recent_xi << "," << log.env_steps << "," << log.updates << "," << u.value_loss
+          << "," << u.policy_loss << "," << u.entropy << "," << u.approx_kl << "," << u.clip_fraction << ","
+          << u.explained_variance << "," << log.log_std << "," << log.seconds << "\n";
+    }
+    if (on_episode) on_episode(log);
+    if (episode_ % config_.eval.interval == 0) {
+      ++evaluations_;
+      for (const auto& name : config_.scenarios) {
+        const MetricSummary e = Evaluate(name, config_.eval.episodes,
+                                         config_.seed * 1000003ULL + static_cast<std::uint64_t>(evaluations_));
+        LogEvent(Json({{"event", "evaluation"}, {"episode", episode_}, {"env_steps", env_steps_}, {"scenario", name},
+                       {"eta", e.eta}, {"xi", e.xi}, {"terminal_distance", e.terminal_distance}, {"spl", e.spl},
+                       {"episode_length", e.episode_length}})
+                     .dump());
+      }
+      m.learner.Save(run_dir_ + "/policy.safetensors");
+    }
+  }
+  summary.interrupted = interrupted;
+  m.learner.Save(run_dir_ + "/policy.safetensors");
+  if (!interrupted) {
+    for (const auto& name : config_.train.final_eval) {
+      const MetricSummary e = Evaluate(name, config_.eval.episodes, config_.seed * 7919ULL + 1);
+      LogEvent(Json({{"event", "final_evaluation"}, {"episode", episode_}, {"scenario", name}, {"eta", e.eta},
+                     {"xi", e.xi}, {"terminal_distance", e.terminal_distance}, {"spl", e.spl},
+                     {"intervention_rate", e.intervention_rate}})
+                   .dump());
+    }
+  }
+  summary.episodes = episode_;
+  summary.env_steps = env_steps_;
+  summary.updates = m.updates;
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - m.start).count();
+  LogEvent(Json({{"event", "end"}, {"episode", episode_}, {"env_steps", env_steps_}, {"updates", m.updates},
+                 {"interrupted", interrupted}, {"seconds", summary.seconds}})
+               .dump());
+  return summary;
+}
+
+std::unique_ptr<MappoLearner> LoadMappoRun(const std::string& path, MappoTrainConfig* config_out) {
+  std::string dir = path, file;
+  if (fs::is_directory(path)) {
+    file = path + "/policy.safetensors";
+  } else {
+    file = path;
+    dir = fs::path(path).parent_path().string();
+    if (dir.empty()) dir = ".";
+  }
+  COOPNAV_THROW_UNLESS(fs::exists(dir + "/config.json"), dir << ": no config.json next to the MAPPO policy");
+  COOPNAV_THROW_UNLESS(fs::exists(file), file << ": no MAPPO policy file");
+  const MappoTrainConfig config = LoadMappoTrainConfig(dir + "/config.json");
+  Rng rng(config.seed);
+  Rng learner_rng = rng.Fork(1);
+  auto learner = std::make_unique<MappoLearner>(config.rl, NumAgents(config.scenarios, config.sim.uav.radius), learner_rng);
+  learner->Load(file);
+  if (config_out) *config_out = config;
+  return learner;
+}
+
+}  // namespace coopnav
