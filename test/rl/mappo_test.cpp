@@ -115,8 +115,9 @@ TEST_CASE("ComputeGae matches a hand-computed sequence with a terminal and a tru
     CHECK(adv[t] == Approx(want[t]).margin(1e-6));
     CHECK(ret[t] == Approx(want[t] + values[t]).margin(1e-6));
   }
-  // lambda = 1, gamma = 1 without truncation: A_t + V_t is the undiscounted return to go.
-  coopnav::ComputeGae({1, 1, 1}, {0, 0, 0}, {5, 5, 5}, {0, 0, 1}, {0, 0, 1}, 1.0f, 1.0f, &adv, &ret);
+  // lambda = 1, gamma = 1, terminal at the end: A_t + V_t is the undiscounted return to go,
+  // whatever the values (they telescope away).
+  coopnav::ComputeGae({1, 1, 1}, {4, -2, 7}, {-2, 7, 5}, {0, 0, 1}, {0, 0, 1}, 1.0f, 1.0f, &adv, &ret);
   CHECK(ret[0] == Approx(3.0));
   CHECK(ret[2] == Approx(1.0));
   CHECK_THROWS_AS(coopnav::ComputeGae({1}, {0}, {0}, {0}, {0}, 0.9f, 0.9f, &adv, &ret), coopnav::Error);

@@ -318,6 +318,8 @@ MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* s
                      {"intervention_rate", e.intervention_rate}})
                    .dump());
     }
+    // Evaluation advanced the acting stream: the file holds the learner exactly as it ends.
+    m.learner.Save(run_dir_ + "/policy.safetensors");
   }
   summary.episodes = episode_;
   summary.env_steps = env_steps_;
