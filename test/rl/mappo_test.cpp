@@ -333,6 +333,7 @@ TEST_CASE("MAPPO learns to reach a goal 5 m away better than random", "[rl][mapp
 
   float random_return = 0.0f;
   for (int e = 0; e < 20; ++e) random_return += run_episode(true, false, false) / 20.0f;
+  const float untrained = run_episode(false, true, false);
   float trained = -1e9f;
   int updates = 0;
   for (; updates < 150 && trained < 4.5f; ++updates) {
@@ -342,12 +343,14 @@ TEST_CASE("MAPPO learns to reach a goal 5 m away better than random", "[rl][mapp
     if (updates % 5 == 4) trained = run_episode(false, true, false);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  INFO("random " << random_return << " trained " << trained << " after " << updates << " updates, " << seconds << " s");
-  std::cout << "[mappo learning] random " << random_return << " trained " << trained << " after " << updates
+  INFO("random " << random_return << " untrained " << untrained << " trained " << trained << " after " << updates << " updates, " << seconds << " s");
+  std::cout << "[mappo learning] random " << random_return << " untrained " << untrained << " trained " << trained << " after " << updates
             << " updates, " << seconds << " s\n";
   CHECK(random_return < 1.0f);
   CHECK(trained > random_return + 3.0f);
+  CHECK(trained > untrained + 3.0f);
   CHECK(updates < 150);
+  CHECK(seconds < 5.0);
 }
 
 TEST_CASE("MappoTrainer runs a few episodes on maze_01 and writes a run directory", "[rl][mappo][smoke]") {
