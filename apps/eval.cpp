@@ -14,6 +14,7 @@
 #include "coopnav/task/nav_env.hpp"
 #include "coopnav/task/rollout.hpp"
 #include "coopnav/train/learned_policy.hpp"
+#include "coopnav/train/mappo_trainer.hpp"
 #include "coopnav/train/trainer.hpp"
 
 #ifndef COOPNAV_DATA_DIR
@@ -36,7 +37,7 @@ std::string BuiltinPolicyDir() {
 
 int main(int argc, char** argv) {
   CLI::App app{"coopnav-eval: evaluate a trained or scripted team"};
-  std::string run, checkpoint, policy_name, scenario, json_path, svg_path, intervention = "on";
+  std::string run, checkpoint, policy_name, scenario, json_path, svg_path, intervention;
   int episodes = 20;
   std::uint64_t seed = 0;
   auto* g = app.add_option_group("policy");
@@ -49,21 +50,34 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "base seed");
   app.add_option("--json", json_path, "write the metrics as one JSON object");
   app.add_option("--svg", svg_path, "draw the first episode's trajectories (top view and height profile)");
-  app.add_option("--intervention", intervention, "local-optima intervention on|off (default on: part of the deployed system)")
+  app.add_option("--intervention", intervention, "local-optima intervention on|off (default: on, part of the deployed system; off for MAPPO, which trains without it)")
       ->check(CLI::IsMember({"on", "off"}));
   CLI11_PARSE(app, argc, argv);
   try {
     coopnav::TrainConfig config;
     std::unique_ptr<coopnav::MasacLearner> learner;
     std::unique_ptr<coopnav::Policy> policy;
-    if (!run.empty() || !checkpoint.empty() || policy_name == "builtin") {
+    std::unique_ptr<coopnav::MappoLearner> mappo;
+    const std::string learned = !run.empty() ? run : checkpoint;
+    const std::string learned_dir = learned.empty()                          ? ""
+                                    : std::filesystem::is_directory(learned) ? learned
+                                                                             : std::filesystem::path(learned).parent_path().string();
+    const std::string learned_cfg = learned_dir.empty() ? "" : learned_dir + "/config.json";
+    if (!learned_cfg.empty() && std::filesystem::exists(learned_cfg) &&
+        coopnav::TrainConfigAlgorithm(coopnav::ReadFile(learned_cfg), learned_cfg) == "mappo") {
+      coopnav::MappoTrainConfig mc;
+      mappo = coopnav::LoadMappoRun(learned, &mc);
+      config.sim = mc.sim;
+      config.task = mc.task;
+      policy = std::make_unique<coopnav::MappoPolicy>(mappo.get(), /*deterministic=*/true);
+    } else if (!run.empty() || !checkpoint.empty() || policy_name == "builtin") {
       const std::string path = !run.empty() ? run : !checkpoint.empty() ? checkpoint : BuiltinPolicyDir();
       learner = coopnav::LoadTrainedLearner(path, &config);
       policy = std::make_unique<coopnav::LearnedPolicy>(learner.get(), /*deterministic=*/true,
                                                         policy_name == "builtin" ? "builtin" : "masac");
     }
     coopnav::TaskConfig task = config.task;
-    task.intervention.enabled = intervention == "on";
+    task.intervention.enabled = intervention.empty() ? !mappo : intervention == "on";
     coopnav::NavEnv env(config.sim, task);
     const int index = env.ScenarioIndex(scenario);
     if (!policy) policy = coopnav::MakeScriptedPolicy(policy_name, env.model(index).scenario().diagonal());

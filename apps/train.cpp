@@ -12,6 +12,8 @@
 #include <iostream>
 
 #include "coopnav/core/error.hpp"
+#include "coopnav/core/io.hpp"
+#include "coopnav/train/mappo_trainer.hpp"
 #include "coopnav/train/trainer.hpp"
 
 namespace {
@@ -32,6 +34,27 @@ int main(int argc, char** argv) {
   app.add_flag("--resume", resume, "continue from the newest checkpoint in --out");
   CLI11_PARSE(app, argc, argv);
   try {
+    // MAPPO runs ("algorithm": "mappo") have their own on-policy trainer.
+    const std::string config_file = resume ? out + "/config.json" : config_path;
+    if (!config_file.empty() && std::filesystem::exists(config_file) &&
+        coopnav::TrainConfigAlgorithm(coopnav::ReadFile(config_file), config_file) == "mappo") {
+      COOPNAV_THROW_UNLESS(!resume, out << ": --resume is not supported for MAPPO runs; start a new run");
+      coopnav::MappoTrainConfig mc = coopnav::LoadMappoTrainConfig(config_file);
+      if (seed >= 0) mc.seed = static_cast<std::uint64_t>(seed);
+      if (episodes > 0) mc.episodes = episodes;
+      std::signal(SIGINT, OnSignal);
+      std::signal(SIGTERM, OnSignal);
+      coopnav::MappoTrainer trainer(mc, out);
+      const coopnav::MappoTrainSummary s = trainer.Run(mc.episodes, &g_stop, [&](const coopnav::MappoEpisodeLog& l) {
+        if (l.episode % 10 == 0)
+          std::cerr << "episode " << l.episode << "/" << mc.episodes << " " << l.scenario << " eta " << l.recent_eta
+                    << " xi " << l.recent_xi << " return " << l.team_return << " updates " << l.updates << "\n";
+      });
+      std::cout << (s.interrupted ? "interrupted" : "done") << ": " << s.episodes << " episodes, " << s.env_steps
+                << " env steps, " << s.updates << " updates, " << s.seconds << " s\n"
+                << "run directory: " << out << " (policy.safetensors, episodes.csv, events.jsonl)\n";
+      return 0;
+    }
     coopnav::TrainConfig config;
     if (resume) {
       // A resumed run keeps the config it was started with (only the budget may grow).

@@ -78,6 +78,8 @@ one_line_error train-resume-bad-checkpoint "$bin/coopnav-train" --out "$tmp/badc
 check eval-run 0 "$bin/coopnav-eval" --run "$tmp/run" --scenario maze_01 --episodes 2 --seed 1 --json "$tmp/e.json" --svg "$tmp/e.svg"
 python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); need={"scenario","episodes","eta","xi","terminal_distance","arrival_gap","spl","intervention_rate","gate_weights","per_agent","ci"}; assert need <= set(d), need - set(d); assert len(d["gate_weights"])==2 and len(d["gate_weights"][0])==2' "$tmp/e.json" \
   || { echo "FAIL eval json keys"; fail=1; }
+check train-mappo 0 "$bin/coopnav-train" --config "$src/test/data/configs/mappo_smoke.json" --out "$tmp/mappo"
+check eval-mappo 0 "$bin/coopnav-eval" --run "$tmp/mappo" --scenario maze_01 --episodes 2 --seed 1 --json "$tmp/m.json"
 check eval-greedy 0 "$bin/coopnav-eval" --policy greedy --scenario maze_05 --episodes 4 --seed 1
 check eval-no-policy nonzero "$bin/coopnav-eval" --scenario maze_05
 check eval-bad-scenario nonzero "$bin/coopnav-eval" --policy random --scenario "$src/test/data/bad_scenarios/10_start_in_wall.json"
