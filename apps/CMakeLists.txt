@@ -15,6 +15,7 @@ foreach(src IN LISTS app_sources)
     target_sources(coopnav-${tool} PRIVATE ${bench_sources})
     target_include_directories(coopnav-${tool} PRIVATE ${PROJECT_SOURCE_DIR})
   endif()
-  target_compile_definitions(coopnav-${tool} PRIVATE COOPNAV_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/coopnav")
+  target_compile_definitions(coopnav-${tool} PRIVATE COOPNAV_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/coopnav"
+                             COOPNAV_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
   install(TARGETS coopnav-${tool} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endforeach()

@@ -20,14 +20,18 @@
 #ifndef COOPNAV_DATA_DIR
 #define COOPNAV_DATA_DIR "data"
 #endif
+#ifndef COOPNAV_SOURCE_DATA_DIR
+#define COOPNAV_SOURCE_DATA_DIR "data"
+#endif
 
 namespace {
 
 nlohmann::json IntervalJson(const coopnav::Interval& i) { return {i.lo, i.hi}; }
 
 std::string BuiltinPolicyDir() {
-  // The shipped policy: next to the binary's install prefix, or in the source tree.
-  for (const std::string d : {std::string(COOPNAV_DATA_DIR) + "/policies/builtin", std::string("data/policies/builtin")}) {
+  // The shipped policy (data/policies/builtin): installed, or in the source tree this was built from.
+  for (const std::string d : {std::string(COOPNAV_DATA_DIR) + "/policies/builtin",
+                              std::string(COOPNAV_SOURCE_DATA_DIR) + "/policies/builtin"}) {
     if (std::filesystem::exists(d + "/policy.safetensors")) return d;
   }
   COOPNAV_THROW("--policy builtin: no shipped policy found (data/policies/builtin/policy.safetensors)");

@@ -80,6 +80,7 @@ python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); need={"scenario","e
   || { echo "FAIL eval json keys"; fail=1; }
 check train-mappo 0 "$bin/coopnav-train" --config "$src/test/data/configs/mappo_smoke.json" --out "$tmp/mappo"
 check eval-mappo 0 "$bin/coopnav-eval" --run "$tmp/mappo" --scenario maze_01 --episodes 2 --seed 1 --json "$tmp/m.json"
+check eval-builtin 0 "$bin/coopnav-eval" --policy builtin --scenario maze_01 --episodes 2 --seed 1
 check eval-greedy 0 "$bin/coopnav-eval" --policy greedy --scenario maze_05 --episodes 4 --seed 1
 check eval-no-policy nonzero "$bin/coopnav-eval" --scenario maze_05
 check eval-bad-scenario nonzero "$bin/coopnav-eval" --policy random --scenario "$src/test/data/bad_scenarios/10_start_in_wall.json"
