@@ -69,6 +69,7 @@ TrainConfig ParseTrainConfig(const std::string& json_text, const std::string& so
   if (r.Has("eval")) ReadEval(view["eval"], &c.eval);
   if (r.Has("train")) ReadLoop(view["train"], &c.train);
   r.Has("description");  // free text, ignored
+  if (r.Has("algorithm")) view["algorithm"].StringOneOf({"masac"});  // "mappo" configs go to MappoTrainer
   r.Finish();
   if (c.task.obs.history != c.rl.window) {
     view["rl"].Fail("window (" + std::to_string(c.rl.window) + ") must equal obs.history (" +
