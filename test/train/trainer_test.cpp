@@ -99,8 +99,10 @@ TEST_CASE("The same seed gives the same training trace and a different seed does
 }
 
 TEST_CASE("A run of 2n episodes equals n, checkpoint, resume, n more", "[train][trainer][resume]") {
-  const std::string dir = TempDir("resume");
+  const int threads = GENERATE(1, 2);  // actor updates on one thread, and one per agent
+  const std::string dir = TempDir("resume" + std::to_string(threads));
   TrainConfig c = TinyConfig(dir);
+  c.rl.threads = threads;
   // Keep the evaluation schedule out of the comparison's way: the resumed run's startup
   // evaluation and prefill change the buffers, as Algorithm 1 prescribes; with nothing mastered
   // they are no-ops, which holds here because the tiny policy never passes.
