@@ -183,10 +183,16 @@ TEST_CASE("Corrupted checkpoints are refused with a clear message", "[train][tra
 }
 
 TEST_CASE("Training configs parse strictly and the shipped ones load", "[train][config]") {
-  for (const char* f : {"quick.json", "paper.json"}) {
+  for (const char* f : {"quick.json", "paper.json", "variants/standard_masac.json", "variants/wo_intervention.json",
+                        "variants/wo_demo.json", "variants/wo_moe.json"}) {
     const TrainConfig c = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/" + f);
     CHECK(c.rl.window == c.task.obs.history);
   }
+  const TrainConfig standard = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/variants/standard_masac.json");
+  CHECK_FALSE(standard.rl.moe);
+  CHECK_FALSE(standard.rl.bc);
+  CHECK_FALSE(standard.task.intervention.enabled);
+  CHECK_FALSE(standard.curriculum.safety_condition);
   REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"rl":{"hidden":-3}})", "t.json"), Catch::Contains("t.json: /rl"));
   REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"curriculum":{"p_hist":2}})", "t.json"), Catch::Contains("/curriculum/p_hist"));
   REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"bogus":1})", "t.json"), Catch::Contains("/bogus: unknown key"));
