@@ -26,7 +26,9 @@ RANDOM=${KILL_RESUME_SEED:-12345}
 delay() {  # a random delay in [0.05, max_delay] seconds
   python3 -c "import random,sys; random.seed(int(sys.argv[1])); print(round(random.uniform(0.05, float(sys.argv[2])), 3))" "$RANDOM" "$max_delay"
 }
-resume_events() { [ -f "$run/events.jsonl" ] && grep -c '"event":"resume"' "$run/events.jsonl" || echo 0; }
+resume_events() {  # grep -c prints 0 itself (and exits 1) when nothing matches
+  if [ -f "$run/events.jsonl" ]; then grep -c '"event":"resume"' "$run/events.jsonl" || true; else echo 0; fi
+}
 
 start_and_kill() {  # start_and_kill ARGS... ; runs coopnav-train, SIGKILLs it after a random delay
   local d
@@ -92,13 +94,15 @@ if [ -f "$run/LATEST" ]; then
     echo "FAIL final resume: $(tail -n 3 "$tmp/err")"
     fail=1
   fi
-  python3 - "$run/episodes.csv" "$final" <<'PY' || fail=1
+  # The run may end earlier than the budget when the curriculum is complete; either way the log
+  # must number its rows 1..K with K at least the newest checkpoint's episode.
+  python3 - "$run/episodes.csv" "$last_episode" "$final" <<'PY' || fail=1
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 eps = [int(r["episode"]) for r in rows]
-want = list(range(1, int(sys.argv[2]) + 1))
-if eps != want:
-    print("FAIL episodes.csv numbers %s..., want 1..%s" % (eps[:5], sys.argv[2])); sys.exit(1)
+if eps != list(range(1, len(eps) + 1)) or not int(sys.argv[2]) <= len(eps) <= int(sys.argv[3]):
+    print("FAIL episodes.csv numbers %s...%s (%d rows), want 1..K with %s <= K <= %s"
+          % (eps[:3], eps[-3:], len(eps), sys.argv[2], sys.argv[3])); sys.exit(1)
 PY
 fi
 echo "kill_resume: iterations=$n kills=$kills resumes_logged=$resumes_logged newest_checkpoint_episode=$last_episode status=$fail"

@@ -1,6 +1,8 @@
 #include "coopnav/train/trainer.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <cmath>
 #include <deque>
 #include <filesystem>
@@ -518,14 +520,20 @@ void Trainer::Resume() {
   for (std::size_t k = 0; k < recent.Size(); ++k) m.recent.emplace_back(recent[k][0].Bool(), recent[k][1].Bool());
   // Rows logged after this checkpoint belong to a run that was cut off: drop them, so the log
   // continues exactly where the state does.
+  // A kill can also leave a half-written last row: only complete rows (newline-terminated, with
+  // every column) are kept.
   {
-    std::istringstream in(ReadFile(run_dir_ + "/episodes.csv", std::size_t{1} << 30));
-    std::string line, kept;
-    while (std::getline(in, line)) {
-      const auto comma = line.find(',');
-      const std::string first = line.substr(0, comma);
-      const bool header = first == "episode";
-      if (header || (!first.empty() && std::stoll(first) <= episode_)) kept += line + "\n";
+    const std::string text = ReadFile(run_dir_ + "/episodes.csv", std::size_t{1} << 30);
+    const auto columns = std::count(kEpisodeCsvHeader, kEpisodeCsvHeader + std::strlen(kEpisodeCsvHeader), ',');
+    std::string kept = std::string(kEpisodeCsvHeader) + "\n";
+    std::size_t begin = 0;
+    for (std::size_t end; (end = text.find('\n', begin)) != std::string::npos; begin = end + 1) {
+      const std::string line = text.substr(begin, end - begin);
+      if (std::count(line.begin(), line.end(), ',') != columns || line.rfind("episode,", 0) == 0) continue;
+      const std::string first = line.substr(0, line.find(','));
+      if (!first.empty() && first.find_first_not_of("0123456789") == std::string::npos && std::stoll(first) <= episode_) {
+        kept += line + "\n";
+      }
     }
     WriteFileAtomic(run_dir_ + "/episodes.csv", kept);
   }
