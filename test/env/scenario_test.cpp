@@ -10,6 +10,7 @@
 #include "coopnav/env/world.hpp"
 #include "coopnav/obs/omega.hpp"
 #include "core/json.hpp"
+#include "support/malformed_corpus.hpp"
 
 using namespace coopnav;
 
@@ -34,20 +35,7 @@ bool GreedyReachesAll(const WorldModel& model, int variant) {
 }  // namespace
 
 TEST_CASE("Every malformed scenario is rejected with a message naming the field", "[env][scenario][malformed]") {
-  const auto manifest = detail::ParseJsonStrict(ReadFile(kBadDir + "expected_errors.json"), "expected_errors.json");
-  REQUIRE(manifest.size() >= 20);
-  for (const auto& item : manifest.items()) {
-    const std::string path = kBadDir + item.key();
-    INFO(item.key());
-    try {
-      LoadScenario(path);
-      FAIL("accepted " << item.key());
-    } catch (const Error& e) {
-      const std::string message = e.what();
-      CHECK_THAT(message, Catch::Contains(item.value().get<std::string>()));
-      CHECK_THAT(message, Catch::Contains(item.key()));  // names the file
-    }
-  }
+  coopnav::test::CheckMalformedCorpus(kBadDir, 20, [](const std::string& path) { LoadScenario(path); });
 }
 
 TEST_CASE("Unknown scenario names list the built-in ones", "[env][scenario]") {

@@ -10,6 +10,7 @@
 #include "coopnav/core/io.hpp"
 #include "coopnav/nn/safetensors.hpp"
 #include "core/json.hpp"
+#include "support/malformed_corpus.hpp"
 
 using namespace coopnav;
 using namespace coopnav::nn;
@@ -33,28 +34,7 @@ std::string WithLength(const std::string& header, const std::string& buffer = ""
 }  // namespace
 
 TEST_CASE("Every malformed safetensors file is rejected with a message naming the location", "[nn][safetensors][malformed]") {
-  const auto manifest = detail::ParseJsonStrict(ReadFile(kBadDir + "expected_errors.json"), "expected_errors.json");
-  REQUIRE(manifest.size() >= 30);
-  std::size_t files = 0;
-  for (const auto& entry : fs::directory_iterator(kBadDir)) {
-    if (entry.path().filename() != "expected_errors.json") ++files;
-  }
-  CHECK(files == manifest.size());
-  for (const auto& item : manifest.items()) {
-    const std::string path = kBadDir + item.key();
-    INFO(item.key());
-    try {
-      LoadSafetensors(path);
-      FAIL("accepted " << item.key());
-    } catch (const InternalError& e) {
-      FAIL("internal error for " << item.key() << ": " << e.what());
-    } catch (const Error& e) {
-      const std::string message = e.what();
-      CHECK_THAT(message, Catch::Contains(item.value().get<std::string>()));
-      CHECK_THAT(message, Catch::Contains(item.key()));  // names the file
-      CHECK(message.find('\n') == std::string::npos);
-    }
-  }
+  coopnav::test::CheckMalformedCorpus(kBadDir, 30, [](const std::string& path) { LoadSafetensors(path); });
 }
 
 TEST_CASE("A safetensors header nested 10^5 deep is rejected without recursion", "[nn][safetensors][malformed]") {

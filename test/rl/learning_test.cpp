@@ -3,34 +3,12 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "support/point_mass.hpp"
 #include "coopnav/rl/masac.hpp"
 
 namespace {
 
-// Point mass: velocity command 0.5 m/step per unit action; the goal is 5 m along x.
-// Observation: (goal - p) / 10 in entries 0-2, the rest zero. Reward: progress d_{t-1} - d_t,
-// +1 and terminal on arrival (d < 0.5 m); 20 steps per episode (truncation, not terminal).
-struct PointMass {
-  Eigen::Vector3f p = Eigen::Vector3f::Zero();
-  Eigen::Vector3f goal{5.0f, 0.0f, 0.0f};
-  int t = 0;
-
-  coopnav::RlMatrix Obs() const {
-    coopnav::RlMatrix o = coopnav::RlMatrix::Zero(1, 33);
-    o.block(0, 0, 1, 3) = ((goal - p) / 10.0f).transpose();
-    return o;
-  }
-  // Returns reward; sets *done (terminal) and *end (episode over).
-  float Step(const coopnav::RlMatrix& a, bool* done, bool* end) {
-    const float d0 = (goal - p).norm();
-    p += 0.5f * a.row(0).transpose();
-    ++t;
-    const float d1 = (goal - p).norm();
-    *done = d1 < 0.5f;
-    *end = *done || t >= 20;
-    return d0 - d1 + (*done ? 1.0f : 0.0f);
-  }
-};
+using coopnav::test::PointMass;
 
 }  // namespace
 

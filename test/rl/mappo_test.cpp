@@ -1,6 +1,7 @@
 // MAPPO baseline (rl/mappo.hpp, train/mappo_trainer.hpp): config parsing, GAE, the clipped
 // losses and their gradients on hand values, the Gaussian and squash log-probabilities,
 // determinism and checkpoints, a fast learning sanity test and a short real run on maze_01.
+#include "support/point_mass.hpp"
 #include "coopnav/rl/mappo.hpp"
 
 #include <catch2/catch.hpp>
@@ -267,28 +268,7 @@ TEST_CASE("MAPPO updates are deterministic and checkpoints round-trip", "[rl][ma
 
 namespace {
 
-// Point mass (as the MASAC learning test): velocity command 0.5 m/step per unit action, the goal
-// 5 m along x. Observation: (goal - p) / 10 in entries 0-2 (inside MAPPO's view), the rest zero.
-// Reward: progress d_{t-1} - d_t, +1 and terminal on arrival (d < 0.5 m); 20 steps (truncation).
-struct PointMass {
-  Eigen::Vector3f p = Eigen::Vector3f::Zero();
-  Eigen::Vector3f goal{5.0f, 0.0f, 0.0f};
-  int t = 0;
-  RlMatrix Obs() const {
-    RlMatrix o = RlMatrix::Zero(1, coopnav::kObsDim);
-    o.block(0, 0, 1, 3) = ((goal - p) / 10.0f).transpose();
-    return o;
-  }
-  float Step(const RlMatrix& a, bool* done, bool* end) {
-    const float d0 = (goal - p).norm();
-    p += 0.5f * a.row(0).transpose();
-    ++t;
-    const float d1 = (goal - p).norm();
-    *done = d1 < 0.5f;
-    *end = *done || t >= 20;
-    return d0 - d1 + (*done ? 1.0f : 0.0f);
-  }
-};
+using coopnav::test::PointMass;
 
 }  // namespace
 

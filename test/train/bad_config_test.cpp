@@ -10,6 +10,7 @@
 #include "coopnav/core/io.hpp"
 #include "coopnav/train/config.hpp"
 #include "core/json.hpp"
+#include "support/malformed_corpus.hpp"
 
 using namespace coopnav;
 namespace fs = std::filesystem;
@@ -25,28 +26,7 @@ std::string TempFile(const std::string& name) {
 }  // namespace
 
 TEST_CASE("Every malformed training config is rejected with a message naming the location", "[train][config][malformed]") {
-  const auto manifest = detail::ParseJsonStrict(ReadFile(kBadDir + "expected_errors.json"), "expected_errors.json");
-  REQUIRE(manifest.size() >= 30);
-  std::size_t files = 0;
-  for (const auto& entry : fs::directory_iterator(kBadDir)) {
-    if (entry.path().filename() != "expected_errors.json") ++files;
-  }
-  CHECK(files == manifest.size());  // every corpus file has an expectation
-  for (const auto& item : manifest.items()) {
-    const std::string path = kBadDir + item.key();
-    INFO(item.key());
-    try {
-      LoadTrainConfig(path);
-      FAIL("accepted " << item.key());
-    } catch (const InternalError& e) {
-      FAIL("internal error for " << item.key() << ": " << e.what());
-    } catch (const Error& e) {
-      const std::string message = e.what();
-      CHECK_THAT(message, Catch::Contains(item.value().get<std::string>()));
-      CHECK_THAT(message, Catch::Contains(item.key()));  // names the file
-      CHECK(message.find('\n') == std::string::npos);   // one line
-    }
-  }
+  coopnav::test::CheckMalformedCorpus(kBadDir, 30, [](const std::string& path) { LoadTrainConfig(path); });
 }
 
 TEST_CASE("Training configs nested 10^5 deep are rejected without recursion", "[train][config][malformed]") {
