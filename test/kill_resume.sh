@@ -57,6 +57,7 @@ check_state() {  # check_state ITERATION
     [ -f "$run/$latest/$f" ] || { echo "FAIL iteration $1: $latest/$f missing"; fail=1; }
   done
   local ep="${latest#checkpoint-}"
+  ep="${ep%%_*}"  # a second save at the same episode is checkpoint-<episode>_<k>
   ep=$((10#$ep))
   if [ "$ep" -lt "$last_episode" ]; then echo "FAIL iteration $1: checkpoint went back from $last_episode to $ep"; fail=1; fi
   last_episode=$ep

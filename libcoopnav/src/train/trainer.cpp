@@ -427,7 +427,10 @@ TrainSummary Trainer::Run(int max_episodes, const std::atomic<bool>* stop, const
 
 void Trainer::SaveCheckpoint() {
   Impl& m = *impl_;
-  const std::string name = "checkpoint-" + std::to_string(episode_);
+  // Never write into a directory LATEST may name: a second save at the same episode (e.g. right
+  // after a resume) goes to checkpoint-<episode>_<k>, so a kill mid-save leaves the old one whole.
+  std::string name = "checkpoint-" + std::to_string(episode_);
+  for (int k = 2; fs::exists(run_dir_ + "/" + name); ++k) name = "checkpoint-" + std::to_string(episode_) + "_" + std::to_string(k);
   const std::string dir = run_dir_ + "/" + name;
   fs::create_directories(dir);
   const std::string learner_bytes = nn::EncodeSafetensors(m.learner.StateTensors());
