@@ -30,7 +30,7 @@ nlohmann::json IntervalJson(const coopnav::Interval& i) { return {i.lo, i.hi}; }
 
 std::string BuiltinPolicyDir() {
   // The shipped policy (data/policies/builtin): installed, or in the source tree this was built from.
-  for (const std::string d : {std::string(COOPNAV_DATA_DIR) + "/policies/builtin",
+  for (const std::string& d : {std::string(COOPNAV_DATA_DIR) + "/policies/builtin",
                               std::string(COOPNAV_SOURCE_DATA_DIR) + "/policies/builtin"}) {
     if (std::filesystem::exists(d + "/policy.safetensors")) return d;
   }

@@ -20,7 +20,10 @@ double TeamStepsPerSecond(const WorldModel& model, int steps, int repeats) {
   for (int r = 0; r < repeats; ++r) {
     const double seconds = TimeSeconds([&] {
       for (int k = 0; k < steps; ++k) {
-        if (state.done) model.Reset(++episode, static_cast<int>(episode % model.variants().size()), &state);
+        if (state.done) {
+          ++episode;
+          model.Reset(episode, static_cast<int>(episode % model.variants().size()), &state);
+        }
         for (int i = 0; i < actions.rows(); ++i)
           for (int c = 0; c < 3; ++c) actions(i, c) = rng.Uniform(-1, 1);
         model.Step(actions, &state);
