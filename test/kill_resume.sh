@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# SIGKILL harness: starts coopnav-train on test/data/configs/smoke.json with a large episode
+# SIGKILL harness: starts coopnav-train on test/data/configs/kill_resume.json with a large episode
 # budget, kills it with SIGKILL at a random moment, then N times: "coopnav-train --resume",
 # SIGKILL at a random moment. After every kill it checks that
 #   - LATEST names a complete checkpoint (state.json, learner.safetensors, buffers.safetensors),
@@ -63,13 +63,13 @@ check_state() {  # check_state ITERATION
   last_episode=$ep
 }
 
-start_and_kill --config "$src/test/data/configs/smoke.json" --out "$run" --episodes "$budget"
+start_and_kill --config "$src/test/data/configs/kill_resume.json" --out "$run" --episodes "$budget"
 check_state 0
 for ((i = 1; i <= n; i++)); do
   if [ ! -f "$run/config.json" ] || [ ! -f "$run/LATEST" ]; then
     # Nothing to resume yet: start afresh into the same directory.
     rm -rf "$run"
-    start_and_kill --config "$src/test/data/configs/smoke.json" --out "$run" --episodes "$budget"
+    start_and_kill --config "$src/test/data/configs/kill_resume.json" --out "$run" --episodes "$budget"
     check_state "$i"
     continue
   fi
