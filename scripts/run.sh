@@ -13,7 +13,7 @@ jobs="${JOBS:-$(nproc)}"
 mode="${1:-build}"
 
 # Debian packages the build needs; only the missing ones are installed.
-packages=(g++ cmake ninja-build pkg-config libeigen3-dev libfcl-dev libccd-dev nlohmann-json3-dev catch2 libcli11-dev)
+packages=(g++ cmake ninja-build pkg-config python3 libeigen3-dev libfcl-dev libccd-dev nlohmann-json3-dev catch2 libcli11-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
