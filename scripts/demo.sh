@@ -28,6 +28,7 @@ PY
 row "random"                    --policy random --intervention off
 row "greedy"                    --policy greedy --intervention off
 row "greedy + intervention"     --policy greedy --intervention on
-row "trained (quick.json)"      --run "$run"
+row "trained now (quick.json)"  --run "$run"
+row "shipped builtin policy"   --policy builtin
 echo
 echo "Per-episode log: $run/episodes.csv; events: $run/events.jsonl"
