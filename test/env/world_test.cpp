@@ -90,7 +90,7 @@ TEST_CASE("No tunnelling through a 0.1 m wall at full speed", "[env][world][coll
 TEST_CASE("Floor, ceiling and boundary are static collisions", "[env][world][collision]") {
   const WorldModel model(Arena("", kOneAgentPair), SimConfig{});
   WorldState s = model.MakeState();
-  for (const Eigen::Vector3d dir : {Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(-1, 0, 0)}) {
+  for (const Eigen::Vector3d& dir : {Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(-1, 0, 0)}) {
     model.Reset(1, 0, &s);
     bool hit = false;
     for (int k = 0; k < 60 && !hit; ++k) {
