@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <atomic>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -180,6 +181,17 @@ TEST_CASE("Corrupted checkpoints are refused with a clear message", "[train][tra
     Trainer t(c, dir + "/empty");
     REQUIRE_THROWS_WITH(t.Resume(), Catch::Contains("no checkpoint to resume from"));
   }
+}
+
+TEST_CASE("A non-finite network is never checkpointed", "[train][trainer][checkpoint]") {
+  const std::string dir = TempDir("nonfinite");
+  const TrainConfig c = TinyConfig(dir);
+  Trainer t(c, dir + "/run");
+  t.Run(2);
+  const std::string latest = ReadFile(dir + "/run/LATEST");
+  t.learner().policy(0).network().NamedParameters().front().parameter->value(0, 0) = NAN;
+  REQUIRE_THROWS_WITH(t.SaveCheckpoint(), Catch::Contains("refusing to checkpoint") && Catch::Contains("non-finite"));
+  CHECK(ReadFile(dir + "/run/LATEST") == latest);  // the good checkpoint is still the newest
 }
 
 TEST_CASE("Training configs parse strictly and the shipped ones load", "[train][config]") {

@@ -433,7 +433,15 @@ void Trainer::SaveCheckpoint() {
   for (int k = 2; fs::exists(run_dir_ + "/" + name); ++k) name = "checkpoint-" + std::to_string(episode_) + "_" + std::to_string(k);
   const std::string dir = run_dir_ + "/" + name;
   fs::create_directories(dir);
-  const std::string learner_bytes = nn::EncodeSafetensors(m.learner.StateTensors());
+  const nn::TensorMap learner_tensors = m.learner.StateTensors();
+  // A non-finite network is never checkpointed: the last good checkpoint stays LATEST.
+  for (const auto& [tensor_name, tensor] : learner_tensors) {
+    for (float v : tensor.data) {
+      COOPNAV_THROW_UNLESS(std::isfinite(v), run_dir_ << ": refusing to checkpoint episode " << episode_ << ": tensor "
+                                                      << tensor_name << " holds a non-finite value");
+    }
+  }
+  const std::string learner_bytes = nn::EncodeSafetensors(learner_tensors);
   nn::TensorMap buffers;
   m.replay.SaveTensors("replay.", &buffers);
   m.demos.SaveTensors("demo.", &buffers);
