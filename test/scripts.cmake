@@ -1,5 +1,8 @@
 # Tests that drive installed packages and command-line tools.
-add_test(NAME consumer:find_package_build COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+# A sanitizer build's static library cannot be linked by an uninstrumented consumer.
+if(NOT COOPNAV_SANITIZE)
+  add_test(NAME consumer:find_package_build COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+endif()
 if(COOPNAV_BUILD_APPS)
   add_test(NAME cli:contract COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR})
 endif()

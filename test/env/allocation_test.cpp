@@ -2,6 +2,21 @@
 // global operator new; the test steps a warmed-up world and checks the count does not move.
 #include <catch2/catch.hpp>
 
+// Sanitizers interpose their own allocator; replacing operator new beside it trips ASan's
+// alloc-dealloc checks in every test of this program, so the count runs in normal builds only.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define COOPNAV_COUNT_ALLOCATIONS 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define COOPNAV_COUNT_ALLOCATIONS 0
+#endif
+#endif
+#ifndef COOPNAV_COUNT_ALLOCATIONS
+#define COOPNAV_COUNT_ALLOCATIONS 1
+#endif
+
+#if COOPNAV_COUNT_ALLOCATIONS
+
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -50,3 +65,5 @@ TEST_CASE("WorldModel::Step does not allocate", "[env][world][allocation]") {
     CHECK(allocations == 0);
   }
 }
+
+#endif  // COOPNAV_COUNT_ALLOCATIONS
