@@ -15,6 +15,7 @@
 #include "core/json.hpp"
 #include "env/config_json.hpp"
 #include "task/config_json.hpp"
+#include "train/recent_outcomes.hpp"
 
 namespace coopnav {
 namespace detail {
@@ -271,14 +272,8 @@ MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* s
     for (int i = 0; i < n; ++i)
       for (int c : st.collision_count[static_cast<std::size_t>(i)]) log.collisions += c;
     log.intervention_rate = st.step > 0 ? static_cast<double>(overridden) / (st.step * n) : 0.0;
-    m.recent.emplace_back(log.all_arrived, log.collisions > 0);
-    while (static_cast<int>(m.recent.size()) > config_.train.log_window) m.recent.pop_front();
-    for (const auto& [arrived, collided] : m.recent) {
-      log.recent_eta += arrived;
-      log.recent_xi += collided;
-    }
-    log.recent_eta /= m.recent.size();
-    log.recent_xi /= m.recent.size();
+    detail::PushRecentOutcome(&m.recent, config_.train.log_window, log.all_arrived, log.collisions > 0, &log.recent_eta,
+                              &log.recent_xi);
     log.env_steps = env_steps_;
     log.updates = m.updates;
     log.last_update = m.last;

@@ -21,6 +21,7 @@
 #include "coopnav/train/learned_policy.hpp"
 #include "core/json.hpp"
 #include "rl/tensor_io.hpp"
+#include "train/recent_outcomes.hpp"
 
 namespace coopnav {
 namespace fs = std::filesystem;
@@ -364,8 +365,6 @@ TrainSummary Trainer::Run(int max_episodes, const std::atomic<bool>* stop, const
     EpisodeResult r = RunEpisode(stage, /*training=*/true, stop);
     if (r.interrupted) break;
     ++episode_;
-    m.recent.emplace_back(r.record.AllArrived(), r.record.AnyCollision());
-    while (static_cast<int>(m.recent.size()) > config_.train.log_window) m.recent.pop_front();
     EpisodeLog log;
     log.episode = episode_;
     log.stage = config_.curriculum.stages[curriculum_.current_stage()];
@@ -378,12 +377,8 @@ TrainSummary Trainer::Run(int max_episodes, const std::atomic<bool>* stop, const
     int overridden = 0;
     for (int c : r.record.intervention_steps) overridden += c;
     log.intervention_rate = r.record.steps > 0 ? static_cast<double>(overridden) / (r.record.steps * r.record.num_agents()) : 0.0;
-    for (const auto& [arrived, collided] : m.recent) {
-      log.recent_eta += arrived;
-      log.recent_xi += collided;
-    }
-    log.recent_eta /= m.recent.size();
-    log.recent_xi /= m.recent.size();
+    detail::PushRecentOutcome(&m.recent, config_.train.log_window, r.record.AllArrived(), r.record.AnyCollision(),
+                              &log.recent_eta, &log.recent_xi);
     log.env_steps = env_steps_;
     log.updates = updates_;
     log.critic_loss = r.critic_loss;
