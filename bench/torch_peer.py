@@ -1,16 +1,31 @@
 #!/usr/bin/env python3
-"""The MoE actor of `coopnav-bench nn` in PyTorch, timed the same way, side by side.
+"""PyTorch peers of `coopnav-bench nn` (the MoE actor) and `coopnav-bench update` (one full
+MASAC update), timed the same way, side by side.
 
-Runs ROUNDS rounds; each round runs `coopnav-bench nn` once and then the PyTorch peer with 1 and 2
-threads, so the two share the machine's state (load, clocks) as closely as possible. Reports the
-medians over rounds and the ratios. Not a dependency of the library or of CI: it installs
-Debian's python3-torch with apt-get if torch is missing.
+Runs ROUNDS rounds; each round runs the coopnav benchmark once and then the PyTorch peer with 1
+and 2 threads, so the two share the machine's state (load, clocks) as closely as possible.
+Reports the medians over rounds and the ratios. Not a dependency of the library or of CI: it
+installs Debian's python3-torch with apt-get if torch is missing.
 
-    python3 bench/torch_peer.py --bench build/apps/coopnav-bench [--rounds 5] [--json OUT.json]
+    python3 bench/torch_peer.py [actor] --bench build/apps/coopnav-bench [--rounds 5] [--json OUT.json]
+    python3 bench/torch_peer.py update  --bench build/apps/coopnav-bench [--rounds 5] [--json OUT.json]
 
-Shapes and step (must match bench/nn_bench.cpp): batch 128, K 16, d_obs 33, hidden 128, omega 4,
-4 experts, action 3; step = forward, u = mu + exp(log_sigma) * eps,
+actor (must match bench/nn_bench.cpp): batch 128, K 16, d_obs 33, hidden 128, omega 4, 4 experts,
+action 3; step = forward, u = mu + exp(log_sigma) * eps,
 loss = mean_b sum_a tanh(u)^2 - mean_b sum_a log_sigma, backward, Adam(lr 5e-5).
+
+update (must match bench/update_bench.cpp and MasacLearner::Update, docs/rl.md): 2 agents, replay
+batch 128, K 16, hidden 128, 4 experts, critic MLP(72 -> 128 -> 128 -> 1) twice, BC on with
+256 samples per agent (128 coop + 128 individual, weights 1/128 and (1/3)/128), beta 0.2:
+  1. a' ~ pi_i(o'_i) for both agents (no gradient)
+  2. y = r + gamma (1 - d) (min Q'(s', a') - sum_i alpha_i log pi'_i); critic loss = MSE1 + MSE2;
+     Adam step of the critic
+  3. per agent: a_i ~ pi_i(o_i) (reparameterised), other agents' actions from the batch,
+     L = mean(alpha_i log pi_i - min Q(s, a)) + beta * sum_b w_b ||tanh(mu_i(o_b)) - a*_b||^2;
+     Adam step of the actor; temperature step on -log_alpha_i mean(log pi_i + target_entropy)
+  4. Polyak step of the critic target (tau 0.001)
+PyTorch gets its idiomatic fast path: the critic's parameters are frozen during the actor losses
+(no weight gradients), and the replay and BC windows of an actor go through one forward pass.
 """
 import argparse
 import json
@@ -121,21 +136,122 @@ def run_torch(threads, repeats, batch=128, window=16):
     return {"actor_fwd_bwd_ms": step_ms, "actor_infer_us": infer_us}
 
 
-def run_torch_worker(threads, repeats):
+OMEGA_BEGIN = 29  # obs/layout.hpp: kObsOmegaBegin
+
+
+def twin_mlp(in_dim, hidden):
+    def mlp():
+        return nn.Sequential(nn.Linear(in_dim, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU(),
+                             nn.Linear(hidden, 1))
+    return nn.ModuleDict({"q1": mlp(), "q2": mlp()})
+
+
+def heads(actor, windows):
+    """mu, log_sigma of the actor, gated on omega of the newest observation (rl/policy.cpp)."""
+    mu, log_sigma, _ = actor(windows, windows[:, -1, OMEGA_BEGIN:OMEGA_BEGIN + 4])
+    return mu, log_sigma
+
+
+def log_prob(u, log_sigma, eps):
+    """log pi(tanh(u)) for u = mu + sigma eps, with the tanh correction (rl/policy.cpp)."""
+    gauss = (-0.5 * eps ** 2 - log_sigma - 0.918938533204672742).sum(1)
+    log_det = (2.0 * (0.693147180559945309 - u - torch.nn.functional.softplus(-2.0 * u))).sum(1)
+    return gauss - log_det
+
+
+def run_torch_update(threads, repeats, agents=2, batch=128, window=16, bc_rows=256, gamma=0.99, tau=0.001,
+                     target_entropy=-3.0, beta=0.2):
+    torch.set_num_threads(threads)
+    torch.manual_seed(0)
+    obs = 33
+    actors = [MoeActor() for _ in range(agents)]
+    actor_opts = [torch.optim.Adam(a.parameters(), lr=5e-5) for a in actors]
+    log_alphas = [torch.tensor([float(torch.log(torch.tensor(0.2)))], requires_grad=True) for _ in range(agents)]
+    alpha_opts = [torch.optim.Adam([la], lr=2e-5) for la in log_alphas]
+    critic = twin_mlp(agents * (obs + 3), 128)
+    target = twin_mlp(agents * (obs + 3), 128)
+    target.load_state_dict(critic.state_dict())
+    for p in target.parameters():
+        p.requires_grad_(False)
+    critic_opt = torch.optim.Adam(critic.parameters(), lr=5e-5)
+
+    windows = [torch.rand(batch, window, obs) for _ in range(agents)]
+    next_windows = [torch.rand(batch, window, obs) for _ in range(agents)]
+    bc_windows = [torch.rand(bc_rows, window, obs) for _ in range(agents)]
+    bc_actions = [torch.rand(bc_rows, 3) * 2 - 1 for _ in range(agents)]
+    bc_weights = torch.cat([torch.full((bc_rows // 2,), 1.0 / (bc_rows // 2)),
+                            torch.full((bc_rows - bc_rows // 2,), (1.0 / 3.0) / (bc_rows // 2))])
+    joint_windows = [torch.cat([w, bw]) for w, bw in zip(windows, bc_windows)]  # one actor pass
+    state = torch.rand(batch, agents * obs)
+    next_state = torch.rand(batch, agents * obs)
+    actions = torch.rand(batch, agents * 3) * 2 - 1
+    reward = torch.rand(batch) * 2 - 1
+    done = torch.zeros(batch)
+
+    def q_min(net, x):
+        return torch.minimum(net["q1"](x), net["q2"](x)).squeeze(1)
+
+    def update():
+        alphas = [float(la.exp()) for la in log_alphas]
+        with torch.no_grad():  # 1. next actions
+            next_a, next_lp = [], []
+            for i, a in enumerate(actors):
+                eps = torch.randn(batch, 3)
+                mu, ls = heads(a, next_windows[i])
+                u = mu + ls.exp() * eps
+                next_a.append(torch.tanh(u))
+                next_lp.append(log_prob(u, ls, eps))
+            soft = q_min(target, torch.cat([next_state] + next_a, 1)) - sum(al * lp for al, lp in zip(alphas, next_lp))
+            y = reward + gamma * (1 - done) * soft
+        x = torch.cat([state, actions], 1)  # 2. critic
+        critic_loss = ((critic["q1"](x).squeeze(1) - y) ** 2).mean() + ((critic["q2"](x).squeeze(1) - y) ** 2).mean()
+        critic_opt.zero_grad(set_to_none=False)
+        critic_loss.backward()
+        critic_opt.step()
+        for p in critic.parameters():  # 3. actors against the updated critic, critic frozen
+            p.requires_grad_(False)
+        for i, a in enumerate(actors):
+            eps = torch.randn(batch, 3)
+            mu, ls = heads(a, joint_windows[i])
+            u = mu[:batch] + ls[:batch].exp() * eps
+            act = torch.tanh(u)
+            lp = log_prob(u, ls[:batch], eps)
+            joint = torch.cat([state, actions[:, :3 * i], act, actions[:, 3 * (i + 1):]], 1)
+            bc = (bc_weights * ((torch.tanh(mu[batch:]) - bc_actions[i]) ** 2).sum(1)).sum()
+            loss = (alphas[i] * lp - q_min(critic, joint)).mean() + beta * bc
+            actor_opts[i].zero_grad(set_to_none=False)
+            loss.backward()
+            actor_opts[i].step()
+            alpha_loss = -(log_alphas[i] * (lp.detach() + target_entropy)).mean()
+            alpha_opts[i].zero_grad(set_to_none=False)
+            alpha_loss.backward()
+            alpha_opts[i].step()
+        for p in critic.parameters():
+            p.requires_grad_(True)
+        with torch.no_grad():  # 4. Polyak
+            for pt, p in zip(target.parameters(), critic.parameters()):
+                pt.mul_(1 - tau).add_(p, alpha=tau)
+
+    for _ in range(3):
+        update()
+    return {"masac_update_ms": 1e3 * median_time(update, repeats, 3)}
+
+
+def run_torch_worker(threads, repeats, mode="actor"):
     """One torch measurement in a fresh process, so that OpenMP and OpenBLAS both use exactly
     `threads` threads (OpenBLAS reads its count from the environment at load time)."""
     env = dict(os.environ, OMP_NUM_THREADS=str(threads), OPENBLAS_NUM_THREADS=str(threads), MKL_NUM_THREADS=str(threads))
-    out = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", str(threads), "--repeats", str(repeats)],
-                         check=True, env=env, capture_output=True, text=True)
+    out = subprocess.run([sys.executable, os.path.abspath(__file__), mode, "--worker", str(threads), "--repeats",
+                          str(repeats)], check=True, env=env, capture_output=True, text=True)
     return json.loads(out.stdout)
 
 
-def run_coopnav(bench, repeats):
+def run_coopnav(bench, repeats, suite="nn"):
     with tempfile.TemporaryDirectory() as d:
-        out = os.path.join(d, "nn.json")
-        subprocess.run([bench, "nn", "--repeats", str(repeats), "--json", out], check=True, stdout=subprocess.DEVNULL)
+        out = os.path.join(d, suite + ".json")
+        subprocess.run([bench, suite, "--repeats", str(repeats), "--json", out], check=True, stdout=subprocess.DEVNULL)
         with open(out) as f:
-            return json.load(f)["nn"]
+            return json.load(f)[suite]
 
 
 def load_safetensors(path):
@@ -171,6 +287,7 @@ def check_checkpoint(build_dir):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("mode", nargs="?", default="actor", choices=["actor", "update"], help="which peer (default actor)")
     ap.add_argument("--bench", default="build/apps/coopnav-bench", help="path to coopnav-bench")
     ap.add_argument("--rounds", type=int, default=5, help="alternating rounds (medians reported)")
     ap.add_argument("--repeats", type=int, default=5, help="timed repeats inside each run")
@@ -182,8 +299,11 @@ def main():
     if args.check_checkpoint:
         sys.exit(0 if check_checkpoint(args.check_checkpoint) else 1)
     if args.worker:
-        print(json.dumps(run_torch(args.worker, args.repeats)))
+        run = run_torch_update if args.mode == "update" else run_torch
+        print(json.dumps(run(args.worker, args.repeats)))
         return
+    if args.mode == "update":
+        return main_update(args)
 
     rows = {"coopnav": [], "torch_1t": [], "torch_2t": []}
     for r in range(args.rounds):
@@ -217,6 +337,34 @@ def main():
               f"{v['speedup_vs_torch_best']:11.2f}x")
     print(f"coopnav achieved {result['gflops']:.1f} GFLOP/s = {100 * result['gemm_fraction']:.0f}% of Eigen's "
           f"GEMM rate {result['gemm_peak_gflops']:.1f} GFLOP/s; torch {torch.__version__}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(result, f, indent=2)
+            f.write("\n")
+
+
+def main_update(args):
+    ours1, ours2, t1, t2 = [], [], [], []
+    for r in range(args.rounds):
+        c = run_coopnav(args.bench, args.repeats, "update")
+        ours2.append(c["masac_update_ms"])
+        ours1.append(c["masac_update_ms_1thread"])
+        t1.append(run_torch_worker(1, args.repeats, "update")["masac_update_ms"])
+        t2.append(run_torch_worker(2, args.repeats, "update")["masac_update_ms"])
+        print(f"round {r + 1}/{args.rounds}: update ms coopnav 2t {ours2[-1]:.1f} 1t {ours1[-1]:.1f} | "
+              f"torch 1t {t1[-1]:.1f} 2t {t2[-1]:.1f}", file=sys.stderr)
+    med = statistics.median
+    best = min(med(t1), med(t2))
+    result = {"torch_version": torch.__version__, "rounds": args.rounds,
+              "blas": os.path.realpath("/usr/lib/x86_64-linux-gnu/libblas.so.3"),
+              "update": {"coopnav_2t_ms": med(ours2), "coopnav_1t_ms": med(ours1), "torch_1t_ms": med(t1),
+                         "torch_2t_ms": med(t2), "torch_best_ms": best,
+                         "speedup_vs_torch_best": best / med(ours2)}}
+    u = result["update"]
+    print(f"{'':22}{'coopnav 2t':>12}{'coopnav 1t':>12}{'torch 1t':>12}{'torch 2t':>12}{'speedup':>12}")
+    print(f"{'masac_update (ms)':22}{u['coopnav_2t_ms']:12.1f}{u['coopnav_1t_ms']:12.1f}{u['torch_1t_ms']:12.1f}"
+          f"{u['torch_2t_ms']:12.1f}{u['speedup_vs_torch_best']:11.2f}x")
+    print(f"speedup = best torch / coopnav 2 threads; median of {args.rounds} rounds; torch {torch.__version__}")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(result, f, indent=2)

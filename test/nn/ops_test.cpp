@@ -136,6 +136,30 @@ TEST_CASE("Matrix products and Affine match finite differences", "[nn][ops]") {
   }
 }
 
+TEST_CASE("SliceRows matches finite differences and its hand values", "[nn][ops]") {
+  Rng rng(19);
+  for (const Shape s : RandomShapes(rng)) {
+    const Index begin = static_cast<Index>(rng.UniformInt(static_cast<std::uint64_t>(s.rows)));
+    const Index count = 1 + static_cast<Index>(rng.UniformInt(static_cast<std::uint64_t>(s.rows - begin)));
+    // Square() after the slice, so the gradient of the kept rows depends on their values.
+    CHECK(CheckGradients("SliceRows",
+                   [=](Tape&, const std::vector<Var>& v) { return Square(SliceRows(v[0], begin, count)); },
+                   {RandomMatrix(rng, s.rows, s.cols)}, rng.NextU64()) == "");
+  }
+  Tape tape;
+  Matrix x(3, 2);
+  x << 1, 2, 3, 4, 5, 6;
+  const Var v = tape.Variable(x);
+  const Var tail = SliceRows(v, 1, 2);
+  REQUIRE(tail.rows() == 2);
+  CHECK(tail.value()(0, 0) == 3.0f);
+  CHECK(tail.value()(1, 1) == 6.0f);
+  tape.Backward(Sum(Square(tail)));
+  CHECK(v.grad()(0, 0) == 0.0f);  // the rows outside the slice get no gradient
+  CHECK(v.grad()(2, 1) == 12.0f);
+  REQUIRE_THROWS_WITH(SliceRows(tape.Constant(Matrix::Zero(2, 3)), 1, 2), Catch::Contains("outside"));
+}
+
 TEST_CASE("Concat and Slice match finite differences", "[nn][ops]") {
   Rng rng(14);
   for (const Shape s : RandomShapes(rng)) {

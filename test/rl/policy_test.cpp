@@ -68,3 +68,54 @@ TEST_CASE("The policy reads omega from the newest observation of each window", "
   CHECK(omega(0, 3) == w(3, 32));
   CHECK_THROWS(policy.ExtractOmega(Windows(2, 3).topRows(5), &omega));
 }
+
+TEST_CASE("Cloning windows stacked into the sample's pass give the values and gradients of two passes", "[rl][policy]") {
+  using coopnav::nn::Var;
+  for (bool moe : {true, false}) {
+    auto policy = MakePolicy(moe, 3);
+    const auto w = Windows(5, 3);
+    coopnav::RlMatrix clone = Windows(4, 3).array() * 0.5f + 0.25f;  // other windows than w
+    coopnav::Rng rng(2);
+    coopnav::RlMatrix eps, target;
+    coopnav::FillNormal(rng, 5, 3, &eps);
+    coopnav::FillNormal(rng, 4, 3, &target);
+    // The same loss (sampled part + cloning part) through one stacked pass and through two.
+    auto loss_of = [&](coopnav::nn::Tape& tape, const coopnav::PolicySample& s, Var det) {
+      return Add(Mean(Add(s.log_prob, SumFeatures(s.action))),
+                 Sum(Square(Sub(det, tape.Constant(target)))));
+    };
+    std::vector<coopnav::nn::NamedParameter> params = policy.network().NamedParameters();
+    auto gradients = [&]() {
+      std::vector<coopnav::RlMatrix> g;
+      for (auto& p : params) {
+        g.push_back(p.parameter->grad);
+        p.parameter->grad.setZero();
+      }
+      return g;
+    };
+    for (auto& p : params) p.parameter->grad.setZero();
+    coopnav::nn::Tape one;
+    const auto s1 = policy.Sample(one, w, eps, &clone);
+    REQUIRE(s1.clone_action.rows() == 4);
+    REQUIRE(s1.action.rows() == 5);
+    REQUIRE(s1.gate.rows() == 5);
+    one.Backward(loss_of(one, s1, s1.clone_action));
+    const auto g1 = gradients();
+    coopnav::nn::Tape two;
+    const auto s2 = policy.Sample(two, w, eps);
+    const Var det2 = policy.DeterministicAction(two, clone);
+    two.Backward(loss_of(two, s2, det2));
+    const auto g2 = gradients();
+    CHECK((s1.action.value() - s2.action.value()).cwiseAbs().maxCoeff() < 1e-6f);
+    CHECK((s1.log_prob.value() - s2.log_prob.value()).cwiseAbs().maxCoeff() < 1e-5f);
+    CHECK((s1.gate.value() - s2.gate.value()).cwiseAbs().maxCoeff() < 1e-6f);
+    CHECK((s1.clone_action.value() - det2.value()).cwiseAbs().maxCoeff() < 1e-6f);
+    float largest = 0.0f;
+    for (std::size_t k = 0; k < g1.size(); ++k) {
+      REQUIRE(g1[k].rows() == g2[k].rows());
+      CHECK((g1[k] - g2[k]).cwiseAbs().maxCoeff() <= 1e-5f * (1.0f + g2[k].cwiseAbs().maxCoeff()));
+      largest = std::max(largest, g2[k].cwiseAbs().maxCoeff());
+    }
+    CHECK(largest > 1e-3f);  // the loss reaches the parameters, so the comparison means something
+  }
+}

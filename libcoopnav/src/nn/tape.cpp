@@ -317,6 +317,20 @@ Var Slice(Var a, Index begin, Index count) {
   return out;
 }
 
+Var SliceRows(Var a, Index begin, Index count) {
+  OpRecorder::Check(a, "SliceRows");
+  const Matrix& x = a.value();
+  COOPNAV_THROW_UNLESS(begin >= 0 && count > 0 && begin + count <= x.rows(),
+                       "nn::SliceRows: rows [" << begin << ", " << begin + count << ") outside 0.." << x.rows());
+  Var out;
+  Node& n = OpRecorder::New(a.tape(), OpCode::kSliceRows, {a}, &out);
+  n.i0 = begin;
+  n.i1 = count;
+  n.value.resize(count, x.cols());
+  n.value = x.middleRows(begin, count);
+  return out;
+}
+
 Var Sum(Var a) {
   OpRecorder::Check(a, "Sum");
   Var out;
@@ -468,6 +482,9 @@ void detail::OpRecorder::Backward(Tape& tape, int index) {
     }
     case OpCode::kSlice:
       input(0).Grad().middleCols(n.i0, n.i1) += dy;
+      break;
+    case OpCode::kSliceRows:
+      input(0).Grad().middleRows(n.i0, n.i1) += dy;
       break;
     case OpCode::kSum:
       input(0).Grad().array() += dy(0, 0);

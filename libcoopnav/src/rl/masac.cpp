@@ -113,7 +113,10 @@ void MasacLearner::ActorStep(int i, const ReplayBatch& batch, const BcBatch* bc,
   }
   Tape& tape = a.tape;
   tape.Reset();
-  const PolicySample s = a.policy.Sample(tape, batch.windows[static_cast<std::size_t>(i)], *eps);
+  // The replay and cloning windows go through one forward pass (PolicySample::clone_action).
+  const bool cloning = bc && !bc->empty(i);
+  const std::size_t k = static_cast<std::size_t>(i);
+  const PolicySample s = a.policy.Sample(tape, batch.windows[k], *eps, cloning ? &bc->windows[k] : nullptr);
   std::vector<Var> parts;
   parts.reserve(4);
   parts.push_back(tape.Constant(batch.state));
@@ -131,11 +134,9 @@ void MasacLearner::ActorStep(int i, const ReplayBatch& batch, const BcBatch* bc,
   const float alpha = std::exp(a.log_alpha.value(0, 0));
   Var loss = Mean(Sub(ScaleShift(s.log_prob, alpha, 0.0f), Minimum(q.q1, q.q2)));
   float bc_value = 0.0f;
-  if (bc && !bc->empty(i)) {
-    const std::size_t k = static_cast<std::size_t>(i);
-    const Var det = a.policy.DeterministicAction(tape, bc->windows[k]);
-    const Var bc_loss =
-        Sum(Mul(SumFeatures(Square(Sub(det, tape.Constant(bc->actions[k])))), tape.Constant(bc->weights[k])));
+  if (cloning) {
+    const Var bc_loss = Sum(
+        Mul(SumFeatures(Square(Sub(s.clone_action, tape.Constant(bc->actions[k])))), tape.Constant(bc->weights[k])));
     bc_value = bc_loss.value()(0, 0);
     loss = Add(loss, ScaleShift(bc_loss, bc->beta, 0.0f));
   }

@@ -44,16 +44,39 @@ void SquashedGaussianPolicy::ExtractOmega(const nn::Matrix& windows, nn::Matrix*
   for (Eigen::Index i = 0; i < b; ++i) omega->row(i) = windows.block(i * k + k - 1, kObsOmegaBegin, 1, kObsOmegaSize);
 }
 
-PolicySample SquashedGaussianPolicy::Sample(nn::Tape& tape, const nn::Matrix& windows, const nn::Matrix& eps) {
+PolicySample SquashedGaussianPolicy::Sample(nn::Tape& tape, const nn::Matrix& windows, const nn::Matrix& eps,
+                                            const nn::Matrix* clone_windows) {
   using namespace nn;
-  ExtractOmega(windows, &omega_scratch_);
-  COOPNAV_THROW_UNLESS(eps.rows() == omega_scratch_.rows() && eps.cols() == network_.config().action_dim,
-                       "SquashedGaussianPolicy::Sample: expected eps of " << omega_scratch_.rows() << " x "
-                                                                          << network_.config().action_dim << ", got "
-                                                                          << eps.rows() << " x " << eps.cols());
-  const ActorOutput out = network_.Forward(tape, tape.Constant(windows), tape.Constant(omega_scratch_));
-  const Var u = GaussianSample(out.mu, out.log_sigma, eps);
+  const Index k = network_.config().window;
+  const Index b = windows.rows() / k;
+  COOPNAV_THROW_UNLESS(eps.rows() == b && windows.rows() == b * k && eps.cols() == network_.config().action_dim,
+                       "SquashedGaussianPolicy::Sample: expected eps of " << b << " x " << network_.config().action_dim
+                                                                          << ", got " << eps.rows() << " x "
+                                                                          << eps.cols());
+  const Matrix* input = &windows;
+  if (clone_windows) {
+    COOPNAV_THROW_UNLESS(clone_windows->rows() > 0 && clone_windows->cols() == windows.cols(),
+                         "SquashedGaussianPolicy::Sample: expected cloning windows of (M*" << k << ") x "
+                                                                                            << windows.cols() << ", got "
+                                                                                            << clone_windows->rows()
+                                                                                            << " x "
+                                                                                            << clone_windows->cols());
+    EnsureShape(&stacked_scratch_, windows.rows() + clone_windows->rows(), windows.cols());
+    stacked_scratch_.topRows(windows.rows()) = windows;
+    stacked_scratch_.bottomRows(clone_windows->rows()) = *clone_windows;
+    input = &stacked_scratch_;
+  }
+  ExtractOmega(*input, &omega_scratch_);
+  ActorOutput out = network_.Forward(tape, tape.Constant(*input), tape.Constant(omega_scratch_));
   PolicySample s;
+  if (clone_windows) {
+    const Index m = omega_scratch_.rows() - b;
+    s.clone_action = Tanh(SliceRows(out.mu, b, m));
+    out.mu = SliceRows(out.mu, 0, b);
+    out.log_sigma = SliceRows(out.log_sigma, 0, b);
+    out.gate = SliceRows(out.gate, 0, b);
+  }
+  const Var u = GaussianSample(out.mu, out.log_sigma, eps);
   s.action = Tanh(u);
   s.deterministic_action = Tanh(out.mu);
   s.gate = out.gate;

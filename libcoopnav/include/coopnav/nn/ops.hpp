@@ -32,6 +32,8 @@ Var ScaleShift(Var a, float scale, float shift);
 Var Concat(const std::vector<Var>& parts);
 // Columns [begin, begin + count).
 Var Slice(Var a, Index begin, Index count);
+// Rows [begin, begin + count): a part of a batch that went through one pass with another.
+Var SliceRows(Var a, Index begin, Index count);
 
 // Sum / mean of all elements (1 x 1).
 Var Sum(Var a);

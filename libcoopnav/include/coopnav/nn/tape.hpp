@@ -75,6 +75,7 @@ enum class OpCode : std::uint8_t {
   kScaleShift,
   kConcat,
   kSlice,
+  kSliceRows,
   kSum,
   kMean,
   kSumFeatures,

@@ -24,6 +24,7 @@ struct PolicySample {
   nn::Var log_prob;              // (B x 1) log pi(a|o) with the tanh correction
   nn::Var deterministic_action;  // (B x A) tanh(mu)
   nn::Var gate;                  // (B x N_e) gate weights ((B x 1) ones for the single head)
+  nn::Var clone_action;          // (M x A) tanh(mu) of the cloning windows, when Sample got them
 };
 
 // Scratch of the no-tape path, reused between calls.
@@ -40,7 +41,11 @@ class SquashedGaussianPolicy {
 
   // Records the policy on `tape`. windows: (B*K x d_obs) row b*K + k (k = K-1 newest);
   // eps: (B x A) standard-normal noise. The windows and eps must outlive nothing (copied).
-  PolicySample Sample(nn::Tape& tape, const nn::Matrix& windows, const nn::Matrix& eps);
+  // With `clone_windows` (M*K x d_obs, behaviour cloning), those M windows go through the same
+  // forward pass, stacked under the B sampled ones (one pass of B + M rows: larger matrix
+  // products and half the ops of two passes), and clone_action is tanh(mu) of their rows.
+  PolicySample Sample(nn::Tape& tape, const nn::Matrix& windows, const nn::Matrix& eps,
+                      const nn::Matrix* clone_windows = nullptr);
   // Only tanh(mu) (and the gate): for behaviour cloning.
   nn::Var DeterministicAction(nn::Tape& tape, const nn::Matrix& windows, nn::Var* gate = nullptr);
 
@@ -62,7 +67,8 @@ class SquashedGaussianPolicy {
 
  private:
   nn::MoeActor network_;
-  nn::Matrix omega_scratch_;  // tape path: copied into the tape as a constant
+  nn::Matrix omega_scratch_;    // tape path: copied into the tape as a constant
+  nn::Matrix stacked_scratch_;  // tape path: sampled and cloning windows, stacked
 };
 
 // Fills `eps` (rows x cols) with standard-normal draws from `rng`, row by row.
