@@ -90,7 +90,9 @@ int main(int argc, char** argv) {
     std::cout << std::fixed << std::setprecision(3) << r.scenario << " policy=" << policy->name() << " episodes=" << s.episodes
               << "\n  eta " << s.eta << " [" << s.eta_ci.lo << ", " << s.eta_ci.hi << "]  xi " << s.xi << " [" << s.xi_ci.lo
               << ", " << s.xi_ci.hi << "]  terminal_distance " << s.terminal_distance << " m  arrival_gap " << s.arrival_gap
-              << " steps  spl " << s.spl << "  intervention_rate " << s.intervention_rate << "\n";
+              << " steps  spl " << s.spl << "  intervention_rate " << s.intervention_rate << "\n  collision episodes by type: static "
+              << s.xi_by_type[0] << "  agent " << s.xi_by_type[1] << "  dynamic " << s.xi_by_type[2]
+              << "  (events while overridden: " << s.overridden_collision_share << ")\n";
     if (!json_path.empty()) {
       nlohmann::json j;
       j["scenario"] = r.scenario;
@@ -103,6 +105,8 @@ int main(int argc, char** argv) {
       j["spl"] = s.spl;
       j["intervention_rate"] = s.intervention_rate;
       j["episode_length"] = s.episode_length;
+      j["xi_by_type"] = {{"static", s.xi_by_type[0]}, {"agent", s.xi_by_type[1]}, {"dynamic", s.xi_by_type[2]}};
+      j["overridden_collision_share"] = s.overridden_collision_share;
       j["gate_weights"] = s.mean_gate_weights;
       j["per_agent"] = s.per_agent_success;
       j["ci"] = {{"eta", IntervalJson(s.eta_ci)},

@@ -32,6 +32,18 @@ TEST_CASE("BuildObservation lays out the 33 numbers of S6", "[obs][observation]"
   }
 }
 
+TEST_CASE("The goal vector's z is divided by d_max (S6) unless a height scale is given", "[obs][observation]") {
+  AgentObsInput in;
+  in.position = {2.0, 3.0, 2.5};
+  in.goal = {12.0, 3.0, 1.5};  // 10 m ahead, 1 m below
+  ObsScales scales{20.0, 2.0, 1.0};
+  CHECK(BuildObservation(in, scales, 0.25)[2] == Approx(-0.05f));  // -1 / 20
+  scales.d_z = 2.4;                                                 // the flight volume's height
+  const Observation o = BuildObservation(in, scales, 0.25);
+  CHECK(o[0] == Approx(0.5f));  // x and y keep d_max
+  CHECK(o[2] == Approx(-1.0f / 2.4f));
+}
+
 TEST_CASE("Index constants name the S6 ranges", "[obs][observation]") {
   CHECK(kObsGoalBegin == 0);
   CHECK(kObsVelocityBegin == 3);

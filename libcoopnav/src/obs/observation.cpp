@@ -14,7 +14,8 @@ std::array<int, kMappoObsDim> MappoObsIndices() {
 
 Observation BuildObservation(const AgentObsInput& in, const ObsScales& scales, double theta) {
   Observation o;
-  const Eigen::Vector3d to_goal = (in.goal - in.position) / scales.d_max;
+  Eigen::Vector3d to_goal = (in.goal - in.position) / scales.d_max;
+  if (scales.d_z > 0.0) to_goal.z() = (in.goal.z() - in.position.z()) / scales.d_z;
   const Eigen::Vector3d vel(in.velocity.x() / scales.v_max_xy, in.velocity.y() / scales.v_max_xy,
                             in.velocity.z() / scales.v_max_z);
   o.segment<kObsGoalSize>(kObsGoalBegin) = to_goal.cast<float>();

@@ -58,6 +58,7 @@ void ReadObsConfig(const JsonView& view, ObsConfig* out) {
   FieldReader r(view);
   r.Number("theta", &out->theta, 0.0, 1.0);
   r.Integer("history", &out->history, 1, 1024);
+  r.Bool("goal_z_by_height", &out->goal_z_by_height);
   if (r.Has("memory")) ReadMemoryConfig(view["memory"], &out->memory);
   r.Finish();
 }
@@ -92,6 +93,7 @@ Json ObsConfigJson(const ObsConfig& c) {
   Json j = Json::object();
   j["theta"] = c.theta;
   j["history"] = c.history;
+  j["goal_z_by_height"] = c.goal_z_by_height;
   j["memory"] = MemoryConfigJson(c.memory);
   return j;
 }

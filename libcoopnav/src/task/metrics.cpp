@@ -58,7 +58,12 @@ MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
   std::vector<double> agent_success(static_cast<std::size_t>(n_agents), 0.0);
   std::vector<std::vector<double>> gate_sum;
   long gate_steps = 0;
+  long events = 0, overridden_events = 0;
+  std::array<int, 3> by_type{};
   for (const EpisodeRecord& e : episodes) {
+    for (std::size_t t = 0; t < by_type.size(); ++t) by_type[t] += e.collisions_by_type[t] > 0;
+    for (int c : e.collisions) events += c;
+    overridden_events += e.overridden_collisions;
     COOPNAV_THROW_UNLESS(e.num_agents() == n_agents, "Summarize: episodes with different agent counts");
     successes += e.AllArrived();
     collided += e.AnyCollision();
@@ -95,6 +100,8 @@ MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
   s.spl_ci = BootstrapMeanInterval(spl);
   s.intervention_rate = agent_steps > 0 ? static_cast<double>(overridden) / agent_steps : 0.0;
   s.episode_length /= n;
+  for (std::size_t t = 0; t < by_type.size(); ++t) s.xi_by_type[t] = static_cast<double>(by_type[t]) / n;
+  s.overridden_collision_share = events > 0 ? static_cast<double>(overridden_events) / events : 0.0;
   for (double& a : agent_success) a /= n;
   s.per_agent_success = agent_success;
   if (gate_steps > 0) {

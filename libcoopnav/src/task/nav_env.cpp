@@ -120,7 +120,8 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
 
 void NavEnv::BuildObservations() {
   const Scenario& s = current_model().scenario();
-  const ObsScales scales{s.diagonal(), sim_.uav.v_max_xy, sim_.uav.v_max_z};
+  ObsScales scales{s.diagonal(), sim_.uav.v_max_xy, sim_.uav.v_max_z};
+  if (task_.obs.goal_z_by_height) scales.d_z = s.bounds_max.z() - s.bounds_min.z();
   for (int i = 0; i < num_agents(); ++i) {
     AgentObsInput in;
     in.position = state_.position[i];

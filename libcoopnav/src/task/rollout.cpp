@@ -66,6 +66,10 @@ RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episode
         rec.path_length[i] += (p - last[i]).norm();
         last[i] = p;
         rec.intervention_steps[i] += r.info.intervention_active[i];
+        for (int t = 0; t < kNumCollisionTypes; ++t) {
+          rec.collisions_by_type[static_cast<std::size_t>(t)] += r.info.collisions[i][t];
+          if (r.info.intervention_active[i]) rec.overridden_collisions += r.info.collisions[i][t];
+        }
         if (record) ep.trajectories[i].push_back(p);
       }
     }
@@ -94,6 +98,8 @@ RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episode
   return report;
 }
 
+static_assert(kNumCollisionTypes == 3, "EpisodeRecord::collisions_by_type has one entry per CollisionType");
+
 RolloutReport RunRollouts(const RolloutOptions& options) {
   TaskConfig task = options.task;
   task.intervention.enabled = options.intervention;
@@ -116,6 +122,9 @@ std::string RolloutReportJson(const RolloutReport& r) {
   j["terminal_distance"] = r.terminal_distance;
   j["arrival_gap"] = number_or_null(r.arrival_gap);
   j["intervention_rate"] = r.intervention_rate;
+  j["xi_by_type"] = {{"static", r.summary.xi_by_type[0]}, {"agent", r.summary.xi_by_type[1]},
+                     {"dynamic", r.summary.xi_by_type[2]}};
+  j["overridden_collision_share"] = r.summary.overridden_collision_share;
   Json records = Json::array();
   j["eta_ci"] = {r.summary.eta_ci.lo, r.summary.eta_ci.hi};
   j["xi_ci"] = {r.summary.xi_ci.lo, r.summary.xi_ci.hi};

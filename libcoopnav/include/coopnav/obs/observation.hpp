@@ -14,6 +14,11 @@ namespace coopnav {
 struct ObsConfig {
   double theta = kDefaultOcclusionThreshold;  // normalised occlusion threshold of omega and kappa
   int history = 16;                           // K, observations in the actor's window (S6)
+  // Index 2, (goal_z - z): false = divided by d_max as S6 says; true = divided by the height of
+  // the flight volume instead. A deviation from S6 (off by default): with d_max (28 m on
+  // maze_01) one metre of altitude error reads 0.035, and learned teams drift into the floor
+  // and ceiling (docs/results.md).
+  bool goal_z_by_height = false;
   MemoryConfig memory;
 };
 
@@ -26,6 +31,7 @@ struct ObsScales {
   double d_max = 1.0;     // m, diagonal of the scenario bounds
   double v_max_xy = 2.0;  // m/s
   double v_max_z = 1.0;   // m/s
+  double d_z = 0.0;       // m, divides the goal vector's z (index 2); <= 0: d_max (S6)
 };
 
 // Everything one agent's observation is made of.

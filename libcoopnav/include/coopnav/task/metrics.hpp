@@ -4,6 +4,7 @@
 // Rates get Wilson 95% intervals; means get percentile-bootstrap 95% intervals.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -21,6 +22,10 @@ struct EpisodeRecord {
   std::vector<double> path_length;        // (N) metres flown
   std::vector<double> shortest_path;      // (N) A* length start -> goal, metres (0 if unknown)
   std::vector<int> collisions;            // (N) collision events of any type
+  // Team collision events by type (env CollisionType order: static, agent, dynamic), and how
+  // many of all events happened while the intervention was flying the agent (diagnostics).
+  std::array<int, 3> collisions_by_type{};
+  int overridden_collisions = 0;
   std::vector<int> intervention_steps;    // (N) steps with the intervention overriding the policy
   std::vector<std::vector<double>> gate_weight_sum;  // (N, experts) summed over steps (empty if none)
 
@@ -57,6 +62,10 @@ struct MetricSummary {
   Interval spl_ci;
   double intervention_rate = 0.0;  // overridden agent-steps / agent-steps
   double episode_length = 0.0;     // mean steps
+  // Fraction of episodes with at least one collision of each type (static, agent, dynamic).
+  std::array<double, 3> xi_by_type{};
+  // Collision events while the intervention overrode the policy / all collision events (0 if none).
+  double overridden_collision_share = 0.0;
   std::vector<double> per_agent_success;               // (N)
   std::vector<std::vector<double>> mean_gate_weights;  // (N, experts), per-step means; empty if none
 };
