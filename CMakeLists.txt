@@ -12,6 +12,7 @@ option(COOPNAV_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
 option(COOPNAV_NATIVE "Compile for this machine's CPU (-march=native), for benchmarks" OFF)
 set(COOPNAV_ARCH "x86-64-v3" CACHE STRING "Portable -march level used when COOPNAV_NATIVE is OFF (empty = compiler default)")
 set(COOPNAV_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined or thread")
+option(COOPNAV_MPI "Build coopnav-experiment with MPI: under mpirun the ranks share the plan's cells" OFF)
 option(COOPNAV_FUZZ "Build the libFuzzer targets in test/fuzz (clang; use with COOPNAV_SANITIZE=address,undefined)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)

@@ -19,3 +19,11 @@ foreach(src IN LISTS app_sources)
                              COOPNAV_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
   install(TARGETS coopnav-${tool} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endforeach()
+
+# Optional MPI for the experiment runner (Debian: libopenmpi-dev openmpi-bin). Without it the
+# runner uses local worker processes only.
+if(COOPNAV_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  target_link_libraries(coopnav-experiment PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(coopnav-experiment PRIVATE COOPNAV_MPI=1)
+endif()

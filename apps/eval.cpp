@@ -6,16 +6,12 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
-#include <nlohmann/json.hpp>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
-#include "coopnav/rl/masac.hpp"
-#include "coopnav/task/nav_env.hpp"
+#include "coopnav/env/scenario.hpp"
 #include "coopnav/task/rollout.hpp"
-#include "coopnav/train/learned_policy.hpp"
-#include "coopnav/train/mappo_trainer.hpp"
-#include "coopnav/train/trainer.hpp"
+#include "coopnav/train/run.hpp"
 
 #ifndef COOPNAV_DATA_DIR
 #define COOPNAV_DATA_DIR "data"
@@ -25,8 +21,6 @@
 #endif
 
 namespace {
-
-nlohmann::json IntervalJson(const coopnav::Interval& i) { return {i.lo, i.hi}; }
 
 std::string BuiltinPolicyDir() {
   // The shipped policy (data/policies/builtin): installed, or in the source tree this was built from.
@@ -54,69 +48,28 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "base seed");
   app.add_option("--json", json_path, "write the metrics as one JSON object");
   app.add_option("--svg", svg_path, "draw the first episode's trajectories (top view and height profile)");
-  app.add_option("--intervention", intervention, "local-optima intervention on|off (default: on, part of the deployed system; off for MAPPO, which trains without it)")
+  app.add_option("--intervention", intervention, "local-optima intervention on|off (default: the run's eval.intervention: on for the full framework, off for MAPPO and the ablations without it; on for scripted policies)")
       ->check(CLI::IsMember({"on", "off"}));
   CLI11_PARSE(app, argc, argv);
   try {
-    coopnav::TrainConfig config;
-    std::unique_ptr<coopnav::MasacLearner> learner;
-    std::unique_ptr<coopnav::Policy> policy;
-    std::unique_ptr<coopnav::MappoLearner> mappo;
-    const std::string learned = !run.empty() ? run : checkpoint;
-    const std::string learned_dir = learned.empty()                          ? ""
-                                    : std::filesystem::is_directory(learned) ? learned
-                                                                             : std::filesystem::path(learned).parent_path().string();
-    const std::string learned_cfg = learned_dir.empty() ? "" : learned_dir + "/config.json";
-    if (!learned_cfg.empty() && std::filesystem::exists(learned_cfg) &&
-        coopnav::TrainConfigAlgorithm(coopnav::ReadFile(learned_cfg), learned_cfg) == "mappo") {
-      coopnav::MappoTrainConfig mc;
-      mappo = coopnav::LoadMappoRun(learned, &mc);
-      config.sim = mc.sim;
-      config.task = mc.task;
-      policy = std::make_unique<coopnav::MappoPolicy>(mappo.get(), /*deterministic=*/true);
-    } else if (!run.empty() || !checkpoint.empty() || policy_name == "builtin") {
-      const std::string path = !run.empty() ? run : !checkpoint.empty() ? checkpoint : BuiltinPolicyDir();
-      learner = coopnav::LoadTrainedLearner(path, &config);
-      policy = std::make_unique<coopnav::LearnedPolicy>(learner.get(), /*deterministic=*/true,
-                                                        policy_name == "builtin" ? "builtin" : "masac");
-    }
-    coopnav::TaskConfig task = config.task;
-    task.intervention.enabled = intervention.empty() ? !mappo : intervention == "on";
-    coopnav::NavEnv env(config.sim, task);
-    const int index = env.ScenarioIndex(scenario);
-    if (!policy) policy = coopnav::MakeScriptedPolicy(policy_name, env.model(index).scenario().diagonal());
-    const coopnav::RolloutReport r = coopnav::RunRollouts(&env, index, policy.get(), episodes, seed, svg_path.empty() ? -1 : 0);
+    std::unique_ptr<coopnav::EvalTeam> team =
+        !run.empty()              ? coopnav::EvalTeam::FromRun(run)
+        : !checkpoint.empty()     ? coopnav::EvalTeam::FromRun(checkpoint)
+        : policy_name == "builtin" ? coopnav::EvalTeam::FromRun(BuiltinPolicyDir(), "builtin")
+                                   : coopnav::EvalTeam::Scripted(policy_name);
+    const bool with_intervention = intervention.empty() ? team->default_intervention() : intervention == "on";
+    const coopnav::RolloutReport r = team->Evaluate(scenario, episodes, seed, with_intervention, svg_path.empty() ? -1 : 0);
     const coopnav::MetricSummary& s = r.summary;
-    std::cout << std::fixed << std::setprecision(3) << r.scenario << " policy=" << policy->name() << " episodes=" << s.episodes
+    std::cout << std::fixed << std::setprecision(3) << r.scenario << " policy=" << r.policy << " episodes=" << s.episodes
               << "\n  eta " << s.eta << " [" << s.eta_ci.lo << ", " << s.eta_ci.hi << "]  xi " << s.xi << " [" << s.xi_ci.lo
               << ", " << s.xi_ci.hi << "]  terminal_distance " << s.terminal_distance << " m  arrival_gap " << s.arrival_gap
               << " steps  spl " << s.spl << "  intervention_rate " << s.intervention_rate << "\n";
-    if (!json_path.empty()) {
-      nlohmann::json j;
-      j["scenario"] = r.scenario;
-      j["policy"] = policy->name();
-      j["episodes"] = s.episodes;
-      j["eta"] = s.eta;
-      j["xi"] = s.xi;
-      j["terminal_distance"] = s.terminal_distance;
-      j["arrival_gap"] = s.arrival_gap_episodes > 0 ? nlohmann::json(s.arrival_gap) : nlohmann::json(nullptr);
-      j["spl"] = s.spl;
-      j["intervention_rate"] = s.intervention_rate;
-      j["episode_length"] = s.episode_length;
-      j["gate_weights"] = s.mean_gate_weights;
-      j["per_agent"] = s.per_agent_success;
-      j["ci"] = {{"eta", IntervalJson(s.eta_ci)},
-                 {"xi", IntervalJson(s.xi_ci)},
-                 {"terminal_distance", IntervalJson(s.terminal_distance_ci)},
-                 {"arrival_gap", IntervalJson(s.arrival_gap_ci)},
-                 {"spl", IntervalJson(s.spl_ci)}};
-      coopnav::WriteFileAtomic(json_path, j.dump(2) + "\n");
-    }
+    if (!json_path.empty()) coopnav::WriteFileAtomic(json_path, coopnav::EvalReportJson(r));
     if (!svg_path.empty()) {
       const auto& ep = r.records.front();
-      const std::string title = r.scenario + " " + ep.record.variant + " " + policy->name() +
+      const std::string title = r.scenario + " " + ep.record.variant + " " + r.policy +
                                 (ep.record.AllArrived() ? " (all arrived)" : " (not all arrived)");
-      coopnav::WriteFileAtomic(svg_path, coopnav::RolloutTrajectorySvg(env.model(index).scenario(), ep, title));
+      coopnav::WriteFileAtomic(svg_path, coopnav::RolloutTrajectorySvg(coopnav::LoadScenario(scenario, team->sim().uav.radius), ep, title));
     }
   } catch (const std::exception& e) {
     std::cerr << "coopnav-eval: " << e.what() << "\n";

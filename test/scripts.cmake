@@ -11,3 +11,13 @@ if(COOPNAV_BUILD_APPS)
   add_test(NAME cli:kill_resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume.sh ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR} 5)
   set_tests_properties(cli:kill_resume PROPERTIES TIMEOUT 600)
 endif()
+if(COOPNAV_BUILD_APPS)
+  # The experiment runner on data/experiments/smoke.json: bad plans, a full run, resume of a
+  # half-finished cell, aggregation alone (experiment_cli_test.sh).
+  add_test(NAME cli:experiment_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_cli_test.sh ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli:experiment_smoke PROPERTIES TIMEOUT 600)
+  if(COOPNAV_MPI)
+    add_test(NAME cli:experiment_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_mpi_test.sh ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR} ${MPIEXEC_EXECUTABLE})
+    set_tests_properties(cli:experiment_mpi PROPERTIES TIMEOUT 600)
+  endif()
+endif()

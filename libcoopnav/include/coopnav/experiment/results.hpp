@@ -1,0 +1,100 @@
+// Results of an experiment: one CellResult per finished (variant, seed) cell, pooled over seeds
+// per variant and evaluation scenario, and written as OUT/results.json, OUT/tables.md (the
+// layouts of the paper's tables "Evaluation results", "Comparison results" and "Cross-scenario
+// transfer results", ours beside the paper's) and OUT/figures/*.svg.
+//
+// Intervals: pooled rates (eta, xi) get the Wilson 95% interval over all episodes of all seeds;
+// every mean (terminal distance, SPL, arrival gap, intervention rate, episode length, and the
+// per-seed eta and xi) gets a Student-t 95% interval over the per-seed values (n - 1 degrees of
+// freedom; none for a single seed).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "coopnav/experiment/plan.hpp"
+#include "coopnav/task/metrics.hpp"
+
+namespace coopnav {
+
+// One evaluation of one cell on one scenario.
+struct ScenarioResult {
+  std::string scenario;
+  bool intervention = false;
+  int episodes = 0;
+  int arrived_episodes = 0;        // all agents arrived (eta = arrived_episodes / episodes)
+  int collision_episodes = 0;      // any collision (xi = collision_episodes / episodes)
+  double terminal_distance = 0.0;  // m, mean over agents and episodes
+  double arrival_gap = 0.0;        // steps, mean over all-arrived episodes
+  int arrival_gap_episodes = 0;    // 0: arrival_gap undefined
+  double spl = 0.0;
+  double intervention_rate = 0.0;
+  double episode_length = 0.0;
+  std::vector<double> per_agent_success;         // (N)
+  std::vector<std::vector<double>> gate_weights;  // (N, experts), empty without a gate
+  double eta() const { return episodes > 0 ? static_cast<double>(arrived_episodes) / episodes : 0.0; }
+  double xi() const { return episodes > 0 ? static_cast<double>(collision_episodes) / episodes : 0.0; }
+};
+
+ScenarioResult ScenarioResultFrom(const std::string& scenario, bool intervention, const MetricSummary& summary);
+
+struct CellResult {
+  std::string variant;
+  std::uint64_t seed = 0;
+  std::string kind;       // "trained" | "scripted"
+  std::string algorithm;  // "masac" | "mappo" | the scripted policy
+  int train_episodes = 0;
+  long train_env_steps = 0;
+  long train_updates = 0;
+  double train_seconds = 0.0;
+  bool finished_curriculum = false;
+  std::vector<ScenarioResult> evaluations;  // in the plan's evaluation order
+};
+
+std::string CellResultJson(const CellResult& result);
+CellResult ParseCellResult(const std::string& json_text, const std::string& source);
+
+// A mean over seeds with its t interval (lo = hi = NaN when it is undefined: fewer than 2 values).
+struct SeedStat {
+  double mean = 0.0;
+  Interval ci;
+  std::vector<double> per_seed;  // the values pooled (seeds without a value are left out)
+};
+SeedStat StudentTOverSeeds(const std::vector<double>& values);
+// Two-sided 95% Student-t quantile for `dof` degrees of freedom (table up to 30, then 1.96).
+double StudentT975(int dof);
+
+struct PooledResult {
+  std::string variant, label, paper, scenario;
+  int seeds = 0;
+  int episodes = 0;  // over all seeds
+  int arrived_episodes = 0, collision_episodes = 0;
+  double eta = 0.0, xi = 0.0;  // pooled over every episode
+  Interval eta_ci, xi_ci;      // Wilson 95%
+  SeedStat eta_seeds, xi_seeds, terminal_distance, spl, arrival_gap, intervention_rate, episode_length;
+  std::vector<std::vector<double>> gate_weights;  // (N, experts), mean over seeds; empty without a gate
+};
+
+// Pools the cells of each (variant, scenario) over seeds, in plan order.
+std::vector<PooledResult> PoolResults(const ExperimentPlan& plan, const std::vector<CellResult>& cells);
+
+// results.json: plan, interval methods, every cell, every pooled row, the cells still missing.
+std::string ResultsJson(const ExperimentPlan& plan, const std::vector<CellResult>& cells,
+                        const std::vector<PooledResult>& pooled, const std::vector<std::string>& missing);
+
+// tables.md: the paper's three tables with our values beside the paper's, the gate weights, and
+// every metric of every variant.
+std::string TablesMarkdown(const ExperimentPlan& plan, const std::vector<PooledResult>& pooled,
+                           const std::vector<std::string>& missing);
+
+struct ReportSummary {
+  int cells_found = 0;
+  std::vector<std::string> missing;  // cell directories without a result
+  std::vector<std::string> files;    // written, relative to the output directory
+};
+
+// Reads every finished cell of `out_dir` and writes results.json, tables.md and figures/.
+ReportSummary WriteExperimentReport(const ExperimentPlan& plan, const std::string& out_dir);
+
+}  // namespace coopnav

@@ -1,0 +1,106 @@
+// One training run from a config, whichever trainer it needs, and the evaluation of a trained or
+// scripted team: the pieces `coopnav-train`, `coopnav-eval` and the experiment runner share.
+//   TrainFromConfig: dispatches on the config's "algorithm" (MASAC Trainer with the curriculum, or
+//     MappoTrainer), applies seed/budget overrides, resumes a MASAC run directory on request.
+//   EvalTeam: a policy together with the simulator/task config it was trained with, evaluated by
+//     RunRollouts (task/rollout.hpp) with the S12 metrics.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "coopnav/env/config.hpp"
+#include "coopnav/task/config.hpp"
+#include "coopnav/task/policy.hpp"
+#include "coopnav/task/rollout.hpp"
+
+namespace coopnav {
+
+class MasacLearner;
+class MappoLearner;
+
+struct TrainRunOptions {
+  std::int64_t seed = -1;  // >= 0 overrides the config's seed (ignored on resume)
+  int episodes = 0;        // > 0 overrides the episode budget
+  bool resume = false;     // continue the newest checkpoint of the run directory (MASAC only)
+};
+
+// What the progress callback sees after each training episode (both trainers).
+struct TrainProgress {
+  int episode = 0;      // 1-based, counted over the whole run (a resumed run continues the count)
+  int budget = 0;       // the episode budget
+  int first_episode = 0;  // episodes already done when this process started (resume)
+  std::string stage;    // MASAC: the curriculum stage being learned; MAPPO: the scenario flown
+  double recent_eta = 0.0;
+  double recent_xi = 0.0;
+  double team_return = 0.0;
+  long env_steps = 0;
+  long first_env_steps = 0;  // env steps already done when this process started
+  long updates = 0;
+  double seconds = 0.0;  // since this process started training
+};
+
+struct TrainRunSummary {
+  std::string algorithm;  // "masac" | "mappo"
+  int episodes = 0;
+  long env_steps = 0;
+  long updates = 0;
+  bool interrupted = false;
+  bool finished_curriculum = false;  // MASAC only
+  std::vector<std::string> mastered;  // MASAC only
+  double seconds = 0.0;
+};
+
+// Trains into `run_dir` from a config given as text (`source` names it in error messages). With
+// options.resume the config is the run directory's own config.json and `config_json` is unused.
+// Stops between steps when *stop is set (the trainer checkpoints first).
+TrainRunSummary TrainFromConfig(const std::string& config_json, const std::string& source, const std::string& run_dir,
+                                const TrainRunOptions& options, const std::atomic<bool>* stop = nullptr,
+                                const std::function<void(const TrainProgress&)>& on_progress = {});
+
+// A team to evaluate: a learned policy with the configs it was trained with, or a scripted one.
+class EvalTeam {
+ public:
+  // `path`: a run directory of either trainer, or a learner/policy .safetensors file with
+  // config.json beside it. `name` labels MASAC policies ("masac", "builtin").
+  static std::unique_ptr<EvalTeam> FromRun(const std::string& path, const std::string& name = "masac");
+  // "random" | "greedy" with default simulator and task configs.
+  static std::unique_ptr<EvalTeam> Scripted(const std::string& policy, SimConfig sim = {}, TaskConfig task = {});
+  ~EvalTeam();
+
+  // "masac", "mappo", "builtin", "random" or "greedy".
+  const std::string& name() const { return name_; }
+  // Whether the team flies with the local-optima intervention unless told otherwise: the run's
+  // evaluation setting (on for the full framework, off for MAPPO and the ablations without it);
+  // on for scripted teams (part of the deployed system, S8).
+  bool default_intervention() const { return default_intervention_; }
+  const SimConfig& sim() const { return sim_; }
+  const TaskConfig& task() const { return task_; }
+
+  // `episodes` episodes on `scenario` (built-in name or path), pair variants round-robin, with
+  // the intervention on or off; `record_episode` >= 0 keeps that episode's trajectories.
+  RolloutReport Evaluate(const std::string& scenario, int episodes, std::uint64_t seed, bool intervention,
+                         int record_episode = -1);
+
+ private:
+  EvalTeam() = default;
+  std::string name_;
+  bool default_intervention_ = true;
+  SimConfig sim_;
+  TaskConfig task_;
+  std::unique_ptr<MasacLearner> masac_;
+  std::unique_ptr<MappoLearner> mappo_;
+};
+
+// The evaluation as one JSON object (the `coopnav-eval --json` contract): scenario, policy,
+// intervention, episodes, eta, xi, terminal_distance, arrival_gap (null if no episode
+// all-arrived), spl, intervention_rate, episode_length, gate_weights (N x experts, empty without
+// a gate), per_agent (success per agent) and ci (95% intervals of eta, xi, terminal_distance,
+// arrival_gap, spl: Wilson for the rates, percentile bootstrap for the means).
+std::string EvalReportJson(const RolloutReport& report);
+
+}  // namespace coopnav

@@ -1,0 +1,167 @@
+#include "coopnav/train/run.hpp"
+
+#include <filesystem>
+
+#include "coopnav/core/error.hpp"
+#include "coopnav/core/io.hpp"
+#include "coopnav/rl/masac.hpp"
+#include "coopnav/task/nav_env.hpp"
+#include "coopnav/train/learned_policy.hpp"
+#include "coopnav/train/mappo_trainer.hpp"
+#include "coopnav/train/trainer.hpp"
+#include "core/json.hpp"
+
+namespace coopnav {
+namespace fs = std::filesystem;
+
+TrainRunSummary TrainFromConfig(const std::string& config_json, const std::string& source, const std::string& run_dir,
+                                const TrainRunOptions& options, const std::atomic<bool>* stop,
+                                const std::function<void(const TrainProgress&)>& on_progress) {
+  std::string text = config_json, where = source;
+  if (options.resume) {
+    // A resumed run keeps the config it was started with (only the budget may grow).
+    where = run_dir + "/config.json";
+    COOPNAV_THROW_UNLESS(fs::exists(where), run_dir << ": no config.json to resume from");
+    text = ReadFile(where);
+  }
+  TrainRunSummary out;
+  out.algorithm = TrainConfigAlgorithm(text, where);
+  if (out.algorithm == "mappo") {
+    COOPNAV_THROW_UNLESS(!options.resume, run_dir << ": --resume is not supported for MAPPO runs; start a new run");
+    MappoTrainConfig mc = ParseMappoTrainConfig(text, where);
+    if (options.seed >= 0) mc.seed = static_cast<std::uint64_t>(options.seed);
+    if (options.episodes > 0) mc.episodes = options.episodes;
+    MappoTrainer trainer(mc, run_dir);
+    const MappoTrainSummary s = trainer.Run(mc.episodes, stop, [&](const MappoEpisodeLog& l) {
+      if (!on_progress) return;
+      TrainProgress p;
+      p.episode = l.episode;
+      p.budget = mc.episodes;
+      p.stage = l.scenario;
+      p.recent_eta = l.recent_eta;
+      p.recent_xi = l.recent_xi;
+      p.team_return = l.team_return;
+      p.env_steps = l.env_steps;
+      p.updates = l.updates;
+      p.seconds = l.seconds;
+      on_progress(p);
+    });
+    out.episodes = s.episodes;
+    out.env_steps = s.env_steps;
+    out.updates = s.updates;
+    out.interrupted = s.interrupted;
+    out.seconds = s.seconds;
+    return out;
+  }
+  TrainConfig config = ParseTrainConfig(text, where);
+  if (options.seed >= 0 && !options.resume) config.seed = static_cast<std::uint64_t>(options.seed);
+  if (options.episodes > 0) config.episodes = options.episodes;
+  Trainer trainer(config, run_dir);
+  if (options.resume) trainer.Resume();
+  const int first_episode = trainer.episode();
+  const long first_steps = trainer.env_steps();
+  const TrainSummary s = trainer.Run(config.episodes, stop, [&](const EpisodeLog& l) {
+    if (!on_progress) return;
+    TrainProgress p;
+    p.episode = l.episode;
+    p.budget = config.episodes;
+    p.first_episode = first_episode;
+    p.stage = l.stage;
+    p.recent_eta = l.recent_eta;
+    p.recent_xi = l.recent_xi;
+    p.team_return = l.team_return;
+    p.env_steps = l.env_steps;
+    p.first_env_steps = first_steps;
+    p.updates = l.updates;
+    p.seconds = l.seconds;
+    on_progress(p);
+  });
+  out.episodes = s.episodes;
+  out.env_steps = s.env_steps;
+  out.updates = s.updates;
+  out.interrupted = s.interrupted;
+  out.finished_curriculum = s.finished_curriculum;
+  out.mastered = s.mastered;
+  out.seconds = s.seconds;
+  return out;
+}
+
+EvalTeam::~EvalTeam() = default;
+
+std::unique_ptr<EvalTeam> EvalTeam::FromRun(const std::string& path, const std::string& name) {
+  std::unique_ptr<EvalTeam> team(new EvalTeam());
+  const std::string dir = fs::is_directory(path) ? path : fs::path(path).parent_path().string();
+  const std::string config_path = (dir.empty() ? std::string(".") : dir) + "/config.json";
+  if (fs::exists(config_path) && TrainConfigAlgorithm(ReadFile(config_path), config_path) == "mappo") {
+    MappoTrainConfig mc;
+    team->mappo_ = LoadMappoRun(path, &mc);
+    team->name_ = "mappo";
+    team->sim_ = mc.sim;
+    team->task_ = mc.task;
+    team->default_intervention_ = mc.eval.intervention;
+    return team;
+  }
+  TrainConfig config;
+  team->masac_ = LoadTrainedLearner(path, &config);
+  team->name_ = name;
+  team->sim_ = config.sim;
+  team->task_ = config.task;
+  team->default_intervention_ = config.eval.intervention;
+  return team;
+}
+
+std::unique_ptr<EvalTeam> EvalTeam::Scripted(const std::string& policy, SimConfig sim, TaskConfig task) {
+  COOPNAV_THROW_UNLESS(IsScriptedPolicy(policy), "unknown scripted policy '" << policy << "' (expected random or greedy)");
+  std::unique_ptr<EvalTeam> team(new EvalTeam());
+  team->name_ = policy;
+  team->sim_ = std::move(sim);
+  team->task_ = std::move(task);
+  team->default_intervention_ = true;
+  return team;
+}
+
+RolloutReport EvalTeam::Evaluate(const std::string& scenario, int episodes, std::uint64_t seed, bool intervention,
+                                 int record_episode) {
+  TaskConfig task = task_;
+  task.intervention.enabled = intervention;
+  NavEnv env(sim_, task);
+  const int index = env.ScenarioIndex(scenario);
+  std::unique_ptr<Policy> policy;
+  if (masac_) {
+    policy = std::make_unique<LearnedPolicy>(masac_.get(), /*deterministic=*/true, name_);
+  } else if (mappo_) {
+    policy = std::make_unique<MappoPolicy>(mappo_.get(), /*deterministic=*/true);
+  } else {
+    policy = MakeScriptedPolicy(name_, env.model(index).scenario().diagonal());
+  }
+  RolloutReport r = RunRollouts(&env, index, policy.get(), episodes, seed, record_episode);
+  return r;
+}
+
+std::string EvalReportJson(const RolloutReport& r) {
+  using detail::Json;
+  const MetricSummary& s = r.summary;
+  auto interval = [](const Interval& i) { return Json::array({i.lo, i.hi}); };
+  Json j = Json::object();
+  j["scenario"] = r.scenario;
+  j["policy"] = r.policy;
+  j["intervention"] = r.intervention;
+  j["episodes"] = s.episodes;
+  j["eta"] = s.eta;
+  j["xi"] = s.xi;
+  j["terminal_distance"] = s.terminal_distance;
+  j["arrival_gap"] = s.arrival_gap_episodes > 0 ? Json(s.arrival_gap) : Json(nullptr);
+  j["spl"] = s.spl;
+  j["intervention_rate"] = s.intervention_rate;
+  j["episode_length"] = s.episode_length;
+  j["gate_weights"] = s.mean_gate_weights;
+  j["per_agent"] = s.per_agent_success;
+  j["ci"] = {{"eta", interval(s.eta_ci)},
+             {"xi", interval(s.xi_ci)},
+             {"terminal_distance", interval(s.terminal_distance_ci)},
+             {"arrival_gap", interval(s.arrival_gap_ci)},
+             {"spl", interval(s.spl_ci)}};
+  return j.dump(2) + "\n";
+}
+
+}  // namespace coopnav
