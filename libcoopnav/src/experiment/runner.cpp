@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -86,7 +87,9 @@ bool RunCell(const ExperimentPlan& plan, const std::string& out_dir, const PlanC
     TrainRunSummary s;
     bool trained = false;
     if (options.resume) {
-      Log(log, run_dir + ": resuming from " + ReadFile(run_dir + "/LATEST"));
+      std::string latest = ReadFile(run_dir + "/LATEST");
+      while (!latest.empty() && std::isspace(static_cast<unsigned char>(latest.back()))) latest.pop_back();
+      Log(log, run_dir + ": resuming from " + latest);
       try {
         s = TrainFromConfig("", source, run_dir, options, stop, progress);
         trained = true;
