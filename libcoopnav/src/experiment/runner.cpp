@@ -57,10 +57,13 @@ bool RunCell(const ExperimentPlan& plan, const std::string& out_dir, const PlanC
     return true;
   }
   const std::string spec = CellSpecJson(plan, cell);
-  if (fs::exists(dir) && ReadIfExists(dir + "/spec.json") != spec) {
-    // Half-written by another plan (or before spec.json existed): nothing here can be reused.
+  const std::string old_spec = ReadIfExists(dir + "/spec.json");
+  if (!old_spec.empty() && old_spec != spec) {
+    // Half-written under another plan: nothing here can be reused (the log is kept, appended to).
     Log(log, dir + ": unfinished cell of a different spec; starting it afresh");
-    fs::remove_all(dir);
+    for (const auto& entry : fs::directory_iterator(dir)) {
+      if (entry.path().filename() != "log.txt") fs::remove_all(entry.path());
+    }
   }
   fs::create_directories(dir);
   fs::remove(dir + "/DONE");
@@ -155,8 +158,9 @@ std::vector<CellOutcome> RunCellsInProcesses(const ExperimentPlan& plan, const s
   std::vector<CellOutcome> done;
   std::size_t next = 0;
   bool forwarded = false;
-  while (next < cells.size() || !running.empty()) {
+  for (;;) {
     const bool stopping = stop && stop->load();
+    if (running.empty() && (stopping || next >= cells.size())) break;
     while (!stopping && next < cells.size() && static_cast<int>(running.size()) < jobs) {
       const PlanCell& cell = all.at(static_cast<std::size_t>(cells[next++]));
       const std::string dir = CellPath(out_dir, cell);
