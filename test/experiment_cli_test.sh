@@ -29,7 +29,15 @@ printf '{"seeds": [1], "episodes": 2, "train_scenarios": ["maze_01"], "eval": {"
 one_line_error bad-override "variant 'f'" "$exe" --plan "$tmp/bad_override.json" --out "$tmp/x"
 printf '{"seeds": [1], "episodes": 2, "train_scenarios": ["maze_01"], "eval": {"scenarios": ["maze_01"]}, "variants": [{"name": "f", "config": "%s/data/configs/paper.json"}], "seed": 3}' "$src" >"$tmp/unknown_key.json"
 one_line_error unknown-key "/seed: unknown key" "$exe" --plan "$tmp/unknown_key.json" --out "$tmp/x"
-one_line_error bad-jobs "--jobs" "$exe" --plan "$src/data/experiments/smoke.json" --out "$tmp/x" --jobs 0
+# Command-line syntax errors are CLI11's (its message plus a --help hint), as for the other tools.
+"$exe" --plan "$src/data/experiments/smoke.json" --out "$tmp/x" --jobs 0 >/dev/null 2>"$tmp/stderr"
+rc=$?
+if [ $rc -eq 0 ] || [ $rc -ge 128 ] || ! grep -q -- "--jobs: Value 0 not in range" "$tmp/stderr"; then
+  echo "FAIL bad-jobs: exit $rc: $(cat "$tmp/stderr")"; fail=1
+else
+  echo "ok   bad-jobs"
+fi
+[ ! -e "$tmp/x" ] || { echo "FAIL bad plans created the output directory"; fail=1; }
 
 # The smoke plan end to end.
 out="$tmp/smoke"
