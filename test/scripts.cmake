@@ -11,3 +11,7 @@ if(COOPNAV_BUILD_APPS)
   add_test(NAME cli:kill_resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume.sh ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR} 5)
   set_tests_properties(cli:kill_resume PROPERTIES TIMEOUT 600)
 endif()
+if(COOPNAV_BUILD_APPS)
+  # Two processes per thread count with the same seed write identical per-update parameter traces.
+  add_test(NAME cli:determinism_trace COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/determinism_trace.sh ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR})
+endif()

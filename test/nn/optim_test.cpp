@@ -97,6 +97,37 @@ TEST_CASE("Adam state round-trips and resumes identically", "[nn][adam]") {
                       Catch::Contains("ckpt.safetensors") && Catch::Contains("adam.exp_avg_sq.fc.bias"));
 }
 
+TEST_CASE("Adam refuses a NaN or Inf gradient and leaves parameters, moments and step untouched", "[nn][adam][nonfinite]") {
+  const float bad = GENERATE(NAN, INFINITY, -INFINITY);
+  Parameter a(1, 2, {2}), b(2, 1, {2});
+  a.value << 1.0f, -2.0f;
+  b.value << 0.5f, 3.0f;
+  AdamConfig config;
+  config.max_grad_norm = 1.0f;  // clipping must not run (it would scale the good gradient)
+  Adam adam({{"a", &a}, {"b", &b}}, config);
+  a.grad << 0.5f, 0.1f;
+  b.grad << -0.2f, 0.3f;
+  adam.Step();  // one good step, so the moments are non-zero
+  const TensorMap before = adam.StateTensors("adam.");
+  const Matrix a_before = a.value, b_before = b.value;
+  a.grad << 0.25f, -0.5f;
+  b.grad << bad, 0.1f;
+  CHECK_FALSE(std::isfinite(adam.Step()));
+  CHECK(adam.FirstNonFiniteGradient() == "b");
+  CHECK(adam.step_count() == 1);
+  CHECK(a.value == a_before);  // bitwise: Eigen's == compares every coefficient exactly
+  CHECK(b.value == b_before);
+  CHECK(a.grad(0, 0) == 0.25f);  // not clipped either
+  for (const auto& [name, t] : adam.StateTensors("adam.")) CHECK(t.data == before.at(name).data);
+  // The next finite gradient is applied as usual.
+  adam.ZeroGrad();
+  CHECK(adam.FirstNonFiniteGradient().empty());
+  a.grad << 0.1f, 0.1f;
+  CHECK(std::isfinite(adam.Step()));
+  CHECK(adam.step_count() == 2);
+  CHECK(a.value != a_before);
+}
+
 TEST_CASE("Polyak averaging moves the target by tau", "[nn][polyak]") {
   Rng rng(32);
   Mlp online({3, 4, 1}, rng);

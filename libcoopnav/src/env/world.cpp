@@ -27,6 +27,16 @@ bool WorldState::AllArrived() const {
 namespace {
 
 void CheckSimConfig(const SimConfig& c) {
+  // Every length, speed and time must be finite: an infinite v_max turns a zero command into
+  // 0 * inf = NaN velocities (the first report of a non-finite state traced back to this).
+  for (const auto& [name, x] : {std::pair<const char*, double>{"sim.dt", c.dt}, {"sim.uav.radius", c.uav.radius},
+                                {"sim.uav.v_max_xy", c.uav.v_max_xy}, {"sim.uav.v_max_z", c.uav.v_max_z},
+                                {"sim.uav.tau_v", c.uav.tau_v}, {"sim.uav.takeoff_z", c.uav.takeoff_z},
+                                {"sim.uav.r_goal", c.uav.r_goal}, {"sim.uav.r_near", c.uav.r_near},
+                                {"sim.lidar.range", c.lidar.range}, {"sim.lidar.mount_height", c.lidar.mount_height},
+                                {"sim.lidar.noise_sigma", c.lidar.noise_sigma}}) {
+    COOPNAV_THROW_UNLESS(std::isfinite(x), name << ": expected a finite number, got " << x);
+  }
   COOPNAV_THROW_UNLESS(c.dt > 0 && c.dt <= 1.0, "sim.dt: expected (0, 1] s, got " << c.dt);
   COOPNAV_THROW_UNLESS(c.uav.radius > 0, "sim.uav.radius: expected > 0, got " << c.uav.radius);
   COOPNAV_THROW_UNLESS(c.uav.tau_v > 0, "sim.uav.tau_v: expected > 0, got " << c.uav.tau_v);
@@ -34,6 +44,25 @@ void CheckSimConfig(const SimConfig& c) {
   COOPNAV_THROW_UNLESS(c.uav.r_goal > 0, "sim.uav.r_goal: expected > 0, got " << c.uav.r_goal);
   COOPNAV_THROW_UNLESS(c.lidar.noise_sigma >= 0, "sim.lidar.noise_sigma: expected >= 0");
   COOPNAV_THROW_UNLESS(c.lidar.dropout >= 0 && c.lidar.dropout <= 1, "sim.lidar.dropout: expected [0, 1]");
+}
+
+// The simulator never steps from, or returns, a non-finite state; `when` is "before" or "after"
+// step number `step` (1-based).
+void CheckStateFinite(const WorldState& s, const char* when, int step) {
+  for (int i = 0; i < s.num_agents(); ++i) {
+    for (const auto& [field, v] : {std::pair<const char*, const Eigen::Vector3d*>{"position", &s.position[i]},
+                                   {"velocity", &s.velocity[i]}}) {
+      COOPNAV_THROW_UNLESS(v->allFinite(), "WorldModel::Step: state " << field << " of agent " << i << " is not finite "
+                                                                      << when << " step " << step
+                                                                      << " (" << v->transpose() << ")");
+    }
+  }
+  for (std::size_t m = 0; m < s.moving_center.size(); ++m) {
+    COOPNAV_THROW_UNLESS(s.moving_center[m].allFinite(), "WorldModel::Step: state moving_center of moving obstacle "
+                                                             << m << " is not finite " << when << " step "
+                                                             << step << " ("
+                                                             << s.moving_center[m].transpose() << ")");
+  }
 }
 
 }  // namespace
@@ -241,6 +270,7 @@ void WorldModel::Step(const Eigen::MatrixX3d& actions, WorldState* state) const 
                            "actions: agent " << i << " component " << c << " is not finite (" << actions(i, c) << ")");
     }
   }
+  CheckStateFinite(s, "before", s.step + 1);
   for (int i = 0; i < num_agents_; ++i) s.collided[i] = {0, 0, 0};
 
   MoveObstacles(state);
@@ -270,6 +300,7 @@ void WorldModel::Step(const Eigen::MatrixX3d& actions, WorldState* state) const 
   }
   s.truncated = !s.AllArrived() && s.step >= scenario_.max_steps;
   s.done = s.AllArrived() || s.step >= scenario_.max_steps || (config_.terminate_on_collision && any_collision);
+  CheckStateFinite(s, "after", s.step);
   UpdateLidar(state);
 }
 

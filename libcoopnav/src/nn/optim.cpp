@@ -42,6 +42,9 @@ float Adam::Step() {
     sq += static_cast<double>(p.parameter->grad.squaredNorm());
   }
   const float norm = static_cast<float>(std::sqrt(sq));
+  // One NaN or Inf anywhere makes the sum non-finite (a finite float squared cannot overflow a
+  // double), so this single test covers every element; nothing has been written yet.
+  if (!std::isfinite(norm)) return norm;
   float grad_scale = 1.0f;
   if (config_.max_grad_norm > 0.0f) {
     // torch.nn.utils.clip_grad_norm_: scale by max_norm / (norm + 1e-6) when that is below 1.
@@ -67,6 +70,12 @@ float Adam::Step() {
     p.value.array() -= step_size * m / (v.sqrt() * inv_sqrt_bc2 + eps);
   }
   return norm;
+}
+
+std::string Adam::FirstNonFiniteGradient() const {
+  for (const auto& p : parameters_)
+    if (!p.parameter->grad.allFinite()) return p.name;
+  return "";
 }
 
 void Adam::ZeroGrad() {

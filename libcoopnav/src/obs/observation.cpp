@@ -12,6 +12,17 @@ std::array<int, kMappoObsDim> MappoObsIndices() {
   return idx;
 }
 
+const char* ObsFieldName(int index) {
+  if (index < 0 || index >= kObsDim) return "?";
+  if (index < kObsVelocityBegin) return "goal";
+  if (index < kObsLidarBegin) return "velocity";
+  if (index < kObsLidarDeltaBegin) return "lidar";
+  if (index < kObsPrevActionBegin) return "lidar_delta";
+  if (index < kObsMemoryBegin) return "prev_action";
+  if (index < kObsOmegaBegin) return "memory";
+  return "omega";
+}
+
 Observation BuildObservation(const AgentObsInput& in, const ObsScales& scales, double theta) {
   Observation o;
   const Eigen::Vector3d to_goal = (in.goal - in.position) / scales.d_max;

@@ -7,6 +7,7 @@
 #include "coopnav/core/io.hpp"
 #include "coopnav/nn/ops.hpp"
 #include "core/json.hpp"
+#include "rl/nonfinite.hpp"
 #include "rl/tensor_io.hpp"
 
 namespace coopnav {
@@ -309,6 +310,27 @@ MappoUpdateStats MappoLearner::Update(const MappoRolloutBuffer& buffer, const Ma
   if (t_len == 0) return stats;
   const int n = num_agents_;
   const float scale = config_.reward_scale;
+  // Non-finite guard: a NaN/Inf input, value or advantage skips the update before any step; a
+  // refused optimiser step stops it there (the steps before it stay applied).
+  int applied = 0;
+  auto stop = [&stats, &applied](std::string what) {
+    stats.nonfinite = std::move(what);
+    stats.skipped = applied == 0;
+    return stats;
+  };
+  {
+    using detail::DescribeNonFinite;
+    using detail::Layout;
+    std::string what = DescribeNonFinite(buffer.states().topRows(t_len), "rollout.states", Layout::kJointObs);
+    if (what.empty()) what = DescribeNonFinite(buffer.next_states().topRows(t_len), "rollout.next_states", Layout::kJointObs);
+    if (what.empty()) what = DescribeNonFinite(buffer.raw_actions().topRows(t_len), "rollout.raw_actions", Layout::kJointActions);
+    if (what.empty()) what = DescribeNonFinite(buffer.log_probs().topRows(t_len), "rollout.log_probs (step x agent)");
+    for (int t = 0; what.empty() && t < t_len; ++t) {
+      const float r = scale * buffer.rewards()[static_cast<std::size_t>(t)];
+      if (!std::isfinite(r)) what = "rollout.rewards: step " + std::to_string(t) + " = " + std::to_string(r);
+    }
+    if (!what.empty()) return stop(what);
+  }
 
   // 1. Values with the pre-update critic, GAE.
   RlMatrix v_old, v_next;
@@ -323,6 +345,11 @@ MappoUpdateStats MappoLearner::Update(const MappoRolloutBuffer& buffer, const Ma
     next_values[t] = v_next(t, 0);
   }
   ComputeGae(rewards, values, next_values, terminated, ends, config_.gamma, config_.gae_lambda, &adv, &ret);
+  for (int t = 0; t < t_len; ++t) {
+    if (!std::isfinite(values[t]) || !std::isfinite(next_values[t]) || !std::isfinite(adv[t]))
+      return stop("value or advantage of rollout step " + std::to_string(t) + ": V = " + std::to_string(values[t]) +
+                  ", V' = " + std::to_string(next_values[t]) + ", A = " + std::to_string(adv[t]));
+  }
 
   // 2. Statistics and advantage normalisation over the active agent-steps.
   double sum = 0.0, sq = 0.0, count = 0.0, r_mean = 0.0, r_sq = 0.0, res_mean = 0.0, res_sq = 0.0;
@@ -386,8 +413,10 @@ MappoUpdateStats MappoLearner::Update(const MappoRolloutBuffer& buffer, const Ma
       const nn::Var v = critic_.Forward(tape_, tape_.Constant(mb_states));
       const nn::Var vloss = ClippedValueLoss(tape_, v, mb_vold, mb_ret, config_.value_clip);
       tape_.Backward(vloss * config_.value_coef);
-      critic_adam_->Step();
+      std::string refused = detail::GuardedStep(critic_adam_.get(), vloss.value()(0, 0), "critic", gradient_hook_);
       critic_adam_->ZeroGrad();
+      if (!refused.empty()) return stop(refused);
+      ++applied;
       value_loss += vloss.value()(0, 0);
       ++value_terms;
       // Policy step of every actor on its agents' active rows.
@@ -421,9 +450,12 @@ MappoUpdateStats MappoLearner::Update(const MappoRolloutBuffer& buffer, const Ma
         const nn::Var surrogate = ClippedSurrogateLoss(tape_, logp, mb_logp, mb_adv, config_.clip_ratio);
         // Entropy of the Gaussian: sum_j log sigma_j + A (1 + log 2 pi) / 2.
         const nn::Var entropy = nn::SumFeatures(ls) + 0.5f * kActionDim * (1.0f + kLog2Pi);
-        tape_.Backward(surrogate - entropy * config_.entropy_coef);
-        a.adam->Step();
+        const nn::Var loss = surrogate - entropy * config_.entropy_coef;
+        tape_.Backward(loss);
+        refused = detail::GuardedStep(a.adam.get(), loss.value()(0, 0), "actor" + std::to_string(k), gradient_hook_);
         a.adam->ZeroGrad();
+        if (!refused.empty()) return stop(refused);
+        ++applied;
         policy_loss += surrogate.value()(0, 0);
         ++policy_terms;
         if (last_epoch) {

@@ -7,6 +7,7 @@
 #include "coopnav/nn/ops.hpp"
 #include "coopnav/nn/safetensors.hpp"
 #include "coopnav/obs/layout.hpp"
+#include "rl/nonfinite.hpp"
 #include "rl/tensor_io.hpp"
 
 namespace coopnav {
@@ -21,6 +22,7 @@ struct MasacLearner::Agent {
   TwinCritic critic_copy;  // the critic as step 2 left it; step 3's gradients land here and are dropped
   PolicyWorkspace ws;
   RlMatrix next_eps, eps, next_action, next_log_prob, state, left, right, act_out, last_gate;
+  std::string nonfinite;  // what made this update's actor or temperature step refused ("" if none)
 };
 
 MasacLearner::MasacLearner(const MasacConfig& config, int num_agents, Rng& rng)
@@ -140,12 +142,14 @@ void MasacLearner::ActorStep(int i, const ReplayBatch& batch, const BcBatch* bc,
     loss = Add(loss, ScaleShift(bc_loss, bc->beta, 0.0f));
   }
   tape.Backward(loss);
-  a.adam->Step();
+  const std::string name = "agent" + std::to_string(i);
+  a.nonfinite = coopnav::detail::GuardedStep(a.adam.get(), loss.value()(0, 0), name + ".actor", gradient_hook_);
   a.adam->ZeroGrad();
   // Temperature (log pi detached): d/d log_alpha of -log_alpha (log pi + H) averaged.
   const float lp_mean = s.log_prob.value().mean();
   a.log_alpha.grad(0, 0) = -(lp_mean + config_.target_entropy);
-  a.alpha_adam->Step();
+  // A refused actor step refuses the agent's temperature step too.
+  if (a.nonfinite.empty()) a.nonfinite = coopnav::detail::GuardedStep(a.alpha_adam.get(), lp_mean, name + ".alpha", gradient_hook_);
   a.alpha_adam->ZeroGrad();
 
   stats->actor_loss[static_cast<std::size_t>(i)] = loss.value()(0, 0);
@@ -156,6 +160,44 @@ void MasacLearner::ActorStep(int i, const ReplayBatch& batch, const BcBatch* bc,
   gm.resize(static_cast<std::size_t>(g.cols()));
   for (Index c = 0; c < g.cols(); ++c) gm[static_cast<std::size_t>(c)] = g.col(c).mean();
 }
+
+namespace {
+// The first NaN/Inf among the update's inputs, described; "" when all are finite.
+std::string NonFiniteInput(const ReplayBatch& batch, const BcBatch* bc, const UpdateNoise* noise, int window) {
+  using detail::DescribeNonFinite;
+  using detail::Layout;
+  std::string what;
+  auto check = [&what](std::string found) {
+    if (what.empty()) what = std::move(found);
+  };
+  for (std::size_t i = 0; i < batch.windows.size(); ++i) {
+    const std::string agent = " of agent " + std::to_string(i);
+    check(DescribeNonFinite(batch.windows[i], "batch.windows" + agent, Layout::kWindows, window));
+    check(DescribeNonFinite(batch.next_windows[i], "batch.next_windows" + agent, Layout::kWindows, window));
+  }
+  check(DescribeNonFinite(batch.state, "batch.state", Layout::kJointObs));
+  check(DescribeNonFinite(batch.next_state, "batch.next_state", Layout::kJointObs));
+  check(DescribeNonFinite(batch.actions, "batch.actions", Layout::kJointActions));
+  check(DescribeNonFinite(batch.reward, "batch.reward"));
+  check(DescribeNonFinite(batch.done, "batch.done"));
+  if (bc) {
+    for (std::size_t i = 0; i < bc->actions.size(); ++i) {
+      const std::string agent = " of agent " + std::to_string(i);
+      check(DescribeNonFinite(bc->windows[i], "bc.windows" + agent, Layout::kWindows, window));
+      check(DescribeNonFinite(bc->actions[i], "bc.actions" + agent));
+      check(DescribeNonFinite(bc->weights[i], "bc.weights" + agent));
+    }
+    if (!std::isfinite(bc->beta)) check("bc.beta = " + std::to_string(bc->beta));
+  }
+  if (noise) {
+    for (std::size_t i = 0; i < noise->next_eps.size(); ++i)
+      check(DescribeNonFinite(noise->next_eps[i], "noise.next_eps of agent " + std::to_string(i)));
+    for (std::size_t i = 0; i < noise->eps.size(); ++i)
+      check(DescribeNonFinite(noise->eps[i], "noise.eps of agent " + std::to_string(i)));
+  }
+  return what;
+}
+}  // namespace
 
 UpdateStats MasacLearner::Update(const ReplayBatch& batch, const BcBatch* bc, const UpdateNoise* noise) {
   using namespace nn;
@@ -168,6 +210,13 @@ UpdateStats MasacLearner::Update(const ReplayBatch& batch, const BcBatch* bc, co
   stats.actor_loss.assign(static_cast<std::size_t>(num_agents_), 0.0f);
   stats.bc_loss = stats.log_prob_mean = stats.alpha = stats.actor_loss;
   stats.gate_mean.resize(static_cast<std::size_t>(num_agents_));
+  // Non-finite inputs: the update is skipped before anything (parameters, moments, RNG streams)
+  // changes.
+  stats.nonfinite = NonFiniteInput(batch, bc, noise, config_.window);
+  if (!stats.nonfinite.empty()) {
+    stats.skipped = true;
+    return stats;
+  }
 
   // 1. a' ~ pi(o') from the current actors.
   ForEachAgent([&](int i) { NextActions(i, batch, noise); });
@@ -193,16 +242,24 @@ UpdateStats MasacLearner::Update(const ReplayBatch& batch, const BcBatch* bc, co
   const Var y = critic_tape_.Constant(target_);
   const Var critic_loss = Add(Mean(Square(Sub(q.q1, y))), Mean(Square(Sub(q.q2, y))));
   critic_tape_.Backward(critic_loss);
-  critic_adam_->Step();
+  stats.nonfinite = coopnav::detail::GuardedStep(critic_adam_.get(), critic_loss.value()(0, 0), "critic", gradient_hook_);
   critic_adam_->ZeroGrad();
   stats.critic_loss = critic_loss.value()(0, 0);
   stats.q_mean = q.q1.value().mean();
   stats.target_mean = target_.mean();
+  if (!stats.nonfinite.empty()) {  // nothing applied yet: skip the whole update
+    stats.skipped = true;
+    return stats;
+  }
 
   // 3. Actors and temperatures, against the updated critic.
   for (auto& a : agents_) a->critic_copy = critic_;
   ForEachAgent([&](int i) { ActorStep(i, batch, bc, noise, &stats); });
   for (int i = 0; i < num_agents_; ++i) stats.alpha[static_cast<std::size_t>(i)] = alpha(i);
+  for (const auto& a : agents_) {
+    if (a->nonfinite.empty()) continue;
+    stats.nonfinite += (stats.nonfinite.empty() ? "" : "; ") + a->nonfinite;
+  }
 
   // 4. Target.
   PolyakUpdate(critic_, config_.tau, &critic_target_);

@@ -6,6 +6,41 @@
 #include "coopnav/obs/omega.hpp"
 
 namespace coopnav {
+namespace {
+
+// A NaN/Inf observation or reward is an error naming the scenario, step, agent and field: it
+// would otherwise reach the replay buffer and the learner.
+void CheckFiniteResult(const StepResult& r, const std::string& scenario, int step, const char* where) {
+  const ObsMatrix& o = r.obs.current;
+  if (!o.allFinite()) {
+    for (Eigen::Index i = 0; i < o.rows(); ++i)
+      for (Eigen::Index k = 0; k < o.cols(); ++k)
+        COOPNAV_THROW_UNLESS(std::isfinite(o(i, k)), where << ": scenario " << scenario << ", step " << step
+                                                           << ": observation of agent " << i << ", index " << k << " ("
+                                                           << ObsFieldName(static_cast<int>(k)) << "), is not finite ("
+                                                           << o(i, k) << ")");
+  }
+  for (std::size_t i = 0; i < r.info.reward_terms.size(); ++i) {
+    for (int t = 0; t < kNumRewardTerms; ++t) {
+      const double v = r.info.reward_terms[i][static_cast<std::size_t>(t)];
+      COOPNAV_THROW_UNLESS(std::isfinite(v), where << ": scenario " << scenario << ", step " << step << ": reward of agent "
+                                                   << i << ", term " << ToString(static_cast<RewardTerm>(t))
+                                                   << ", is not finite (" << v << ")");
+    }
+  }
+  for (int t = 0; t < kNumTeamRewardTerms; ++t) {
+    const double v = r.info.team_terms[static_cast<std::size_t>(t)];
+    COOPNAV_THROW_UNLESS(std::isfinite(v), where << ": scenario " << scenario << ", step " << step << ": team reward term "
+                                                 << ToString(static_cast<TeamRewardTerm>(t)) << " is not finite (" << v
+                                                 << ")");
+  }
+  // The sums of finite terms can still overflow.
+  COOPNAV_THROW_UNLESS(std::isfinite(r.reward) && std::isfinite(r.team_reward) && r.agent_rewards.allFinite(),
+                       where << ": scenario " << scenario << ", step " << step << ": the summed reward is not finite ("
+                             << r.reward << ")");
+}
+
+}  // namespace
 
 NavEnv::NavEnv(const SimConfig& sim, const TaskConfig& task) : sim_(sim), task_(task) {
   COOPNAV_THROW_UNLESS(sim.lidar.num_sectors == kNumSectors,
@@ -113,6 +148,7 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
   r.info.team_terms.fill(0.0);
   r.info.executed_actions.setZero();
   BuildObservations();
+  CheckFiniteResult(r, current_model().scenario().name, 0, "NavEnv::Reset");
   for (int i = 0; i < n; ++i) windows_[i].Reset(r.obs.current.row(i).transpose());
   for (int i = 0; i < n; ++i) windows_[i].Ordered(&r.obs.history[i]);
   return r.obs;
@@ -248,6 +284,7 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
     r.truncated[i] = (state_.truncated && !state_.arrived[i]) ? 1 : 0;
   }
   BuildObservations();
+  CheckFiniteResult(r, m.scenario().name, state_.step, "NavEnv::Step");
   for (int i = 0; i < n; ++i) {
     windows_[i].Push(r.obs.current.row(i).transpose());
     windows_[i].Ordered(&r.obs.history[i]);

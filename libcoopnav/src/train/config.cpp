@@ -47,6 +47,7 @@ void ReadLoop(const JsonView& v, TrainLoopConfig* c) {
   r.Integer("checkpoint_interval", &c->checkpoint_interval, 1, 1000000);
   r.Integer("log_window", &c->log_window, 1, 100000);
   r.Integer("max_nonfinite_updates", &c->max_nonfinite_updates, 1, 1000000);
+  r.Bool("trace_params", &c->trace_params);
   if (r.Has("final_eval")) c->final_eval = ReadStrings(v["final_eval"]);
   r.Finish();
 }
@@ -100,6 +101,7 @@ std::string TrainConfigToJson(const TrainConfig& c) {
   j["train"] = {{"checkpoint_interval", c.train.checkpoint_interval},
                 {"log_window", c.train.log_window},
                 {"max_nonfinite_updates", c.train.max_nonfinite_updates},
+                {"trace_params", c.train.trace_params},
                 {"final_eval", c.train.final_eval}};
   return j.dump(2) + "\n";
 }

@@ -253,9 +253,12 @@ MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* s
       m.buffer.Clear();
       m.episodes_in_buffer = 0;
       ++m.updates;
-      if (!std::isfinite(s.value_loss) || !std::isfinite(s.policy_loss)) {
-        LogEvent(Json({{"event", "nonfinite_update"}, {"episode", episode_}, {"update", m.updates}}).dump());
-        COOPNAV_THROW_UNLESS(++m.nonfinite < 5, "training stopped: 5 non-finite MAPPO updates in a row at update " << m.updates);
+      if (!s.nonfinite.empty()) {
+        LogEvent(Json({{"event", "nonfinite_update"}, {"episode", episode_}, {"update", m.updates},
+                       {"skipped", s.skipped}, {"what", s.nonfinite}})
+                     .dump());
+        COOPNAV_THROW_UNLESS(++m.nonfinite < 5, "training stopped: 5 non-finite MAPPO updates in a row at update "
+                                                    << m.updates << "; last: " << s.nonfinite);
       } else {
         m.nonfinite = 0;
       }

@@ -61,12 +61,6 @@ Rng::State RngFromJson(const detail::JsonView& v) {
   return s;
 }
 
-bool Finite(const UpdateStats& s) {
-  bool ok = std::isfinite(s.critic_loss);
-  for (float x : s.actor_loss) ok = ok && std::isfinite(x);
-  return ok;
-}
-
 }  // namespace
 
 struct Trainer::Impl {
@@ -169,6 +163,14 @@ void Trainer::LogEvent(const std::string& json_line) {
   out << json_line << "\n";
 }
 
+void Trainer::AppendParamTrace() {
+  const std::string path = run_dir_ + "/param_trace.csv";
+  const bool fresh = !fs::exists(path);
+  std::ofstream out(path, std::ios::app);
+  if (fresh) out << "update,learner_fnv1a\n";
+  out << updates_ << "," << Hex(ParameterHash()) << "\n";
+}
+
 void Trainer::AppendEpisodeRow(const EpisodeLog& l) {
   std::ofstream out(run_dir_ + "/episodes.csv", std::ios::app);
   out << l.episode << "," << l.stage << "," << l.scenario << "," << l.variant << "," << l.steps << "," << l.team_return << ","
@@ -254,11 +256,18 @@ Trainer::EpisodeResult Trainer::RunEpisode(int stage, bool training, const std::
         }
         const UpdateStats s = m.learner.Update(m.batch, bc);
         ++updates_;
-        if (!Finite(s)) {
+        if (config_.train.trace_params) AppendParamTrace();
+        // The learner found a NaN/Inf and refused the steps it touched (before applying them).
+        if (!s.nonfinite.empty()) {
           ++m.nonfinite_in_a_row;
-          LogEvent(Json({{"event", "nonfinite_update"}, {"episode", episode_}, {"update", updates_}}).dump());
+          LogEvent(Json({{"event", "nonfinite_update"}, {"episode", episode_}, {"update", updates_},
+                         {"skipped", s.skipped}, {"what", s.nonfinite}, {"in_a_row", m.nonfinite_in_a_row}})
+                       .dump());
           COOPNAV_THROW_UNLESS(m.nonfinite_in_a_row < config_.train.max_nonfinite_updates,
-                               "training stopped: " << m.nonfinite_in_a_row << " non-finite updates in a row at update " << updates_);
+                               "training stopped: " << m.nonfinite_in_a_row << " non-finite updates in a row "
+                                                    << "(train.max_nonfinite_updates) at update " << updates_
+                                                    << ", episode " << episode_ + 1 << "; last: " << s.nonfinite
+                                                    << "; the newest checkpoint (LATEST) is the last finite one");
           continue;
         }
         m.nonfinite_in_a_row = 0;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -29,7 +30,11 @@ class Adam {
 
   // One update from the accumulated Parameter::grad; returns the global gradient norm before
   // clipping. Gradients are left in place (clipped, if clipping is on); call ZeroGrad() next.
+  // A non-finite gradient (any NaN or Inf, so a non-finite norm) is refused: the parameters,
+  // the moments and the step count stay bitwise unchanged, and the non-finite norm is returned.
   float Step();
+  // Name of the first parameter whose gradient holds a NaN or Inf ("" if none), for messages.
+  std::string FirstNonFiniteGradient() const;
   void ZeroGrad();
 
   std::int64_t step_count() const { return step_; }
@@ -50,6 +55,11 @@ class Adam {
   AdamConfig config_;
   std::int64_t step_ = 0;
 };
+
+// Test hook of the learners' updates: called just before an optimiser step with the step's name
+// (e.g. "critic", "agent1.actor") and its parameters, whose gradients it may edit (to inject a
+// NaN). Empty in normal use.
+using GradientHook = std::function<void(const std::string& step, const std::vector<NamedParameter>& parameters)>;
 
 // The global L2 norm of the gradients (computed in double).
 float GradientNorm(const std::vector<Parameter*>& parameters);

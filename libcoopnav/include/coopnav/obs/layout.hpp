@@ -63,4 +63,8 @@ using Omega = Eigen::Vector4d;  // (dead, wall, narrow, open), each in [0, 1]
 // The observation indices MAPPO sees, in order.
 std::array<int, kMappoObsDim> MappoObsIndices();
 
+// The name of the block holding observation index `index` ("goal", "velocity", "lidar",
+// "lidar_delta", "prev_action", "memory", "omega"; "?" outside [0, kObsDim)), for messages.
+const char* ObsFieldName(int index);
+
 }  // namespace coopnav

@@ -154,6 +154,12 @@ struct MappoUpdateStats {
   float return_mean = 0.0f;
   float explained_variance = 0.0f;  // 1 - Var(R - V_old) / Var(R)
   int steps = 0;
+  // Non-finite guard (docs/reliability.md, section 5): empty when every input, loss and gradient
+  // was finite. Otherwise names the first NaN/Inf; the update stopped there, before that
+  // optimiser step. skipped: no step at all was applied (a rollout input, a value or an
+  // advantage was non-finite, or the very first step was refused).
+  std::string nonfinite;
+  bool skipped = false;
 };
 
 // The tape pieces of the losses, shared by the learner and the tests.
@@ -205,6 +211,8 @@ class MappoLearner {
   nn::Parameter& log_std(int k);
   nn::Mlp& critic() { return critic_; }
   long updates() const { return updates_; }
+  // Test hook called before every optimiser step ("critic", "actor<k>").
+  void set_gradient_hook(nn::GradientHook hook) { gradient_hook_ = std::move(hook); }
 
  private:
   struct Actor;
@@ -220,6 +228,7 @@ class MappoLearner {
   // Scratch of Act.
   RlMatrix views_, eps_, mu_;
   nn::MlpWorkspace act_ws_;
+  nn::GradientHook gradient_hook_;
 };
 
 // The trained MAPPO actors behind the Policy interface (RunRollouts, evaluation).

@@ -60,6 +60,14 @@ struct UpdateStats {
   std::vector<float> log_prob_mean;        // per agent
   std::vector<float> alpha;                // per agent, after the update
   std::vector<std::vector<float>> gate_mean;  // per agent, mean gate weight per expert
+  // Non-finite guard (docs/reliability.md, section 5). Empty when every input, loss and gradient
+  // was finite; otherwise names the NaN/Inf found (tensor, agent, row/column or parameter).
+  // skipped: nothing was applied (a batch or noise input, the critic loss or a critic gradient
+  // was non-finite; checked before the critic step). When only an agent's actor loss or gradient
+  // is non-finite, that agent's actor and temperature steps are refused (its parameters and
+  // moments untouched) while the critic and the other agents are updated; skipped stays false.
+  std::string nonfinite;
+  bool skipped = false;
 };
 
 class MasacLearner {
@@ -93,6 +101,8 @@ class MasacLearner {
   float alpha(int agent) const;
   float log_alpha(int agent) const;
   void set_threads(int threads) { config_.threads = threads; }
+  // Test hook called before every optimiser step ("critic", "agent<i>.actor", "agent<i>.alpha").
+  void set_gradient_hook(nn::GradientHook hook) { gradient_hook_ = std::move(hook); }
 
  private:
   struct Agent;
@@ -109,6 +119,7 @@ class MasacLearner {
   std::unique_ptr<nn::Adam> critic_adam_;
   nn::Tape critic_tape_;
   RlMatrix critic_input_, next_input_, next_joint_action_, target_, q_next_;
+  nn::GradientHook gradient_hook_;
 };
 
 }  // namespace coopnav

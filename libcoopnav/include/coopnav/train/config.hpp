@@ -25,6 +25,7 @@ struct TrainLoopConfig {
   int checkpoint_interval = 50;      // episodes between checkpoints
   int log_window = 20;               // training episodes in the "recent eta/xi" of the log
   int max_nonfinite_updates = 5;     // consecutive skipped (non-finite) updates before stopping
+  bool trace_params = false;         // append "update,fnv1a" of every learner tensor to param_trace.csv after each update
   std::vector<std::string> final_eval = {};  // scenarios evaluated when training ends
 };
 

@@ -10,6 +10,8 @@
 // learner.safetensors (networks, Adam moments, per-agent RNG streams), buffers.safetensors
 // (replay and demo buffers) and state.json (counters, curriculum, RNG states, checksums),
 // LATEST naming the newest complete checkpoint, and policy.safetensors (the final actors).
+// With train.trace_params, param_trace.csv holds ParameterHash() after every update (rows after
+// the resumed checkpoint are not dropped on resume).
 #pragma once
 
 #include <atomic>
@@ -92,7 +94,8 @@ class Trainer {
   long updates() const { return updates_; }
   const Curriculum& curriculum() const { return curriculum_; }
   MasacLearner& learner();
-  // FNV-1a over every parameter of every actor and critic (determinism checks).
+  // FNV-1a over every learner tensor (StateTensors: actors, critics, target, log-alphas, Adam
+  // moments and steps, per-agent RNG streams), for determinism checks.
   std::uint64_t ParameterHash() const;
 
  private:
@@ -104,6 +107,7 @@ class Trainer {
   void HandleEvaluation(const std::atomic<bool>* stop);
   void LogEvent(const std::string& json_line);
   void AppendEpisodeRow(const EpisodeLog& log);
+  void AppendParamTrace();  // train.trace_params: one "update,ParameterHash" row
 
   TrainConfig config_;
   std::string run_dir_;

@@ -1,0 +1,31 @@
+// Non-finite guards of the MASAC and MAPPO updates (docs/reliability.md, section 5): find the
+// first NaN or Inf in an input and describe it, and take an optimiser step only when its loss and
+// gradients are finite. A refused step leaves the parameters and Adam moments bitwise unchanged.
+#pragma once
+
+#include <string>
+
+#include "coopnav/nn/optim.hpp"
+#include "coopnav/nn/tape.hpp"
+
+namespace coopnav::detail {
+
+// How the rows and columns of a checked matrix are described in the message.
+enum class Layout {
+  kPlain,         // "row r, column c"
+  kWindows,       // rows b*K + k of one agent's windows, columns observation indices
+  kJointObs,      // rows samples, columns agent-major observations (N * d_obs)
+  kJointActions,  // rows samples, columns agent-major actions (N * A)
+  kObs,           // rows agents, columns observation indices (N x d_obs)
+};
+
+// "" when every entry of `m` is finite; otherwise e.g. "batch.state: sample 3, agent 1
+// observation index 4 (velocity) = nan". `window` is K for kWindows.
+std::string DescribeNonFinite(const nn::Matrix& m, const std::string& name, Layout layout = Layout::kPlain, int window = 1);
+
+// Calls `hook` (if set), then Adam's step unless `loss` or a gradient is non-finite. Returns ""
+// when the step was applied, otherwise what was non-finite, e.g. "critic loss = inf" or
+// "agent1.actor gradient of lstm.weight_hh_l0". `name` names the step.
+std::string GuardedStep(nn::Adam* adam, float loss, const std::string& name, const nn::GradientHook& hook);
+
+}  // namespace coopnav::detail
