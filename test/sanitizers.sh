@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Sanitizer runs, niced, at most 2 jobs:
 #   1. the whole test suite (ctest) built with -DCOOPNAV_SANITIZE=address,undefined (gcc) in build-asan;
-#   2. coopnav_test_rl (the threaded MASAC update, rl.threads = 2) built with -DCOOPNAV_SANITIZE=thread
-#      in build-tsan.
+#   2. coopnav_test_rl (the threaded MASAC update, rl.threads = 2) and coopnav_test_train (trainer
+#      runs at rl.threads = 2: resume equivalence, parameter traces) built with
+#      -DCOOPNAV_SANITIZE=thread in build-tsan.
 #   test/sanitizers.sh [asan|tsan|all]        (default all)
 # Environment: JOBS (default 2), ASAN_BUILD_DIR (build-asan), TSAN_BUILD_DIR (build-tsan).
 # Any sanitizer report fails the run (halt_on_error / exitcode), and the script exits non-zero.
@@ -33,11 +34,13 @@ if [ "$mode" = all ] || [ "$mode" = tsan ]; then
   t0=$(stamp)
   nice -n 19 cmake -S . -B "$b" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCOOPNAV_SANITIZE=thread \
     -DCOOPNAV_BUILD_APPS=OFF -DCOOPNAV_BUILD_EXAMPLES=OFF >/dev/null || exit 2
-  nice -n 19 cmake --build "$b" -j "$jobs" --target coopnav_test_rl || exit 2
+  nice -n 19 cmake --build "$b" -j "$jobs" --target coopnav_test_rl coopnav_test_train || exit 2
   t1=$(stamp)
-  TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1}" \
-    nice -n 19 "$b/test/coopnav_test_rl" || status=1
+  for prog in coopnav_test_rl coopnav_test_train; do
+    TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1}" \
+      nice -n 19 "$b/test/$prog" || status=1
+  done
   t2=$(stamp)
-  echo "[sanitizers] tsan coopnav_test_rl: build $((t1 - t0)) s, run $((t2 - t1)) s, status $status"
+  echo "[sanitizers] tsan coopnav_test_rl + coopnav_test_train: build $((t1 - t0)) s, run $((t2 - t1)) s, status $status"
 fi
 exit $status
