@@ -16,7 +16,8 @@ TEST_CASE("NavEnv rejects a non-finite reward naming the agent and term", "[task
   const int sc = env.ScenarioIndex("maze_01");
   env.Reset(1, sc, 0);  // rewards are zero at reset
   REQUIRE_THROWS_WITH(env.Step(Eigen::MatrixX3d::Zero(env.num_agents(), 3)),
-                      Catch::Contains("NavEnv::Step: scenario maze_01, step 1: reward of agent 0, term distance, is not finite (nan)"));
+                      Catch::Contains("NavEnv::Step: scenario maze_01, step 1: reward of agent 0, term distance, is not finite (") &&
+                          Catch::Contains("nan)"));  // printed as nan or -nan
 }
 
 TEST_CASE("NavEnv rejects a non-finite action naming the agent and component", "[task][nav_env][nonfinite]") {
