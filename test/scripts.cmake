@@ -20,4 +20,6 @@ if(COOPNAV_BUILD_APPS)
     add_test(NAME cli:experiment_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_mpi_test.sh ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR} ${MPIEXEC_EXECUTABLE})
     set_tests_properties(cli:experiment_mpi PROPERTIES TIMEOUT 600)
   endif()
+  # Two processes per thread count with the same seed write identical per-update parameter traces.
+  add_test(NAME cli:determinism_trace COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/determinism_trace.sh ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR})
 endif()
