@@ -209,3 +209,34 @@ TEST_CASE("RunRollouts reports the S12 metrics and their JSON keys", "[task][nav
                           "\"episodes\""})
     CHECK(json.find(key) != std::string::npos);
 }
+
+TEST_CASE("goal_z_by_height divides observation index 2 by the volume's height, and greedy reads it back", "[task][nav_env]") {
+  for (bool by_height : {false, true}) {
+    TaskConfig task;
+    task.obs.goal_z_by_height = by_height;
+    task.intervention.enabled = false;
+    NavEnv env(SimConfig{}, task);
+    const int sc = env.ScenarioIndex("maze_02");  // bounds 20 x 20 x 3 m
+    const Scenario& s = env.model(sc).scenario();
+    const double scale = env.GoalZScale(sc);
+    CHECK(scale == Approx(by_height ? 3.0 : s.diagonal()));
+    env.Reset(7, sc, 0);
+    Eigen::MatrixX3d climb = Eigen::MatrixX3d::Zero(env.num_agents(), 3);
+    climb.col(2).setConstant(1.0);
+    for (int t = 0; t < 3; ++t) env.Step(climb);  // leave the goal altitude
+    const MultiAgentObs& obs = env.Step(climb).obs;
+    for (int i = 0; i < env.num_agents(); ++i) {
+      const double dz = env.state().goal[i].z() - env.state().position[i].z();
+      REQUIRE(std::abs(dz) > 0.05);
+      CHECK(obs.current(i, kObsGoalBegin + 2) * scale == Approx(dz).epsilon(1e-4));
+    }
+    GreedyPolicy greedy(scale);
+    Rng rng(1);
+    Eigen::MatrixX3d a;
+    greedy.Act(obs, rng, &a);
+    for (int i = 0; i < env.num_agents(); ++i) {
+      const double dz = env.state().goal[i].z() - env.state().position[i].z();
+      CHECK(a(i, 2) == Approx(std::clamp(dz, -1.0, 1.0)).epsilon(1e-4));  // same hold either way
+    }
+  }
+}

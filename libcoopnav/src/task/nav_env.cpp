@@ -68,6 +68,11 @@ const WorldModel& NavEnv::model(int scenario) const {
   return *models_[scenario];
 }
 
+double NavEnv::GoalZScale(int scenario) const {
+  const Scenario& s = model(scenario).scenario();
+  return task_.obs.goal_z_by_height ? s.bounds_max.z() - s.bounds_min.z() : s.diagonal();
+}
+
 const WorldModel& NavEnv::current_model() const {
   COOPNAV_THROW_UNLESS(current_ >= 0, "NavEnv: no episode started (call Reset)");
   return *models_[current_];
@@ -157,7 +162,7 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
 void NavEnv::BuildObservations() {
   const Scenario& s = current_model().scenario();
   ObsScales scales{s.diagonal(), sim_.uav.v_max_xy, sim_.uav.v_max_z};
-  if (task_.obs.goal_z_by_height) scales.d_z = s.bounds_max.z() - s.bounds_min.z();
+  if (task_.obs.goal_z_by_height) scales.d_z = GoalZScale(current_);
   for (int i = 0; i < num_agents(); ++i) {
     AgentObsInput in;
     in.position = state_.position[i];

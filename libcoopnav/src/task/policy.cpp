@@ -25,13 +25,13 @@ void GreedyPolicy::Act(const MultiAgentObs& obs, Rng& rng, Eigen::MatrixX3d* act
     const Eigen::Vector2d dir = norm > kArrivedNorm ? Eigen::Vector2d(xy / norm) : Eigen::Vector2d::Zero();
     (*actions)(i, 0) = dir.x();
     (*actions)(i, 1) = dir.y();
-    (*actions)(i, 2) = std::clamp(altitude_gain_ * g.z() * d_max_, -1.0, 1.0);
+    (*actions)(i, 2) = std::clamp(altitude_gain_ * g.z() * z_scale_, -1.0, 1.0);
   }
 }
 
-std::unique_ptr<Policy> MakeScriptedPolicy(const std::string& name, double d_max) {
+std::unique_ptr<Policy> MakeScriptedPolicy(const std::string& name, double z_scale) {
   if (name == "random") return std::make_unique<RandomPolicy>();
-  if (name == "greedy") return std::make_unique<GreedyPolicy>(d_max);
+  if (name == "greedy") return std::make_unique<GreedyPolicy>(z_scale);
   COOPNAV_THROW("unknown scripted policy '" << name << "' (expected random or greedy)");
 }
 

@@ -105,7 +105,7 @@ RolloutReport RunRollouts(const RolloutOptions& options) {
   task.intervention.enabled = options.intervention;
   NavEnv env(options.sim, task);
   const int scenario = env.ScenarioIndex(options.scenario);
-  const auto policy = MakeScriptedPolicy(options.policy, env.model(scenario).scenario().diagonal());
+  const auto policy = MakeScriptedPolicy(options.policy, env.GoalZScale(scenario));
   return RunRollouts(&env, scenario, policy.get(), options.episodes, options.seed, options.record_episode);
 }
 

@@ -132,7 +132,7 @@ RolloutReport EvalTeam::Evaluate(const std::string& scenario, int episodes, std:
   } else if (mappo_) {
     policy = std::make_unique<MappoPolicy>(mappo_.get(), /*deterministic=*/true);
   } else {
-    policy = MakeScriptedPolicy(name_, env.model(index).scenario().diagonal());
+    policy = MakeScriptedPolicy(name_, env.GoalZScale(index));
   }
   RolloutReport r = RunRollouts(&env, index, policy.get(), episodes, seed, record_episode);
   return r;

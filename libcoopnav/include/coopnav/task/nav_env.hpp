@@ -64,6 +64,9 @@ class NavEnv {
   int ScenarioIndex(const std::string& name_or_path);
   int num_scenarios() const { return static_cast<int>(models_.size()); }
   const WorldModel& model(int scenario) const;
+  // Metres per unit of observation index 2 (goal_z - z) in `scenario`: d_max (S6), or the
+  // flight volume's height with obs.goal_z_by_height.
+  double GoalZScale(int scenario) const;
 
   // Starts an episode of `scenario` with pair variant `variant` (index into its Variants()).
   const MultiAgentObs& Reset(std::uint64_t seed, int scenario, int variant);

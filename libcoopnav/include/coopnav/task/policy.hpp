@@ -35,20 +35,20 @@ class RandomPolicy : public Policy {
 // take-off altitude), using only the goal vector of the observation (indices 0-2).
 class GreedyPolicy : public Policy {
  public:
-  // `d_max` turns the normalised goal vector back into metres for the altitude hold;
-  // `altitude_gain` is the vertical action per metre of altitude error.
-  explicit GreedyPolicy(double d_max = 1.0, double altitude_gain = 1.0)
-      : d_max_(d_max), altitude_gain_(altitude_gain) {}
+  // `z_scale` (NavEnv::GoalZScale: d_max under S6) turns observation index 2 back into metres
+  // for the altitude hold; `altitude_gain` is the vertical action per metre of altitude error.
+  explicit GreedyPolicy(double z_scale = 1.0, double altitude_gain = 1.0)
+      : z_scale_(z_scale), altitude_gain_(altitude_gain) {}
   std::string name() const override { return "greedy"; }
   void Act(const MultiAgentObs& obs, Rng& rng, Eigen::MatrixX3d* actions) override;
 
  private:
-  double d_max_;
+  double z_scale_;
   double altitude_gain_;
 };
 
-// "random" or "greedy"; `d_max` as for GreedyPolicy.
-std::unique_ptr<Policy> MakeScriptedPolicy(const std::string& name, double d_max);
+// "random" or "greedy"; `z_scale` as for GreedyPolicy.
+std::unique_ptr<Policy> MakeScriptedPolicy(const std::string& name, double z_scale);
 bool IsScriptedPolicy(const std::string& name);
 
 }  // namespace coopnav
