@@ -66,7 +66,7 @@ int main(int argc, char** argv) {
               << " steps  spl " << s.spl << "  intervention_rate " << s.intervention_rate << "\n  collision episodes by type: static "
               << s.xi_by_type[0] << "  agent " << s.xi_by_type[1] << "  dynamic " << s.xi_by_type[2]
               << "  (events while overridden: " << s.overridden_collision_share << ")\n";
-    if (!json_path.empty()) coopnav::WriteFileAtomic(json_path, coopnav::EvalReportJson(r));
+    if (!json_path.empty()) coopnav::WriteFileAtomic(json_path, coopnav::RolloutReportJson(r));
     if (!svg_path.empty()) {
       const auto& ep = r.records.front();
       const std::string title = r.scenario + " " + ep.record.variant + " " + r.policy +

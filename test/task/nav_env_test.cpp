@@ -206,7 +206,7 @@ TEST_CASE("RunRollouts reports the S12 metrics and their JSON keys", "[task][nav
   CHECK(r.eta <= 1.0);
   const std::string json = RolloutReportJson(r);
   for (const char* key : {"\"eta\"", "\"xi\"", "\"terminal_distance\"", "\"arrival_gap\"", "\"intervention_rate\"",
-                          "\"episodes\""})
+                          "\"episodes\"", "\"ci\"", "\"xi_by_type\"", "\"per_agent\"", "\"records\""})
     CHECK(json.find(key) != std::string::npos);
 }
 

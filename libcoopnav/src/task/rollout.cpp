@@ -111,23 +111,30 @@ RolloutReport RunRollouts(const RolloutOptions& options) {
 
 std::string RolloutReportJson(const RolloutReport& r) {
   using detail::Json;
-  auto number_or_null = [](double x) { return std::isfinite(x) ? Json(x) : Json(nullptr); };
+  const MetricSummary& s = r.summary;
+  auto interval = [](const Interval& i) { return Json::array({i.lo, i.hi}); };
   Json j = Json::object();
   j["scenario"] = r.scenario;
   j["policy"] = r.policy;
   j["intervention"] = r.intervention;
-  j["episodes"] = r.episodes;
-  j["eta"] = r.eta;
-  j["xi"] = r.xi;
-  j["terminal_distance"] = r.terminal_distance;
-  j["arrival_gap"] = number_or_null(r.arrival_gap);
-  j["intervention_rate"] = r.intervention_rate;
-  j["xi_by_type"] = {{"static", r.summary.xi_by_type[0]}, {"agent", r.summary.xi_by_type[1]},
-                     {"dynamic", r.summary.xi_by_type[2]}};
-  j["overridden_collision_share"] = r.summary.overridden_collision_share;
+  j["episodes"] = s.episodes;
+  j["eta"] = s.eta;
+  j["xi"] = s.xi;
+  j["terminal_distance"] = s.terminal_distance;
+  j["arrival_gap"] = s.arrival_gap_episodes > 0 ? Json(s.arrival_gap) : Json(nullptr);
+  j["spl"] = s.spl;
+  j["intervention_rate"] = s.intervention_rate;
+  j["episode_length"] = s.episode_length;
+  j["xi_by_type"] = {{"static", s.xi_by_type[0]}, {"agent", s.xi_by_type[1]}, {"dynamic", s.xi_by_type[2]}};
+  j["overridden_collision_share"] = s.overridden_collision_share;
+  j["gate_weights"] = s.mean_gate_weights;
+  j["per_agent"] = s.per_agent_success;
+  j["ci"] = {{"eta", interval(s.eta_ci)},
+             {"xi", interval(s.xi_ci)},
+             {"terminal_distance", interval(s.terminal_distance_ci)},
+             {"arrival_gap", interval(s.arrival_gap_ci)},
+             {"spl", interval(s.spl_ci)}};
   Json records = Json::array();
-  j["eta_ci"] = {r.summary.eta_ci.lo, r.summary.eta_ci.hi};
-  j["xi_ci"] = {r.summary.xi_ci.lo, r.summary.xi_ci.hi};
   for (const auto& ep : r.records) {
     const EpisodeRecord& e = ep.record;
     Json x = Json::object();

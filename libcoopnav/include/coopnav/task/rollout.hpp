@@ -56,8 +56,13 @@ struct RolloutOptions {
 };
 RolloutReport RunRollouts(const RolloutOptions& options);
 
-// One JSON object: eta, xi, terminal_distance, arrival_gap (null if no episode all-arrived),
-// intervention_rate, episodes, plus scenario, policy, intervention and per-episode records.
+// The evaluation as one JSON object (the `coopnav-eval --json` contract, also written by
+// `coopnav-inspect rollout`): scenario, policy, intervention, episodes, eta, xi,
+// terminal_distance, arrival_gap (null if no episode all-arrived), spl, intervention_rate,
+// episode_length, xi_by_type (static/agent/dynamic), overridden_collision_share, gate_weights
+// (N x experts, empty without a gate), per_agent (success per agent), ci (95% intervals of eta,
+// xi, terminal_distance, arrival_gap, spl: Wilson for the rates, percentile bootstrap for the
+// means) and records (one object per episode).
 std::string RolloutReportJson(const RolloutReport& report);
 
 // Top view of the scenario with the recorded trajectories of `record`.

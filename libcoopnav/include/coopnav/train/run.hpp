@@ -96,11 +96,4 @@ class EvalTeam {
   std::unique_ptr<MappoLearner> mappo_;
 };
 
-// The evaluation as one JSON object (the `coopnav-eval --json` contract): scenario, policy,
-// intervention, episodes, eta, xi, terminal_distance, arrival_gap (null if no episode
-// all-arrived), spl, intervention_rate, episode_length, gate_weights (N x experts, empty without
-// a gate), per_agent (success per agent) and ci (95% intervals of eta, xi, terminal_distance,
-// arrival_gap, spl: Wilson for the rates, percentile bootstrap for the means).
-std::string EvalReportJson(const RolloutReport& report);
-
 }  // namespace coopnav
