@@ -14,6 +14,38 @@
 namespace coopnav {
 namespace fs = std::filesystem;
 
+namespace {
+
+// The progress line of either trainer's episode log (MASAC: EpisodeLog, MAPPO: MappoEpisodeLog).
+template <typename Log>
+TrainProgress ProgressOf(const Log& l, const std::string& stage, int budget, int first_episode, long first_steps) {
+  TrainProgress p;
+  p.episode = l.episode;
+  p.budget = budget;
+  p.first_episode = first_episode;
+  p.stage = stage;
+  p.recent_eta = l.recent_eta;
+  p.recent_xi = l.recent_xi;
+  p.team_return = l.team_return;
+  p.env_steps = l.env_steps;
+  p.first_env_steps = first_steps;
+  p.updates = l.updates;
+  p.seconds = l.seconds;
+  return p;
+}
+
+// The counters both trainers' summaries have (TrainSummary, MappoTrainSummary).
+template <typename Summary>
+void CopyCounters(const Summary& s, TrainRunSummary* out) {
+  out->episodes = s.episodes;
+  out->env_steps = s.env_steps;
+  out->updates = s.updates;
+  out->interrupted = s.interrupted;
+  out->seconds = s.seconds;
+}
+
+}  // namespace
+
 TrainRunSummary TrainFromConfig(const std::string& config_json, const std::string& source, const std::string& run_dir,
                                 const TrainRunOptions& options, const std::atomic<bool>* stop,
                                 const std::function<void(const TrainProgress&)>& on_progress) {
@@ -33,24 +65,9 @@ TrainRunSummary TrainFromConfig(const std::string& config_json, const std::strin
     if (options.episodes > 0) mc.episodes = options.episodes;
     MappoTrainer trainer(mc, run_dir);
     const MappoTrainSummary s = trainer.Run(mc.episodes, stop, [&](const MappoEpisodeLog& l) {
-      if (!on_progress) return;
-      TrainProgress p;
-      p.episode = l.episode;
-      p.budget = mc.episodes;
-      p.stage = l.scenario;
-      p.recent_eta = l.recent_eta;
-      p.recent_xi = l.recent_xi;
-      p.team_return = l.team_return;
-      p.env_steps = l.env_steps;
-      p.updates = l.updates;
-      p.seconds = l.seconds;
-      on_progress(p);
+      if (on_progress) on_progress(ProgressOf(l, l.scenario, mc.episodes, 0, 0));
     });
-    out.episodes = s.episodes;
-    out.env_steps = s.env_steps;
-    out.updates = s.updates;
-    out.interrupted = s.interrupted;
-    out.seconds = s.seconds;
+    CopyCounters(s, &out);
     return out;
   }
   TrainConfig config = ParseTrainConfig(text, where);
@@ -61,28 +78,11 @@ TrainRunSummary TrainFromConfig(const std::string& config_json, const std::strin
   const int first_episode = trainer.episode();
   const long first_steps = trainer.env_steps();
   const TrainSummary s = trainer.Run(config.episodes, stop, [&](const EpisodeLog& l) {
-    if (!on_progress) return;
-    TrainProgress p;
-    p.episode = l.episode;
-    p.budget = config.episodes;
-    p.first_episode = first_episode;
-    p.stage = l.stage;
-    p.recent_eta = l.recent_eta;
-    p.recent_xi = l.recent_xi;
-    p.team_return = l.team_return;
-    p.env_steps = l.env_steps;
-    p.first_env_steps = first_steps;
-    p.updates = l.updates;
-    p.seconds = l.seconds;
-    on_progress(p);
+    if (on_progress) on_progress(ProgressOf(l, l.stage, config.episodes, first_episode, first_steps));
   });
-  out.episodes = s.episodes;
-  out.env_steps = s.env_steps;
-  out.updates = s.updates;
-  out.interrupted = s.interrupted;
+  CopyCounters(s, &out);
   out.finished_curriculum = s.finished_curriculum;
   out.mastered = s.mastered;
-  out.seconds = s.seconds;
   return out;
 }
 
