@@ -55,6 +55,8 @@ TEST_CASE("Summarize computes eta, xi, distance, gap, SPL and rates on scripted 
   CHECK(s.episodes == 4);
   CHECK(s.eta == 0.5);
   CHECK(s.xi == 0.5);
+  CHECK(s.all_arrived_episodes == 2);
+  CHECK(s.collision_episodes == 2);
   CHECK(s.terminal_distance == Approx((1.0 + 1.5 + 1.2 + 1.8 + 1.0 + 8.0 + 6.0 + 9.5) / 8));
   CHECK(s.arrival_gap == Approx(20.0));
   CHECK(s.arrival_gap_episodes == 2);
@@ -63,4 +65,21 @@ TEST_CASE("Summarize computes eta, xi, distance, gap, SPL and rates on scripted 
   CHECK(s.per_agent_success == std::vector<double>{0.75, 0.5});
   CHECK(s.intervention_rate == Approx(40.0 / 800.0));
   CHECK(s.episode_length == 100);
+}
+
+TEST_CASE("Collision types count episodes, and overridden events are a share of all events", "[task][metrics]") {
+  std::vector<EpisodeRecord> episodes = {
+      Episode({1, 1}, {40, 50}, {1.0, 1.5}, {2, 0}),  // 2 events: static + agent
+      Episode({1, 1}, {60, 90}, {1.2, 1.8}, {0, 2}),  // 2 static events, 1 of them overridden
+      Episode({1, 1}, {45, 55}, {1.0, 1.0}, {0, 0}),
+      Episode({0, 0}, {-1, -1}, {6.0, 9.5}, {0, 0}),
+  };
+  episodes[0].collisions_by_type = {1, 1, 0};
+  episodes[1].collisions_by_type = {2, 0, 0};
+  episodes[1].overridden_collisions = 1;
+  const MetricSummary s = Summarize(episodes);
+  CHECK(s.xi_by_type[0] == 0.5);   // 2 of 4 episodes with a static contact
+  CHECK(s.xi_by_type[1] == 0.25);  // 1 of 4 with an agent contact
+  CHECK(s.xi_by_type[2] == 0.0);
+  CHECK(s.overridden_collision_share == 0.25);  // 1 of 4 events
 }

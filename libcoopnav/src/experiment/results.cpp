@@ -89,8 +89,8 @@ ScenarioResult ScenarioResultFrom(const std::string& scenario, bool intervention
   r.scenario = scenario;
   r.intervention = intervention;
   r.episodes = s.episodes;
-  r.arrived_episodes = static_cast<int>(std::lround(s.eta * s.episodes));
-  r.collision_episodes = static_cast<int>(std::lround(s.xi * s.episodes));
+  r.arrived_episodes = s.all_arrived_episodes;
+  r.collision_episodes = s.collision_episodes;
   r.terminal_distance = s.terminal_distance;
   r.arrival_gap = s.arrival_gap;
   r.arrival_gap_episodes = s.arrival_gap_episodes;

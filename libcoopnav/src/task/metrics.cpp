@@ -87,6 +87,8 @@ MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
   }
   const int n = s.episodes;
   auto mean = [](const std::vector<double>& v) { return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / v.size(); };
+  s.all_arrived_episodes = successes;
+  s.collision_episodes = collided;
   s.eta = static_cast<double>(successes) / n;
   s.eta_ci = WilsonInterval(successes, n);
   s.xi = static_cast<double>(collided) / n;

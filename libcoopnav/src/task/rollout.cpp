@@ -66,25 +66,14 @@ RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episode
         rec.path_length[i] += (p - last[i]).norm();
         last[i] = p;
         rec.intervention_steps[i] += r.info.intervention_active[i];
-        for (int t = 0; t < kNumCollisionTypes; ++t) {
-          rec.collisions_by_type[static_cast<std::size_t>(t)] += r.info.collisions[i][t];
-          if (r.info.intervention_active[i]) rec.overridden_collisions += r.info.collisions[i][t];
-        }
+        if (r.info.intervention_active[i])
+          for (char c : r.info.collisions[i]) rec.overridden_collisions += c;
         if (record) ep.trajectories[i].push_back(p);
       }
     }
-    const WorldState& s = env->state();
-    rec.steps = s.step;
-    rec.arrived = s.arrived;
-    rec.arrival_step = s.arrival_step;
-    rec.terminal_distance.resize(n);
-    rec.collisions.assign(n, 0);
+    RecordEpisodeEnd(env->state(), &rec);
     rec.shortest_path.assign(n, 0.0);
     for (int i = 0; i < n && i < static_cast<int>(shortest[variant].size()); ++i) rec.shortest_path[i] = shortest[variant][i];
-    for (int i = 0; i < n; ++i) {
-      rec.terminal_distance[i] = (s.goal[i] - s.position[i]).norm();
-      for (int c : s.collision_count[i]) rec.collisions[i] += c;
-    }
     records.push_back(rec);
     report.records.push_back(std::move(ep));
   }
@@ -99,6 +88,23 @@ RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episode
 }
 
 static_assert(kNumCollisionTypes == 3, "EpisodeRecord::collisions_by_type has one entry per CollisionType");
+
+void RecordEpisodeEnd(const WorldState& s, EpisodeRecord* rec) {
+  const int n = static_cast<int>(s.position.size());
+  rec->steps = s.step;
+  rec->arrived = s.arrived;
+  rec->arrival_step = s.arrival_step;
+  rec->terminal_distance.resize(n);
+  rec->collisions.assign(n, 0);
+  rec->collisions_by_type.fill(0);
+  for (int i = 0; i < n; ++i) {
+    rec->terminal_distance[i] = (s.goal[i] - s.position[i]).norm();
+    for (int t = 0; t < kNumCollisionTypes; ++t) {
+      rec->collisions[i] += s.collision_count[i][t];
+      rec->collisions_by_type[static_cast<std::size_t>(t)] += s.collision_count[i][t];
+    }
+  }
+}
 
 RolloutReport RunRollouts(const RolloutOptions& options) {
   TaskConfig task = options.task;

@@ -292,15 +292,9 @@ Trainer::EpisodeResult Trainer::RunEpisode(int stage, bool training, const std::
     result.alpha /= result.updates;
   }
   const WorldState& s = env.state();
-  rec.steps = s.step;
-  rec.arrived = s.arrived;
-  rec.arrival_step = s.arrival_step;
-  rec.terminal_distance.resize(n);
-  rec.collisions.assign(n, 0);
+  RecordEpisodeEnd(s, &rec);
   trajectory.arrival_step.assign(n, -1);
   for (int i = 0; i < n; ++i) {
-    rec.terminal_distance[i] = (s.goal[i] - s.position[i]).norm();
-    for (int c : s.collision_count[i]) rec.collisions[i] += c;
     trajectory.collisions += rec.collisions[i];
     // The demo buffers count arrival as the step index t of the transition that arrived.
     if (s.arrival_step[i] > 0) trajectory.arrival_step[i] = s.arrival_step[i] - 1;

@@ -49,6 +49,8 @@ Interval BootstrapMeanInterval(const std::vector<double>& values, int resamples 
 
 struct MetricSummary {
   int episodes = 0;
+  int all_arrived_episodes = 0;  // eta's numerator
+  int collision_episodes = 0;    // xi's numerator
   double eta = 0.0;
   Interval eta_ci;
   double xi = 0.0;

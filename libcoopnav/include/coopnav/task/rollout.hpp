@@ -41,6 +41,11 @@ struct RolloutReport {
 // Runs `episodes` episodes of `policy` in `env`'s scenario `scenario`, episode e on pair
 // variant e mod (number of variants) with seed SplitMix64-derived from `seed` and e.
 // `record_episode` >= 0 keeps that episode's trajectories.
+// The end-of-episode fields of `record` from the finished episode's world state: steps,
+// arrived, arrival_step, terminal_distance, collisions (per agent) and collisions_by_type.
+// Shared by the evaluator and the trainer.
+void RecordEpisodeEnd(const WorldState& state, EpisodeRecord* record);
+
 RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episodes, std::uint64_t seed,
                           int record_episode = -1);
 
