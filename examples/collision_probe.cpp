@@ -1,0 +1,56 @@
+// Where does a trained team touch the static world: walls, or the floor and ceiling?
+//   example_collision_probe CHECKPOINT_OR_RUN_DIR SCENARIO [EPISODES]
+// Flies the deterministic policy (intervention as in the run's config) over the pair variants
+// and counts static contact events by place: within 0.45 m of the floor or ceiling of the
+// flight volume, or elsewhere (walls, obstacles, the boundary); agent-agent events too.
+// docs/results.md ("Full curriculum") quotes its output for the maze_02 checkpoints.
+#include <iostream>
+#include <string>
+
+#include "coopnav/task/nav_env.hpp"
+#include "coopnav/train/learned_policy.hpp"
+#include "coopnav/train/trainer.hpp"
+
+int main(int argc, char** argv) {
+  if (argc < 3) {
+    std::cerr << "usage: example_collision_probe CHECKPOINT_OR_RUN_DIR SCENARIO [EPISODES]\n";
+    return 2;
+  }
+  try {
+    coopnav::TrainConfig config;
+    const auto learner = coopnav::LoadTrainedLearner(argv[1], &config);
+    coopnav::LearnedPolicy policy(learner.get(), /*deterministic=*/true);
+    coopnav::NavEnv env(config.sim, config.task);
+    const int sc = env.ScenarioIndex(argv[2]);
+    const int episodes = argc > 3 ? std::stoi(argv[3]) : 20;
+    const coopnav::Scenario& s = env.model(sc).scenario();
+    const int variants = static_cast<int>(env.model(sc).variants().size());
+    constexpr double kVerticalBand = 0.45;  // m from the floor or ceiling
+    int wall = 0, vertical = 0, agent = 0;
+    Eigen::MatrixX3d actions;
+    for (int e = 0; e < episodes; ++e) {
+      const coopnav::MultiAgentObs* obs = &env.Reset(100 + e, sc, e % variants);
+      policy.Reset(env.num_agents());
+      coopnav::Rng rng(1);
+      while (!env.done()) {
+        policy.Act(*obs, rng, &actions);
+        const coopnav::StepResult& r = env.Step(actions);
+        obs = &r.obs;
+        for (int i = 0; i < env.num_agents(); ++i) {
+          const double z = env.state().position[i].z();
+          if (r.info.collisions[i][static_cast<int>(coopnav::CollisionType::kStatic)]) {
+            const bool v = z < s.bounds_min.z() + kVerticalBand || z > s.bounds_max.z() - kVerticalBand;
+            ++(v ? vertical : wall);
+          }
+          if (r.info.collisions[i][static_cast<int>(coopnav::CollisionType::kAgent)]) ++agent;
+        }
+      }
+    }
+    std::cout << s.name << ", " << episodes << " episodes: static contact events at walls " << wall
+              << ", at floor or ceiling " << vertical << "; agent-agent events " << agent << "\n";
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << e.what() << "\n";
+    return 1;
+  }
+}
