@@ -23,6 +23,7 @@ struct MasacLearner::Agent {
   PolicyWorkspace ws;
   RlMatrix next_eps, eps, next_action, next_log_prob, state, left, right, act_out, last_gate;
   std::string nonfinite;  // what made this update's actor or temperature step refused ("" if none)
+  std::string actor_step_name, alpha_step_name;  // "agent<i>.actor", "agent<i>.alpha" in messages
 };
 
 MasacLearner::MasacLearner(const MasacConfig& config, int num_agents, Rng& rng)
@@ -45,6 +46,8 @@ MasacLearner::MasacLearner(const MasacConfig& config, int num_agents, Rng& rng)
     agent->alpha_adam = std::make_unique<nn::Adam>(
         std::vector<nn::NamedParameter>{{"log_alpha", &agent->log_alpha}}, alpha_adam);
     agent->rng = rng.Fork(static_cast<std::uint64_t>(1000 + i));
+    agent->actor_step_name = "agent" + std::to_string(i) + ".actor";
+    agent->alpha_step_name = "agent" + std::to_string(i) + ".alpha";
     agents_.push_back(std::move(agent));
   }
   Rng critic_init = rng.Fork(2);
@@ -143,14 +146,13 @@ void MasacLearner::ActorStep(int i, const ReplayBatch& batch, const BcBatch* bc,
     loss = Add(loss, ScaleShift(bc_loss, bc->beta, 0.0f));
   }
   tape.Backward(loss);
-  const std::string name = "agent" + std::to_string(i);
-  a.nonfinite = coopnav::detail::GuardedStep(a.adam.get(), loss.value()(0, 0), name + ".actor", gradient_hook_);
+  a.nonfinite = coopnav::detail::GuardedStep(a.adam.get(), loss.value()(0, 0), a.actor_step_name, gradient_hook_);
   a.adam->ZeroGrad();
   // Temperature (log pi detached): d/d log_alpha of -log_alpha (log pi + H) averaged.
   const float lp_mean = s.log_prob.value().mean();
   a.log_alpha.grad(0, 0) = -(lp_mean + config_.target_entropy);
   // A refused actor step refuses the agent's temperature step too.
-  if (a.nonfinite.empty()) a.nonfinite = coopnav::detail::GuardedStep(a.alpha_adam.get(), lp_mean, name + ".alpha", gradient_hook_);
+  if (a.nonfinite.empty()) a.nonfinite = coopnav::detail::GuardedStep(a.alpha_adam.get(), lp_mean, a.alpha_step_name, gradient_hook_);
   a.alpha_adam->ZeroGrad();
 
   stats->actor_loss[static_cast<std::size_t>(i)] = loss.value()(0, 0);
@@ -165,36 +167,36 @@ void MasacLearner::ActorStep(int i, const ReplayBatch& batch, const BcBatch* bc,
 namespace {
 // The first NaN/Inf among the update's inputs, described; "" when all are finite.
 std::string NonFiniteInput(const ReplayBatch& batch, const BcBatch* bc, const UpdateNoise* noise, int window) {
-  using detail::DescribeNonFinite;
   using detail::Layout;
   std::string what;
-  auto check = [&what](std::string found) {
-    if (what.empty()) what = std::move(found);
+  // The label is built only for a tensor that holds a non-finite value: a clean update allocates nothing.
+  auto check = [&](const RlMatrix& m, const auto& label, Layout layout) {
+    if (what.empty() && !m.allFinite()) what = detail::DescribeNonFinite(m, label(), layout, window);
   };
+  auto of_agent = [](const char* name, std::size_t i) {
+    return [name, i] { return std::string(name) + " of agent " + std::to_string(i); };
+  };
+  auto named = [](const char* name) { return [name] { return std::string(name); }; };
   for (std::size_t i = 0; i < batch.windows.size(); ++i) {
-    const std::string agent = " of agent " + std::to_string(i);
-    check(DescribeNonFinite(batch.windows[i], "batch.windows" + agent, Layout::kWindows, window));
-    check(DescribeNonFinite(batch.next_windows[i], "batch.next_windows" + agent, Layout::kWindows, window));
+    check(batch.windows[i], of_agent("batch.windows", i), Layout::kWindows);
+    check(batch.next_windows[i], of_agent("batch.next_windows", i), Layout::kWindows);
   }
-  check(DescribeNonFinite(batch.state, "batch.state", Layout::kJointObs));
-  check(DescribeNonFinite(batch.next_state, "batch.next_state", Layout::kJointObs));
-  check(DescribeNonFinite(batch.actions, "batch.actions", Layout::kJointActions));
-  check(DescribeNonFinite(batch.reward, "batch.reward"));
-  check(DescribeNonFinite(batch.done, "batch.done"));
+  check(batch.state, named("batch.state"), Layout::kJointObs);
+  check(batch.next_state, named("batch.next_state"), Layout::kJointObs);
+  check(batch.actions, named("batch.actions"), Layout::kJointActions);
+  check(batch.reward, named("batch.reward"), Layout::kPlain);
+  check(batch.done, named("batch.done"), Layout::kPlain);
   if (bc) {
     for (std::size_t i = 0; i < bc->actions.size(); ++i) {
-      const std::string agent = " of agent " + std::to_string(i);
-      check(DescribeNonFinite(bc->windows[i], "bc.windows" + agent, Layout::kWindows, window));
-      check(DescribeNonFinite(bc->actions[i], "bc.actions" + agent));
-      check(DescribeNonFinite(bc->weights[i], "bc.weights" + agent));
+      check(bc->windows[i], of_agent("bc.windows", i), Layout::kWindows);
+      check(bc->actions[i], of_agent("bc.actions", i), Layout::kPlain);
+      check(bc->weights[i], of_agent("bc.weights", i), Layout::kPlain);
     }
-    if (!std::isfinite(bc->beta)) check("bc.beta = " + std::to_string(bc->beta));
+    if (what.empty() && !std::isfinite(bc->beta)) what = "bc.beta = " + std::to_string(bc->beta);
   }
   if (noise) {
-    for (std::size_t i = 0; i < noise->next_eps.size(); ++i)
-      check(DescribeNonFinite(noise->next_eps[i], "noise.next_eps of agent " + std::to_string(i)));
-    for (std::size_t i = 0; i < noise->eps.size(); ++i)
-      check(DescribeNonFinite(noise->eps[i], "noise.eps of agent " + std::to_string(i)));
+    for (std::size_t i = 0; i < noise->next_eps.size(); ++i) check(noise->next_eps[i], of_agent("noise.next_eps", i), Layout::kPlain);
+    for (std::size_t i = 0; i < noise->eps.size(); ++i) check(noise->eps[i], of_agent("noise.eps", i), Layout::kPlain);
   }
   return what;
 }
