@@ -27,27 +27,55 @@ int main(int argc, char** argv) {
     const int variants = static_cast<int>(env.model(sc).variants().size());
     constexpr double kVerticalBand = 0.45;  // m from the floor or ceiling
     int wall = 0, vertical = 0, agent = 0;
+    // Contact runs: consecutive steps of one agent in static contact. Their number, length and
+    // the speed at the step before the run started say whether UAVs graze or press.
+    int runs = 0, run_steps = 0, long_runs = 0, overridden_runs = 0;
+    double entry_speed = 0.0;
     Eigen::MatrixX3d actions;
     for (int e = 0; e < episodes; ++e) {
       const coopnav::MultiAgentObs* obs = &env.Reset(100 + e, sc, e % variants);
       policy.Reset(env.num_agents());
       coopnav::Rng rng(1);
+      std::vector<int> run(env.num_agents(), 0);
+      std::vector<double> speed(env.num_agents(), 0.0);
+      const auto close_run = [&](int i) {
+        if (run[i] >= 10) ++long_runs;
+        run[i] = 0;
+      };
       while (!env.done()) {
         policy.Act(*obs, rng, &actions);
         const coopnav::StepResult& r = env.Step(actions);
         obs = &r.obs;
         for (int i = 0; i < env.num_agents(); ++i) {
           const double z = env.state().position[i].z();
-          if (r.info.collisions[i][static_cast<int>(coopnav::CollisionType::kStatic)]) {
+          const bool contact = r.info.collisions[i][static_cast<int>(coopnav::CollisionType::kStatic)];
+          if (contact) {
+            if (run[i] == 0) {
+              ++runs;
+              entry_speed += speed[i];
+              if (r.info.intervention_active[i]) ++overridden_runs;
+            }
+            ++run[i];
+            ++run_steps;
+          } else if (run[i] > 0) {
+            close_run(i);
+          }
+          speed[i] = env.state().velocity[i].norm();
+          if (contact) {
             const bool v = z < s.bounds_min.z() + kVerticalBand || z > s.bounds_max.z() - kVerticalBand;
             ++(v ? vertical : wall);
           }
           if (r.info.collisions[i][static_cast<int>(coopnav::CollisionType::kAgent)]) ++agent;
         }
       }
+      for (int i = 0; i < env.num_agents(); ++i) close_run(i);
     }
     std::cout << s.name << ", " << episodes << " episodes: static contact events at walls " << wall
-              << ", at floor or ceiling " << vertical << "; agent-agent events " << agent << "\n";
+              << ", at floor or ceiling " << vertical << "; agent-agent events " << agent << "\n"
+              << "static contact runs " << runs << " (" << overridden_runs << " begun while overridden), mean length "
+              << (runs ? static_cast<double>(run_steps) / runs : 0.0) << " steps, " << long_runs
+              << " of 10+ steps; mean speed the step before a run " << (runs ? entry_speed / runs : 0.0)
+              << " m/s\n";
     return 0;
   } catch (const std::exception& e) {
     std::cerr << e.what() << "\n";
