@@ -68,6 +68,7 @@ int main(int argc, char** argv) {
               << " env steps, " << s.updates << " updates, " << std::fixed << std::setprecision(1) << s.seconds << " s";
     if (s.algorithm == "masac") {
       std::cout << "; mastered";
+      if (s.mastered.empty()) std::cout << " no stage";
       for (const auto& m : s.mastered) std::cout << " " << m;
       std::cout << (s.finished_curriculum ? " (curriculum complete)" : "");
     }

@@ -44,6 +44,35 @@ TEST_CASE("The goal vector's z is divided by d_max (S6) unless a height scale is
   CHECK(o[2] == Approx(-1.0f / 2.4f));
 }
 
+TEST_CASE("lidar_log encodes indices 6-21 as log(1 + c d/R) / log(1 + c); omega keeps d/R", "[obs][observation]") {
+  // Hand-computed with c = R / r0 = 12 / 0.5 = 24: log1p(24 * 0.025) / log1p(24) = 0.470004 /
+  // 3.218876 = 0.146015 (0.3 m, body contact); 0.25 (3 m) -> 1.945910 / 3.218876 = 0.604531.
+  SectorReadings r;
+  r << 0.0f, 0.025f, 0.25f, 1.0f, 1.0f, 1.0f, 0.5f, 1.0f;
+  const SectorReadings e = EncodeLidar(r, 24.0);
+  CHECK(e[0] == Approx(0.0f).margin(1e-7));
+  CHECK(e[1] == Approx(0.146015f).epsilon(1e-5));
+  CHECK(e[2] == Approx(0.604531f).epsilon(1e-5));
+  CHECK(e[3] == Approx(1.0f).epsilon(1e-6));
+  CHECK(e[6] == Approx(0.796846f).epsilon(1e-5));
+  CHECK(EncodeLidar(r, 0.0) == r);  // off: the S4 reading itself
+
+  AgentObsInput in;
+  in.sectors = r;
+  in.prev_sectors = SectorReadings::Ones();
+  ObsScales scales{20.0, 2.0, 1.0};
+  const Observation linear = BuildObservation(in, scales, 0.25);
+  scales.lidar_log = 24.0;
+  const Observation log = BuildObservation(in, scales, 0.25);
+  for (int k = 0; k < kNumSectors; ++k) {
+    INFO("sector " << k);
+    CHECK(log[kObsLidarBegin + k] == Approx(e[k]).margin(1e-6));
+    CHECK(log[kObsLidarDeltaBegin + k] == Approx(1.0f - e[k]).margin(1e-6));  // previous (1) - current
+  }
+  for (int i = kObsOmegaBegin; i < kObsDim; ++i) CHECK(log[i] == linear[i]);  // omega from d/R
+  for (int i = 0; i < kObsLidarBegin; ++i) CHECK(log[i] == linear[i]);
+}
+
 TEST_CASE("Index constants name the S6 ranges", "[obs][observation]") {
   CHECK(kObsGoalBegin == 0);
   CHECK(kObsVelocityBegin == 3);

@@ -210,6 +210,51 @@ TEST_CASE("RunRollouts reports the S12 metrics and their JSON keys", "[task][nav
     CHECK(json.find(key) != std::string::npos);
 }
 
+TEST_CASE("obs.lidar_log_r0 puts the log-encoded LiDAR sectors at indices 6-13", "[task][nav_env]") {
+  TaskConfig task;
+  task.obs.lidar_log_r0 = 0.5;
+  task.intervention.enabled = false;
+  SimConfig sim;
+  NavEnv env(sim, task);
+  const int sc = env.ScenarioIndex("maze_02");
+  env.Reset(7, sc, 0);
+  const MultiAgentObs& obs = env.Step(Eigen::MatrixX3d::Zero(env.num_agents(), 3)).obs;
+  for (int i = 0; i < env.num_agents(); ++i) {
+    const SectorReadings raw = env.state().lidar_sectors.row(i).transpose();
+    REQUIRE(raw.minCoeff() < 0.5f);  // something within 6 m, so the encodings differ
+    const SectorReadings expected = EncodeLidar(raw, sim.lidar.range / 0.5);
+    for (int k = 0; k < kNumSectors; ++k) CHECK(obs.current(i, kObsLidarBegin + k) == Approx(expected[k]).margin(1e-6));
+  }
+}
+
+TEST_CASE("reward.vertical_proximity counts the floor and ceiling in the proximity term's d_l", "[task][nav_env]") {
+  for (bool vertical : {false, true}) {
+    TaskConfig task;
+    task.reward.vertical_proximity = vertical;
+    task.intervention.enabled = false;
+    SimConfig sim;
+    NavEnv env(sim, task);
+    const int sc = env.ScenarioIndex("maze_01");  // floor 0, ceiling 3 m
+    env.Reset(7, sc, 0);
+    Eigen::MatrixX3d descend = Eigen::MatrixX3d::Zero(env.num_agents(), 3);
+    descend.col(2).setConstant(-1.0);
+    // Take-off at 1.8 m; descend until agent 0 is below 0.8 m (inside tau_2) but above contact.
+    const StepResult* r = nullptr;
+    for (int t = 0; t < 100 && env.state().position[0].z() > 0.7; ++t) r = &env.Step(descend);
+    REQUIRE(r != nullptr);
+    const double z = env.state().position[0].z();
+    REQUIRE(z < 0.8);
+    REQUIRE(z > 0.3);
+    const double lidar = env.state().lidar_sectors.row(0).minCoeff() * sim.lidar.range;
+    REQUIRE(lidar > 1.5);  // no wall near: the LiDAR alone would give no penalty
+    const double d_l = vertical ? std::min(lidar, z) : lidar;
+    // Hand check at the hand-picked band: d_l = z in (0.3, 0.8) -> -(0.2 (1.5 - z) + 1.0 (0.8 - z)).
+    const double expected = vertical ? -(0.2 * (1.5 - z) + 1.0 * (0.8 - z)) : 0.0;
+    CHECK(ProximityPenalty(task.reward, d_l) == Approx(expected).margin(1e-9));
+    CHECK(r->info.reward_terms[0][static_cast<int>(RewardTerm::kProximity)] == Approx(expected).margin(1e-9));
+  }
+}
+
 TEST_CASE("goal_z_by_height divides observation index 2 by the volume's height, and greedy reads it back", "[task][nav_env]") {
   for (bool by_height : {false, true}) {
     TaskConfig task;

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
+#include <vector>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
@@ -172,4 +174,73 @@ TEST_CASE("Training configs parse strictly and the shipped ones load", "[train][
   REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"rl":{"window":8}})", "t.json"), Catch::Contains("must equal obs.history"));
   const TrainConfig round = ParseTrainConfig(TrainConfigToJson(TrainConfig{}), "round.json");
   CHECK(round.rl.hidden == 128);
+}
+
+namespace {
+
+struct EpisodeRow {
+  int steps = 0;
+  int collisions = 0;
+};
+
+// (steps, collisions) of every training episode in a run directory's episodes.csv.
+std::vector<EpisodeRow> ReadEpisodeRows(const std::string& run) {
+  std::ifstream csv(run + "/episodes.csv");
+  std::string line;
+  std::getline(csv, line);  // header: episode,stage,scenario,variant,steps,team_return,all_arrived,collisions,...
+  std::vector<EpisodeRow> rows;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    rows.push_back({std::stoi(f.at(4)), std::stoi(f.at(7))});
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST_CASE("train.terminate_on_collision ends training episodes at the first collision, not evaluations", "[train][trainer]") {
+  const std::string dir = TempDir("terminate_on_collision");
+  TrainConfig c = TinyConfig(dir);
+  // A corridor 1.6 m wide and 2.12 m high (0.5 m of clearance on each side of a UAV, 0.02 m
+  // above it at the take-off altitude): random actions touch it, and so does a fresh policy.
+  const std::string corridor = dir + "/corridor.json";
+  WriteFileAtomic(corridor, R"({"name":"corridor","type":"basic","bounds":{"min":[0,0,0],"max":[12,1.6,2.12]},
+    "max_steps":80,"obstacles":[],"pairs":[{"starts":[[1,0.8],[4,0.8]],"goals":[[11,0.8],[8,0.8]]}]})");
+  c.curriculum.stages = {corridor};
+  c.episodes = 12;
+  c.rl.warmup_steps = 100000;  // uniform random actions throughout
+  Trainer off(c, dir + "/off");
+  off.Run();
+  c.train.terminate_on_collision = true;
+  Trainer on(c, dir + "/on");
+  on.Run();
+  CHECK(LoadTrainConfig(dir + "/on/config.json").train.terminate_on_collision);
+
+  // Without the option an episode goes on after a contact and collects many events; with it,
+  // an episode ends in the step of its first collision: at most one event per agent and type.
+  const int max_events_in_one_step = 2 * kNumCollisionTypes;
+  int off_many = 0, on_collided = 0;
+  for (const EpisodeRow& r : ReadEpisodeRows(dir + "/off")) off_many += r.collisions > max_events_in_one_step;
+  for (const EpisodeRow& r : ReadEpisodeRows(dir + "/on")) {
+    CHECK(r.collisions <= max_events_in_one_step);
+    on_collided += r.collisions > 0;
+  }
+  REQUIRE(off_many > 0);
+  CHECK(on_collided > 0);
+
+  // Evaluations keep S2 (collisions do not end an episode): two fresh trainers with the same
+  // seed, the option on and off, evaluate identically, collisions and episode lengths included.
+  TrainConfig fresh = TinyConfig(dir);
+  Trainer eval_off(fresh, dir + "/eval_off");
+  fresh.train.terminate_on_collision = true;
+  Trainer eval_on(fresh, dir + "/eval_on");
+  const MetricSummary a = eval_off.Evaluate(corridor, 4, 11);
+  const MetricSummary b = eval_on.Evaluate(corridor, 4, 11);
+  INFO("evaluation: " << a.collision_episodes << " collision episodes, mean length " << a.episode_length);
+  REQUIRE(a.collision_episodes > 0);  // there was something to end
+  CHECK(a.collision_episodes == b.collision_episodes);
+  CHECK(a.episode_length == b.episode_length);
+  CHECK(a.terminal_distance == b.terminal_distance);
 }

@@ -1,5 +1,7 @@
 #include "coopnav/obs/observation.hpp"
 
+#include <cmath>
+
 #include "coopnav/core/error.hpp"
 
 namespace coopnav {
@@ -23,6 +25,13 @@ const char* ObsFieldName(int index) {
   return "omega";
 }
 
+SectorReadings EncodeLidar(const SectorReadings& reading, double log_scale) {
+  if (log_scale <= 0.0) return reading;
+  const float c = static_cast<float>(log_scale);
+  const float norm = 1.0f / std::log1p(c);
+  return reading.unaryExpr([c, norm](float r) { return std::log1p(c * r) * norm; });
+}
+
 Observation BuildObservation(const AgentObsInput& in, const ObsScales& scales, double theta) {
   Observation o;
   Eigen::Vector3d to_goal = (in.goal - in.position) / scales.d_max;
@@ -31,9 +40,10 @@ Observation BuildObservation(const AgentObsInput& in, const ObsScales& scales, d
                             in.velocity.z() / scales.v_max_z);
   o.segment<kObsGoalSize>(kObsGoalBegin) = to_goal.cast<float>();
   o.segment<kObsVelocitySize>(kObsVelocityBegin) = vel.cast<float>();
-  o.segment<kObsLidarSize>(kObsLidarBegin) = in.sectors;
+  const SectorReadings lidar = EncodeLidar(in.sectors, scales.lidar_log);
+  o.segment<kObsLidarSize>(kObsLidarBegin) = lidar;
   // Positive when the obstacle came closer (S6).
-  o.segment<kObsLidarDeltaSize>(kObsLidarDeltaBegin) = in.prev_sectors - in.sectors;
+  o.segment<kObsLidarDeltaSize>(kObsLidarDeltaBegin) = EncodeLidar(in.prev_sectors, scales.lidar_log) - lidar;
   o.segment<kObsPrevActionSize>(kObsPrevActionBegin) = in.prev_action.cast<float>();
   o.segment<kObsMemorySize>(kObsMemoryBegin) = in.memory;
   o.segment<kObsOmegaSize>(kObsOmegaBegin) = ComputeOmega(in.sectors, theta).cast<float>();

@@ -17,7 +17,8 @@ constexpr double kBig = 1e6;  // generous upper bound for coefficients: catches 
   NUM(w_prog, 0, kBig) NUM(w_opt, 0, kBig) NUM(p_static, 0, kBig) NUM(p_agent, 0, kBig)                  \
   NUM(p_dynamic, 0, kBig) NUM(r_progressive, 0, kBig) NUM(progressive_fraction, 0, 1) NUM(r_near, 0, kBig) \
   NUM(r_arrive, 0, kBig) NUM(c_1, 0, kBig) NUM(c_2, 0, kBig) NUM(c_3, 0, kBig) NUM(b_all_arrived, 0, kBig) \
-  NUM(b_all_near, 0, kBig) NUM(b_all_progressive, 0, kBig) NUM(b_team_collision, 0, kBig)
+  NUM(b_all_near, 0, kBig) NUM(b_all_progressive, 0, kBig) NUM(b_team_collision, 0, kBig) \
+  BOOL(vertical_proximity)
 
 #define COOPNAV_INTERVENTION_FIELDS(NUM, INT, BOOL)                                                        \
   BOOL(enabled) NUM(hover_span, 0, 100) NUM(block_distance, 0, 1000) NUM(min_progress, -10, 10)           \
@@ -59,6 +60,7 @@ void ReadObsConfig(const JsonView& view, ObsConfig* out) {
   r.Number("theta", &out->theta, 0.0, 1.0);
   r.Integer("history", &out->history, 1, 1024);
   r.Bool("goal_z_by_height", &out->goal_z_by_height);
+  r.Number("lidar_log_r0", &out->lidar_log_r0, 0.0, 1000.0);
   if (r.Has("memory")) ReadMemoryConfig(view["memory"], &out->memory);
   r.Finish();
 }
@@ -94,6 +96,7 @@ Json ObsConfigJson(const ObsConfig& c) {
   j["theta"] = c.theta;
   j["history"] = c.history;
   j["goal_z_by_height"] = c.goal_z_by_height;
+  j["lidar_log_r0"] = c.lidar_log_r0;
   j["memory"] = MemoryConfigJson(c.memory);
   return j;
 }

@@ -1,5 +1,6 @@
 #include "coopnav/task/nav_env.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "coopnav/core/error.hpp"
@@ -163,6 +164,7 @@ void NavEnv::BuildObservations() {
   const Scenario& s = current_model().scenario();
   ObsScales scales{s.diagonal(), sim_.uav.v_max_xy, sim_.uav.v_max_z};
   if (task_.obs.goal_z_by_height) scales.d_z = GoalZScale(current_);
+  if (task_.obs.lidar_log_r0 > 0.0) scales.lidar_log = sim_.lidar.range / task_.obs.lidar_log_r0;
   for (int i = 0; i < num_agents(); ++i) {
     AgentObsInput in;
     in.position = state_.position[i];
@@ -268,6 +270,11 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
     in.velocity = state_.velocity[i];
     in.sectors = state_.lidar_sectors.row(i).transpose();
     in.min_range = in.sectors.minCoeff() * sim_.lidar.range;
+    if (task_.reward.vertical_proximity) {
+      const Scenario& s = current_model().scenario();
+      const double z = state_.position[i].z();
+      in.min_range = std::min({in.min_range, z - s.bounds_min.z(), s.bounds_max.z() - z});
+    }
     in.previous_visits = memory_[i].current_previous_visits();
     in.unique_ratio = memory_[i].UniqueRatio();
     in.local_optima_triggered = triggered;

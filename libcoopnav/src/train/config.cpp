@@ -48,6 +48,7 @@ void ReadLoop(const JsonView& v, TrainLoopConfig* c) {
   r.Integer("log_window", &c->log_window, 1, 100000);
   r.Integer("max_nonfinite_updates", &c->max_nonfinite_updates, 1, 1000000);
   r.Bool("trace_params", &c->trace_params);
+  r.Bool("terminate_on_collision", &c->terminate_on_collision);
   if (r.Has("final_eval")) c->final_eval = ReadStrings(v["final_eval"]);
   r.Finish();
 }
@@ -102,6 +103,7 @@ std::string TrainConfigToJson(const TrainConfig& c) {
                 {"log_window", c.train.log_window},
                 {"max_nonfinite_updates", c.train.max_nonfinite_updates},
                 {"trace_params", c.train.trace_params},
+                {"terminate_on_collision", c.train.terminate_on_collision},
                 {"final_eval", c.train.final_eval}};
   return j.dump(2) + "\n";
 }

@@ -68,7 +68,13 @@ struct Trainer::Impl {
       : learner(c.rl, num_agents, root),
         replay(c.rl.replay_capacity, num_agents, c.rl.window),
         demos(c.rl, num_agents, c.rl.window),
-        train_env(c.sim, c.task),
+        train_env(
+            [&] {
+              SimConfig s = c.sim;
+              s.terminate_on_collision = s.terminate_on_collision || c.train.terminate_on_collision;
+              return s;
+            }(),
+            c.task),
         eval_env(c.sim, [&] {
           TaskConfig t = c.task;
           t.intervention.enabled = c.eval.intervention;

@@ -19,6 +19,12 @@ struct ObsConfig {
   // maze_01) one metre of altitude error reads 0.035, and learned teams drift into the floor
   // and ceiling (docs/results.md).
   bool goal_z_by_height = false;
+  // Indices 6-21 (LiDAR sectors and their frame delta): 0 = the reading d / R of S4 (R = LiDAR
+  // range); r0 > 0 (m) = log(1 + d / r0) / log(1 + R / r0) instead, still 0 at d = 0 and 1 for
+  // no hit. A deviation from S6 (off by default): with d / R, body contact (0.3 m) to 0.8 m spans
+  // 0.04 of the input (0.15 with r0 = 0.5 m), and learned teams graze walls at full speed
+  // (docs/results.md). omega and kappa keep using d / R.
+  double lidar_log_r0 = 0.0;
   MemoryConfig memory;
 };
 
@@ -32,7 +38,12 @@ struct ObsScales {
   double v_max_xy = 2.0;  // m/s
   double v_max_z = 1.0;   // m/s
   double d_z = 0.0;       // m, divides the goal vector's z (index 2); <= 0: d_max (S6)
+  double lidar_log = 0.0; // R / r0 of ObsConfig::lidar_log_r0; <= 0: indices 6-21 use d / R (S6)
 };
+
+// The LiDAR encoding of indices 6-13: `reading` (d / R) itself when log_scale <= 0, else
+// log(1 + log_scale * reading) / log(1 + log_scale).
+SectorReadings EncodeLidar(const SectorReadings& reading, double log_scale);
 
 // Everything one agent's observation is made of.
 struct AgentObsInput {

@@ -32,6 +32,10 @@ struct RewardConfig {
   double tau_1 = 1.5;   // m
   double w_s2 = 1.0;    // per metre inside tau_2
   double tau_2 = 0.8;   // m
+  // d_l = min(LiDAR, z - floor, ceiling - z) instead of the LiDAR alone (S7): the horizontal
+  // LiDAR never sees floor or ceiling, so without it a drift in altitude is felt only at contact.
+  // A deviation from S7, off by default (docs/results.md).
+  bool vertical_proximity = false;
   // Goal alignment w_align alpha + w_prog Delta p alpha.
   double w_align = 0.05;
   double w_prog = 5.0;

@@ -26,6 +26,10 @@ struct TrainLoopConfig {
   int log_window = 20;               // training episodes in the "recent eta/xi" of the log
   int max_nonfinite_updates = 5;     // consecutive skipped (non-finite) updates before stopping
   bool trace_params = false;         // append "update,fnv1a" of every learner tensor to param_trace.csv after each update
+  // Training episodes (and pre-fill) end at the first collision, a terminal transition in the
+  // replay; evaluations keep sim.terminate_on_collision (S2: false). A deviation from S2 for
+  // training only, off by default (docs/results.md).
+  bool terminate_on_collision = false;
   std::vector<std::string> final_eval = {};  // scenarios evaluated when training ends
 };
 
