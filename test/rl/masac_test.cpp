@@ -4,6 +4,8 @@
 #include "coopnav/rl/masac.hpp"
 
 #include <catch2/catch.hpp>
+
+#include "coopnav/core/error.hpp"
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -353,4 +355,35 @@ TEST_CASE("MasacLearner state round-trips through safetensors", "[rl][masac]") {
   CHECK(sa.critic_loss == sb.critic_loss);
   CHECK(sa.actor_loss == sb.actor_loss);
   CHECK(coopnav::nn::HashParameters(a.policy(0).network()) == coopnav::nn::HashParameters(b.policy(0).network()));
+}
+
+TEST_CASE("A learning-rate scale steps like a learner configured with the scaled rates", "[rl][masac]") {
+  auto run = [](float lr_factor, float scale) {
+    coopnav::MasacConfig cfg = TinyConfig(true);
+    cfg.actor_lr *= lr_factor;
+    cfg.critic_lr *= lr_factor;
+    cfg.alpha_lr *= lr_factor;
+    coopnav::Rng rng(5);
+    coopnav::MasacLearner learner(cfg, 2, rng);
+    if (scale != 1.0f) learner.set_learning_rate_scale(scale);
+    coopnav::Rng data_rng(9);
+    const auto batch = RandomBatch(2, 8, cfg.window, data_rng);
+    const auto bc = RandomBc(2, 4, cfg.window, 0.1f, data_rng);
+    for (int u = 0; u < 3; ++u) learner.Update(batch, &bc);
+    return learner.StateTensors();
+  };
+  // Halving is exact in binary floating point, so the two must agree bit for bit.
+  const auto scaled = run(1.0f, 0.5f), configured = run(0.5f, 1.0f), full = run(1.0f, 1.0f);
+  REQUIRE(scaled.size() == configured.size());
+  for (const auto& kv : scaled) {
+    INFO(kv.first);
+    CHECK(kv.second.data == configured.at(kv.first).data);
+  }
+  int differ = 0;  // and the scale does change the steps
+  for (const auto& kv : scaled) differ += kv.second.data != full.at(kv.first).data;
+  CHECK(differ > 0);
+  coopnav::Rng rng(1);
+  coopnav::MasacLearner learner(TinyConfig(true), 2, rng);
+  CHECK_THROWS_AS(learner.set_learning_rate_scale(0.0f), coopnav::Error);
+  CHECK_THROWS_AS(learner.set_learning_rate_scale(std::nanf("")), coopnav::Error);
 }

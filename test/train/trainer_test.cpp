@@ -244,3 +244,37 @@ TEST_CASE("train.terminate_on_collision ends training episodes at the first coll
   CHECK(a.episode_length == b.episode_length);
   CHECK(a.terminal_distance == b.terminal_distance);
 }
+
+TEST_CASE("curriculum.lr_decay scales the learning rates after every pass, and resume restores it", "[train][trainer][resume]") {
+  const std::string dir = TempDir("lr_decay");
+  TrainConfig c = TinyConfig(dir);
+  // Two stages whose thresholds every evaluation meets (eta >= 0, xi <= 1): passes at the
+  // evaluations of episodes 3 and 6.
+  c.curriculum.stages.clear();
+  for (const char* name : {"always_a", "always_b"}) {
+    const std::string path = dir + "/" + name + ".json";
+    WriteFileAtomic(path, std::string(R"({"name":")") + name + R"(","type":"basic","bounds":{"min":[0,0,0],"max":[12,12,3]},
+      "max_steps":20,"obstacles":[],"curriculum":{"tau_eta":0,"tau_xi":1},
+      "pairs":[{"starts":[[2,3],[2,9]],"goals":[[10,3],[10,9]]}]})");
+    c.curriculum.stages.push_back(path);
+  }
+  c.curriculum.lr_decay = 0.5;
+  c.curriculum.lr_min_scale = 0.3;
+  c.episodes = 10;
+  {
+    Trainer t(c, dir + "/run");
+    CHECK(t.learner().learning_rate_scale() == 1.0f);
+    t.Run(4);  // one pass (episode 3)
+    CHECK(t.learner().learning_rate_scale() == 0.5f);
+    t.SaveCheckpoint();
+  }
+  Trainer resumed(c, dir + "/run");
+  resumed.Resume();
+  CHECK(resumed.learner().learning_rate_scale() == 0.5f);
+  resumed.Run();  // second pass (episode 6): 0.25, floored at 0.3; the curriculum is complete
+  CHECK(resumed.curriculum().finished());
+  CHECK(resumed.learner().learning_rate_scale() == Approx(0.3f));
+  const std::string events = ReadFile(dir + "/run/events.jsonl");
+  CHECK(events.find("\"lr_scale\":0.5") != std::string::npos);
+  CHECK(events.find("\"lr_scale\":0.3") != std::string::npos);
+}

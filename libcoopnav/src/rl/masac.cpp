@@ -59,6 +59,17 @@ MasacLearner::MasacLearner(const MasacConfig& config, int num_agents, Rng& rng)
   critic_adam_ = std::make_unique<nn::Adam>(critic_.NamedParameters(), critic_adam);
 }
 
+void MasacLearner::set_learning_rate_scale(float scale) {
+  COOPNAV_THROW_UNLESS(std::isfinite(scale) && scale > 0.0f,
+                       "MasacLearner: learning-rate scale: expected a positive finite number, got " << scale);
+  lr_scale_ = scale;
+  for (auto& a : agents_) {
+    a->adam->set_learning_rate(config_.actor_lr * scale);
+    a->alpha_adam->set_learning_rate(config_.alpha_lr * scale);
+  }
+  critic_adam_->set_learning_rate(config_.critic_lr * scale);
+}
+
 MasacLearner::~MasacLearner() = default;
 
 SquashedGaussianPolicy& MasacLearner::policy(int agent) {

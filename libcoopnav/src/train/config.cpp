@@ -32,6 +32,8 @@ void ReadCurriculum(const JsonView& v, CurriculumConfig* c) {
   r.Integer("prefill_episodes", &c->prefill_episodes, 0, 100000);
   r.Bool("safety_condition", &c->safety_condition);
   r.Bool("retrospective", &c->retrospective);
+  r.Number("lr_decay", &c->lr_decay, 1e-6, 1.0);
+  r.Number("lr_min_scale", &c->lr_min_scale, 1e-6, 1.0);
   r.Finish();
 }
 
@@ -97,7 +99,9 @@ std::string TrainConfigToJson(const TrainConfig& c) {
                      {"p_hist", c.curriculum.p_hist},
                      {"prefill_episodes", c.curriculum.prefill_episodes},
                      {"safety_condition", c.curriculum.safety_condition},
-                     {"retrospective", c.curriculum.retrospective}};
+                     {"retrospective", c.curriculum.retrospective},
+                     {"lr_decay", c.curriculum.lr_decay},
+                     {"lr_min_scale", c.curriculum.lr_min_scale}};
   j["eval"] = {{"intervention", c.eval.intervention}, {"deterministic", c.eval.deterministic}};
   j["train"] = {{"checkpoint_interval", c.train.checkpoint_interval},
                 {"log_window", c.train.log_window},

@@ -341,6 +341,12 @@ void Trainer::Prefill(const std::vector<int>& stages, const std::atomic<bool>* s
   }
 }
 
+void Trainer::ApplyLearningRateSchedule() {
+  const CurriculumConfig& c = config_.curriculum;
+  const double scale = std::max(c.lr_min_scale, std::pow(c.lr_decay, passes_));
+  impl_->learner.set_learning_rate_scale(static_cast<float>(scale));
+}
+
 void Trainer::HandleEvaluation(const std::atomic<bool>* stop) {
   const int stage = curriculum_.current_stage();
   const StageEvaluation current = EvaluateStage(stage);
@@ -359,6 +365,9 @@ void Trainer::HandleEvaluation(const std::atomic<bool>* stop) {
     j["retrospective"] = retro;
     j["reinstated"] = reinstated;
     j["next_stage"] = e.next_stage >= 0 ? Json(config_.curriculum.stages[e.next_stage]) : Json(nullptr);
+    ++passes_;
+    ApplyLearningRateSchedule();
+    j["lr_scale"] = impl_->learner.learning_rate_scale();
   }
   LogEvent(j.dump());
   if (e.passed && !curriculum_.finished()) Prefill(e.prefill, stop);
@@ -456,6 +465,7 @@ void Trainer::SaveCheckpoint() {
                 {"env_steps", env_steps_},
                 {"updates", updates_},
                 {"evaluations", evaluations_},
+                {"passes", passes_},
                 {"mastered", curriculum_.mastered()},
                 {"queue", curriculum_.queue()},
                 {"episode_rng", RngJson(m.episode_rng)},
@@ -520,6 +530,9 @@ void Trainer::Resume() {
   env_steps_ = v["env_steps"].Integer();
   updates_ = v["updates"].Integer();
   evaluations_ = static_cast<int>(v["evaluations"].Integer());
+  // Checkpoints written before the learning-rate schedule existed have no "passes".
+  passes_ = state.contains("passes") ? static_cast<int>(v["passes"].Integer()) : 0;
+  ApplyLearningRateSchedule();
   auto ints = [&](const char* key) {
     std::vector<int> out;
     const detail::JsonView a = v[key];

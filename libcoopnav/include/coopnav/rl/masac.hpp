@@ -101,6 +101,11 @@ class MasacLearner {
   float alpha(int agent) const;
   float log_alpha(int agent) const;
   void set_threads(int threads) { config_.threads = threads; }
+  // Every optimiser (actors, temperatures, critic) steps with its configured learning rate times
+  // `scale` from now on (1 at construction). Not part of StateTensors: the trainer derives it
+  // from its curriculum state (curriculum.lr_decay).
+  void set_learning_rate_scale(float scale);
+  float learning_rate_scale() const { return lr_scale_; }
   // Test hook called before every optimiser step ("critic", "agent<i>.actor", "agent<i>.alpha").
   void set_gradient_hook(nn::GradientHook hook) { gradient_hook_ = std::move(hook); }
 
@@ -120,6 +125,7 @@ class MasacLearner {
   nn::Tape critic_tape_;
   RlMatrix critic_input_, next_input_, next_joint_action_, target_, q_next_;
   nn::GradientHook gradient_hook_;
+  float lr_scale_ = 1.0f;
 };
 
 }  // namespace coopnav

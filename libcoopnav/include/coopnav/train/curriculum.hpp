@@ -19,6 +19,12 @@ struct CurriculumConfig {
   int prefill_episodes = 15;      // K_prefill, episodes per mastered stage after each advance
   bool safety_condition = true;   // require xi <= tau_xi as well as eta >= tau_eta
   bool retrospective = true;      // re-evaluate mastered stages after each advance
+  // Learning-rate schedule (ours; the paper keeps its rates constant): after the k-th passed
+  // evaluation every learning rate is the configured one times max(lr_min_scale, lr_decay^k).
+  // 1 = constant. A policy that keeps changing at the rate that learned maze_01 fast loses
+  // passed stages between evaluations (docs/results.md, "Full curriculum").
+  double lr_decay = 1.0;
+  double lr_min_scale = 0.1;
 };
 
 struct StageThresholds {

@@ -106,6 +106,7 @@ class Trainer {
   void Prefill(const std::vector<int>& stages, const std::atomic<bool>* stop);
   void HandleEvaluation(const std::atomic<bool>* stop);
   void LogEvent(const std::string& json_line);
+  void ApplyLearningRateSchedule();  // curriculum.lr_decay after passes_ passed evaluations
   void AppendEpisodeRow(const EpisodeLog& log);
   void AppendParamTrace();  // train.trace_params: one "update,ParameterHash" row
 
@@ -117,6 +118,7 @@ class Trainer {
   long env_steps_ = 0;
   long updates_ = 0;
   int evaluations_ = 0;
+  int passes_ = 0;  // passed evaluations so far (curriculum.lr_decay counts them)
 };
 
 // Loads a trained team for evaluation: `path` is a run directory (config.json +
