@@ -158,8 +158,13 @@ TEST_CASE("A non-finite network is never checkpointed", "[train][trainer][checkp
 }
 
 TEST_CASE("Training configs parse strictly and the shipped ones load", "[train][config]") {
-  for (const char* f : {"quick.json", "paper.json", "variants/standard_masac.json", "variants/wo_intervention.json",
-                        "variants/wo_demo.json", "variants/wo_moe.json"}) {
+  std::vector<std::string> shipped = {"quick.json", "paper.json", "curriculum.json", "variants/standard_masac.json",
+                                      "variants/wo_intervention.json", "variants/wo_demo.json", "variants/wo_moe.json"};
+  for (const auto& e : fs::directory_iterator(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/trials"))
+    shipped.push_back("trials/" + e.path().filename().string());
+  CHECK(shipped.size() >= 11);
+  for (const std::string& f : shipped) {
+    INFO(f);
     const TrainConfig c = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/" + f);
     CHECK(c.rl.window == c.task.obs.history);
   }
