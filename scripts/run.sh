@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # One entry point for a fresh Debian 12 machine (as root) or a developer checkout:
 #   bash scripts/run.sh demo   install what is missing, build, run the main job (train + evaluate demo)
-#   bash scripts/run.sh test   install what is missing, build, run the whole test suite
+#   bash scripts/run.sh test   install what is missing, build, run the whole test suite, then fuzz each loader
 #   bash scripts/run.sh build  install what is missing and build only
-# Environment: BUILD_DIR (default build), JOBS (default nproc), COOPNAV_CMAKE_ARGS (extra cmake args).
+# Environment: BUILD_DIR (default build), JOBS (default nproc), COOPNAV_CMAKE_ARGS (extra cmake args),
+# FUZZ_SECONDS (test mode: each libFuzzer target runs this long after the suite, default 60;
+# 0 skips the fuzz step and its clang packages).
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -14,6 +16,9 @@ mode="${1:-build}"
 
 # Debian packages the build needs; only the missing ones are installed.
 packages=(g++ cmake ninja-build pkg-config python3 libeigen3-dev libfcl-dev libccd-dev nlohmann-json3-dev catch2 libcli11-dev)
+fuzz_seconds="${FUZZ_SECONDS:-60}"
+# The test command's fuzz step needs clang and its libFuzzer/sanitizer runtimes (Debian 12: clang 14).
+[ "$mode" = test ] && [ "$fuzz_seconds" != 0 ] && packages+=(clang libclang-rt-14-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -37,6 +42,11 @@ case "$mode" in
   build) ;;
   test)
     ctest --test-dir "$build_dir" --output-on-failure -j "$jobs"
+    # A short libFuzzer run of each loader (scenario, training config, safetensors), ASan+UBSan,
+    # one target per core (docs/reliability.md section 1). Fails on any finding.
+    if [ "$fuzz_seconds" != 0 ]; then
+      FUZZ_BUILD_DIR="$build_dir-fuzz" FUZZ_JOBS="$jobs" bash test/fuzz/run_fuzzers.sh "$fuzz_seconds"
+    fi
     ;;
   demo)
     bash scripts/demo.sh "$build_dir"
