@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # One entry point for a fresh Debian 12 machine (as root) or a developer checkout:
 #   bash scripts/run.sh demo   install what is missing, build, run the main job (train + evaluate demo)
-#   bash scripts/run.sh test   install what is missing, build, run the whole test suite, then fuzz each loader
+#   bash scripts/run.sh test   install what is missing, build, run the whole test suite, then a
+#                              sanitized subset and a short fuzz run (test/ci_sanitized.sh)
 #   bash scripts/run.sh build  install what is missing and build only
 # Environment: BUILD_DIR (default build), JOBS (default nproc), COOPNAV_CMAKE_ARGS (extra cmake args),
 # FUZZ_SECONDS (test mode: each libFuzzer target runs this long after the suite, default 60;
-# 0 skips the fuzz step and its clang packages).
+# 0 skips the sanitizer/fuzz step and its clang packages).
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -17,7 +18,7 @@ mode="${1:-build}"
 # Debian packages the build needs; only the missing ones are installed.
 packages=(g++ cmake ninja-build pkg-config python3 libeigen3-dev libfcl-dev libccd-dev nlohmann-json3-dev catch2 libcli11-dev)
 fuzz_seconds="${FUZZ_SECONDS:-60}"
-# The test command's fuzz step needs clang and its libFuzzer/sanitizer runtimes (Debian 12: clang 14).
+# The test command's sanitizer/fuzz step needs clang and its libFuzzer/sanitizer runtimes (Debian 12: clang 14).
 [ "$mode" = test ] && [ "$fuzz_seconds" != 0 ] && packages+=(clang libclang-rt-14-dev)
 missing=()
 for p in "${packages[@]}"; do
@@ -42,10 +43,11 @@ case "$mode" in
   build) ;;
   test)
     ctest --test-dir "$build_dir" --output-on-failure -j "$jobs"
-    # A short libFuzzer run of each loader (scenario, training config, safetensors), ASan+UBSan,
-    # one target per core (docs/reliability.md section 1). Fails on any finding.
+    # One clang ASan + UBSan build: the core, nn, obs and env tests under the sanitizers, then a
+    # short libFuzzer run of each loader, one target per core (docs/reliability.md, sections 1
+    # and 3). Fails on any test failure or finding.
     if [ "$fuzz_seconds" != 0 ]; then
-      FUZZ_BUILD_DIR="$build_dir-fuzz" FUZZ_JOBS="$jobs" bash test/fuzz/run_fuzzers.sh "$fuzz_seconds"
+      FUZZ_BUILD_DIR="$build_dir-fuzz" JOBS="$jobs" bash test/ci_sanitized.sh "$fuzz_seconds"
     fi
     ;;
   demo)

@@ -16,9 +16,15 @@
 #include "nn/gradcheck.hpp"  // libcoopnav/src/nn
 
 // Sanitizers bring their own malloc; the interposition (and the test) is only for normal builds.
+// GCC defines __SANITIZE_ADDRESS__ / __SANITIZE_THREAD__; clang 14 only answers __has_feature.
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define COOPNAV_NN_COUNT_MALLOC 0
-#else
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define COOPNAV_NN_COUNT_MALLOC 0
+#endif
+#endif
+#ifndef COOPNAV_NN_COUNT_MALLOC
 #define COOPNAV_NN_COUNT_MALLOC 1
 #endif
 
