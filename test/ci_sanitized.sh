@@ -31,12 +31,7 @@ for m in "${modules[@]}"; do
   [ "$n" -gt 0 ] || { echo "[sanitized] no $m tests were discovered in $build (does coopnav_test_$m start?)" >&2; exit 1; }
 done
 pattern="^($(IFS='|'; echo "${modules[*]}")):"
-# Excluded: the MoE actor's whole-network finite-difference check fails under clang 14 (3 entries
-# of proj.weight, single head, batch 3, off by ~40%; it passes with gcc, with and without ASan).
-# Open: float32 central differences at h = 1e-2 over a clamped output, or a real clang-only
-# difference; docs/reliability.md, section 3. Every op's own gradient check still runs here.
-excluded="MoE actor gradients match finite differences"
-ctest --test-dir "$build" -R "$pattern" -E "$excluded" --output-on-failure -j "$jobs"
+ctest --test-dir "$build" -R "$pattern" --output-on-failure -j "$jobs"
 echo "[sanitized] ${modules[*]} tests under ASan + UBSan: $((SECONDS - start)) s"
 
 FUZZ_BUILD_DIR="$build" FUZZ_JOBS="$jobs" FUZZ_BUILD_JOBS="$jobs" bash test/fuzz/run_fuzzers.sh "$seconds"

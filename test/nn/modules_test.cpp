@@ -49,6 +49,9 @@ void CheckActorGradients(MoeActor& actor, const Matrix& window, const Matrix& om
   actor.ZeroGrad();
   tape.Backward(loss);
   const double h = 1e-2;
+  const double center = loss_of(out);
+  auto tolerance = [](double x, double y) { return 2e-3 + 2e-2 * std::max(std::abs(x), std::abs(y)); };
+  int checked = 0, at_kink = 0;
   for (const auto& np : actor.NamedParameters()) {
     Parameter& p = *np.parameter;
     const Matrix analytic = p.grad;
@@ -61,14 +64,31 @@ void CheckActorGradients(MoeActor& actor, const Matrix& window, const Matrix& om
       t.Reset();
       p.value.data()[i] = saved - static_cast<float>(h);
       const double down = loss_of(actor.Forward(t, t.Constant(window), t.Constant(omega)));
-      const double step = step_up + (saved - static_cast<double>(p.value.data()[i]));
+      const double step_down = saved - static_cast<double>(p.value.data()[i]);
       p.value.data()[i] = saved;
-      const double numeric = (up - down) / step;
+      const double numeric = (up - down) / (step_up + step_down);
       const double a = analytic.data()[i];
-      INFO(np.name << "[" << i << "]: analytic " << a << ", numeric " << numeric);
-      CHECK(std::abs(a - numeric) <= 2e-3 + 2e-2 * std::max(std::abs(a), std::abs(numeric)));
+      // A ReLU (or the clamp) switching inside [saved - h, saved + h] kinks the loss there: the
+      // one-sided slopes disagree, the central difference averages two different derivatives,
+      // and the analytic gradient (a one-sided derivative) matches one of the slopes instead.
+      // Such entries are counted; they must be rare, and every other entry must match.
+      const double slope_up = (up - center) / step_up, slope_down = (center - down) / step_down;
+      const bool central_ok = std::abs(a - numeric) <= tolerance(a, numeric);
+      const bool kinked = std::abs(slope_up - slope_down) > tolerance(slope_up, slope_down);
+      const bool one_sided_ok =
+          std::abs(a - slope_up) <= tolerance(a, slope_up) || std::abs(a - slope_down) <= tolerance(a, slope_down);
+      if (!central_ok && kinked && one_sided_ok) {
+        ++at_kink;
+        continue;
+      }
+      ++checked;
+      INFO(np.name << "[" << i << "]: analytic " << a << ", numeric " << numeric << " (one-sided " << slope_up
+                   << ", " << slope_down << ")");
+      CHECK(central_ok);
     }
   }
+  INFO(checked << " entries compared, " << at_kink << " at a kink");
+  CHECK(at_kink * 20 <= checked);  // kinks are rare: at most 5% of the entries
 }
 
 }  // namespace
@@ -178,7 +198,11 @@ TEST_CASE("MoE actor gradients match finite differences, both variants", "[nn][a
     for (const Index batch : {Index{1}, Index{3}}) {
       MoeActor actor(TinyConfig(moe), rng);
       INFO("use_moe " << moe << " batch " << batch);
-      CheckActorGradients(actor, RandomMatrix(rng, batch * 3, 5), RandomMatrix(rng, batch, 2), rng);
+      // Separate statements: the order in which function arguments are evaluated is unspecified
+      // (gcc and clang differ), and the data must not depend on the compiler.
+      const Matrix window = RandomMatrix(rng, batch * 3, 5);
+      const Matrix omega = RandomMatrix(rng, batch, 2);
+      CheckActorGradients(actor, window, omega, rng);
     }
   }
 }
