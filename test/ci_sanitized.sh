@@ -16,9 +16,7 @@ jobs="${JOBS:-$(nproc)}"
 modules=(core nn obs env)
 
 start=$SECONDS
-cmake -S . -B "$build" -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCOOPNAV_FUZZ=ON -DCOOPNAV_SANITIZE=address,undefined -DCOOPNAV_BUILD_TESTS=ON -DCOOPNAV_BUILD_APPS=OFF \
-  -DCOOPNAV_BUILD_EXAMPLES=OFF >/dev/null
+bash test/fuzz/configure.sh "$build" ON
 cmake --build "$build" -j "$jobs" --target "${modules[@]/#/coopnav_test_}"
 echo "[sanitized] build of the library and the ${modules[*]} tests: $((SECONDS - start)) s"
 

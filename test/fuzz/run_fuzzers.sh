@@ -19,18 +19,26 @@ build="${FUZZ_BUILD_DIR:-build-fuzz}"
 work="${FUZZ_WORK:-$build/fuzz-work}"
 jobs="${FUZZ_JOBS:-1}"
 nice="${FUZZ_NICE:-19}"
-for t in "${targets[@]}"; do
-  case "$t" in
-    scenario | train_config | safetensors) ;;
-    *) echo "unknown target $t" >&2; exit 2 ;;
+# Seed directories of a target (an unknown target is an error).
+seeds_of() {
+  case "$1" in
+    scenario) echo data/scenarios test/data/bad_scenarios ;;
+    train_config) echo data/configs test/data/configs test/data/bad_configs ;;
+    safetensors) echo test/fuzz/seeds/safetensors test/data/bad_safetensors ;;
+    *) return 1 ;;
   esac
+}
+for t in "${targets[@]}"; do
+  seeds_of "$t" >/dev/null || { echo "unknown target $t" >&2; exit 2; }
 done
 
 start=$SECONDS
-nice -n "$nice" cmake -S . -B "$build" -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCOOPNAV_FUZZ=ON -DCOOPNAV_SANITIZE=address,undefined -DCOOPNAV_BUILD_TESTS=OFF -DCOOPNAV_BUILD_APPS=OFF \
-  -DCOOPNAV_BUILD_EXAMPLES=OFF >/dev/null || exit 2
-nice -n "$nice" cmake --build "$build" -j "${FUZZ_BUILD_JOBS:-2}" || exit 2
+# Keeps the unit test programs defined if the build directory has them (test/ci_sanitized.sh), so
+# the two scripts never reconfigure each other's build; only the fuzz targets are built here.
+tests=$(grep -s '^COOPNAV_BUILD_TESTS:BOOL=' "$build/CMakeCache.txt" | cut -d= -f2 || true)
+nice -n "$nice" bash test/fuzz/configure.sh "$build" "${tests:-OFF}" || exit 2
+nice -n "$nice" cmake --build "$build" -j "${FUZZ_BUILD_JOBS:-2}" \
+  --target coopnav_fuzz_scenario coopnav_fuzz_train_config coopnav_fuzz_safetensors || exit 2
 echo "[fuzz] build: $((SECONDS - start)) s"
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:allocator_may_return_null=0}"
@@ -39,11 +47,7 @@ export UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}"
 # Fuzzes one target for $seconds and prints one summary line; the exit status is libFuzzer's.
 fuzz_one() {
   local t="$1" seeds
-  case "$t" in
-    scenario) seeds=(data/scenarios test/data/bad_scenarios) ;;
-    train_config) seeds=(data/configs test/data/configs test/data/bad_configs) ;;
-    safetensors) seeds=(test/fuzz/seeds/safetensors test/data/bad_safetensors) ;;
-  esac
+  read -r -a seeds <<<"$(seeds_of "$t")"
   [ -d "test/fuzz/regressions/$t" ] && seeds+=("test/fuzz/regressions/$t")
   mkdir -p "$work/$t/corpus"
   local log="$work/$t/fuzz.log"
