@@ -71,6 +71,31 @@ TEST_CASE("Step before Reset and after the end throws", "[env][world]") {
   REQUIRE_THROWS_WITH(model.Step(Act(0), &s), Catch::Contains("finished episode"));
 }
 
+TEST_CASE("sim.max_steps caps the scenario's horizon and never extends it", "[env][world]") {
+  CHECK(CappedSteps(500, 0) == 500);
+  CHECK(CappedSteps(500, 200) == 200);
+  CHECK(CappedSteps(500, 800) == 500);
+  CHECK(CappedSteps(0, 200) == 200);
+  for (const auto& [cap, expected] : {std::pair{2, 2}, std::pair{0, 5}, std::pair{9, 5}}) {
+    SimConfig config;
+    config.max_steps = cap;
+    const WorldModel model(Arena("", kOneAgentPair, "", 5), config);
+    WorldState s = model.MakeState();
+    model.Reset(1, 0, &s);
+    int steps = 0;
+    while (!s.done) {
+      model.Step(Act(0), &s);
+      ++steps;
+    }
+    CHECK(steps == expected);
+    CHECK(s.truncated);
+  }
+  CHECK(ParseSimConfig(R"({"max_steps": 7})", "t").max_steps == 7);
+  CHECK(ParseSimConfig(SimConfigToJson(ParseSimConfig(R"({"max_steps": 7})", "t")), "t").max_steps == 7);
+  REQUIRE_THROWS_WITH(ParseSimConfig(R"({"max_steps": -1})", "sim.json"),
+                      Catch::Contains("sim.json") && Catch::Contains("/max_steps"));
+}
+
 TEST_CASE("No tunnelling through a 0.1 m wall at full speed", "[env][world][collision]") {
   const WorldModel model(Arena(R"({"wall":{"from":[6,5],"to":[6,15],"thickness":0.1}})", kOneAgentPair), SimConfig{});
   WorldState s = model.MakeState();

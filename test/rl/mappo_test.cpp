@@ -345,12 +345,14 @@ TEST_CASE("MappoTrainer runs a few episodes on maze_01 and writes a run director
   cfg.eval.interval = 2;
   cfg.eval.episodes = 1;
   cfg.train.final_eval = {"maze_01"};
+  cfg.train.max_episode_steps = 30;  // training episodes only; maze_01's horizon is 500
   const std::string dir = TempDir("smoke");
   coopnav::MappoTrainer trainer(cfg, dir);
   int logged = 0;
   const coopnav::MappoTrainSummary s = trainer.Run(0, nullptr, [&](const coopnav::MappoEpisodeLog& l) {
     ++logged;
     CHECK(l.steps > 0);
+    CHECK(l.steps <= 30);
     CHECK(l.intervention_rate == 0.0);  // the intervention is off for MAPPO
   });
   CHECK(s.episodes == 2);

@@ -250,6 +250,30 @@ TEST_CASE("train.terminate_on_collision ends training episodes at the first coll
   CHECK(a.terminal_distance == b.terminal_distance);
 }
 
+TEST_CASE("train.max_episode_steps truncates training episodes only", "[train][trainer]") {
+  const std::string dir = TempDir("max_episode_steps");
+  TrainConfig c = TinyConfig(dir);
+  c.episodes = 4;
+  c.rl.warmup_steps = 100000;  // random actions: no episode arrives within the cap
+  c.train.max_episode_steps = 7;
+  Trainer capped(c, dir + "/capped");
+  capped.Run();
+  CHECK(LoadTrainConfig(dir + "/capped/config.json").train.max_episode_steps == 7);
+  const std::vector<EpisodeRow> rows = ReadEpisodeRows(dir + "/capped");
+  REQUIRE(rows.size() == 4);
+  for (const EpisodeRow& r : rows) CHECK(r.steps <= 7);
+  // Evaluations keep the scenario's horizon: the same evaluation with and without the cap.
+  TrainConfig fresh = TinyConfig(dir);
+  Trainer eval_full(fresh, dir + "/eval_full");
+  fresh.train.max_episode_steps = 7;
+  Trainer eval_capped(fresh, dir + "/eval_capped");
+  const MetricSummary a = eval_full.Evaluate(fresh.curriculum.stages.front(), 2, 11);
+  const MetricSummary b = eval_capped.Evaluate(fresh.curriculum.stages.front(), 2, 11);
+  CHECK(a.episode_length > 7);
+  CHECK(a.episode_length == b.episode_length);
+  CHECK(a.terminal_distance == b.terminal_distance);
+}
+
 TEST_CASE("curriculum.lr_decay scales the learning rates after every pass, and resume restores it", "[train][trainer][resume]") {
   const std::string dir = TempDir("lr_decay");
   TrainConfig c = TinyConfig(dir);

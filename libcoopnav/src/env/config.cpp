@@ -9,6 +9,7 @@ void ReadSimConfig(const JsonView& view, SimConfig* out) {
   FieldReader r(view);
   r.Number("dt", &out->dt, 1e-4, 1.0);
   r.Bool("terminate_on_collision", &out->terminate_on_collision);
+  r.Integer("max_steps", &out->max_steps, 0, 1000000);
   if (r.Has("uav")) {
     FieldReader u(view["uav"]);
     UavConfig& c = out->uav;
@@ -38,6 +39,7 @@ void ReadSimConfig(const JsonView& view, SimConfig* out) {
 Json SimConfigJson(const SimConfig& c) {
   return {{"dt", c.dt},
           {"terminate_on_collision", c.terminate_on_collision},
+          {"max_steps", c.max_steps},
           {"uav",
            {{"radius", c.uav.radius}, {"v_max_xy", c.uav.v_max_xy}, {"v_max_z", c.uav.v_max_z}, {"tau_v", c.uav.tau_v},
             {"takeoff_z", c.uav.takeoff_z}, {"r_goal", c.uav.r_goal}, {"r_near", c.uav.r_near}}},

@@ -298,8 +298,9 @@ void WorldModel::Step(const Eigen::MatrixX3d& actions, WorldState* state) const 
       s.arrival_step[i] = s.step;
     }
   }
-  s.truncated = !s.AllArrived() && s.step >= scenario_.max_steps;
-  s.done = s.AllArrived() || s.step >= scenario_.max_steps || (config_.terminate_on_collision && any_collision);
+  const int limit = CappedSteps(scenario_.max_steps, config_.max_steps);
+  s.truncated = !s.AllArrived() && s.step >= limit;
+  s.done = s.AllArrived() || s.step >= limit || (config_.terminate_on_collision && any_collision);
   CheckStateFinite(s, "after", s.step);
   UpdateLidar(state);
 }

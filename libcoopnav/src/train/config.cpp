@@ -51,6 +51,7 @@ void ReadLoop(const JsonView& v, TrainLoopConfig* c) {
   r.Integer("max_nonfinite_updates", &c->max_nonfinite_updates, 1, 1000000);
   r.Bool("trace_params", &c->trace_params);
   r.Bool("terminate_on_collision", &c->terminate_on_collision);
+  r.Integer("max_episode_steps", &c->max_episode_steps, 0, 1000000);
   if (r.Has("final_eval")) c->final_eval = ReadStrings(v["final_eval"]);
   r.Finish();
 }
@@ -108,6 +109,7 @@ std::string TrainConfigToJson(const TrainConfig& c) {
                 {"max_nonfinite_updates", c.train.max_nonfinite_updates},
                 {"trace_params", c.train.trace_params},
                 {"terminate_on_collision", c.train.terminate_on_collision},
+                {"max_episode_steps", c.train.max_episode_steps},
                 {"final_eval", c.train.final_eval}};
   return j.dump(2) + "\n";
 }

@@ -96,6 +96,7 @@ MappoTrainConfig ParseMappoTrainConfig(const std::string& json_text, const std::
     const JsonView t = view["train"];
     FieldReader tr(t);
     tr.Integer("log_window", &c.train.log_window, 1, 100000);
+    tr.Integer("max_episode_steps", &c.train.max_episode_steps, 0, 1000000);
     if (tr.Has("final_eval")) c.train.final_eval = ReadStrings(t["final_eval"]);
     tr.Finish();
   }
@@ -121,7 +122,9 @@ std::string MappoTrainConfigToJson(const MappoTrainConfig& c) {
                {"episodes", c.eval.episodes},
                {"intervention", c.eval.intervention},
                {"deterministic", c.eval.deterministic}};
-  j["train"] = {{"log_window", c.train.log_window}, {"final_eval", c.train.final_eval}};
+  j["train"] = {{"log_window", c.train.log_window},
+                {"max_episode_steps", c.train.max_episode_steps},
+                {"final_eval", c.train.final_eval}};
   return j.dump(2) + "\n";
 }
 
@@ -141,7 +144,13 @@ struct MappoTrainer::Impl {
   Impl(const MappoTrainConfig& c, int num_agents, Rng& root)
       : learner(c.rl, num_agents, root),
         buffer(num_agents, 4096),
-        train_env(c.sim, c.task),
+        train_env(
+            [&] {
+              SimConfig s = c.sim;
+              s.max_steps = CappedSteps(s.max_steps, c.train.max_episode_steps);
+              return s;
+            }(),
+            c.task),
         eval_env(c.sim, [&] {
           TaskConfig t = c.task;
           t.intervention.enabled = c.eval.intervention;

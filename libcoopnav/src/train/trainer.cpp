@@ -72,6 +72,7 @@ struct Trainer::Impl {
             [&] {
               SimConfig s = c.sim;
               s.terminate_on_collision = s.terminate_on_collision || c.train.terminate_on_collision;
+              s.max_steps = CappedSteps(s.max_steps, c.train.max_episode_steps);
               return s;
             }(),
             c.task),

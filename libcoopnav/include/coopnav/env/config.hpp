@@ -28,7 +28,17 @@ struct SimConfig {
   UavConfig uav;
   LidarConfig lidar;
   bool terminate_on_collision = false;  // S2: collisions do not end the episode by default
+  // Caps every scenario's horizon: episodes end (truncated) after min(max_steps, scenario
+  // max_steps) steps; 0 = the scenario's own. The reward's arrival-gap normalisation keeps the
+  // scenario's horizon T, so a capped episode is a prefix of the uncapped one.
+  int max_steps = 0;
 };
+
+// The tighter of two step limits where 0 means "no limit".
+inline int CappedSteps(int limit, int cap) {
+  if (limit <= 0) return cap;
+  return cap > 0 && cap < limit ? cap : limit;
+}
 
 }  // namespace coopnav
 
@@ -37,7 +47,7 @@ struct SimConfig {
 namespace coopnav {
 
 // Parses a JSON object with the fields above ({"dt":..,"uav":{..},"lidar":{..},
-// "terminate_on_collision":..}); missing fields keep their defaults, unknown keys and
+// "terminate_on_collision":..,"max_steps":..}); missing fields keep their defaults, unknown keys and
 // out-of-range values throw naming `source` and the JSON pointer.
 SimConfig ParseSimConfig(const std::string& json_text, const std::string& source);
 std::string SimConfigToJson(const SimConfig& config);

@@ -30,6 +30,10 @@ struct TrainLoopConfig {
   // replay; evaluations keep sim.terminate_on_collision (S2: false). A deviation from S2 for
   // training only, off by default (docs/results.md).
   bool terminate_on_collision = false;
+  // Training (and pre-fill) episodes are truncated after this many steps (0 = the scenario's
+  // horizon, or sim.max_steps); evaluations keep the full horizon. A budget setting
+  // (docs/experiments.md), off by default.
+  int max_episode_steps = 0;
   std::vector<std::string> final_eval = {};  // scenarios evaluated when training ends
 };
 
