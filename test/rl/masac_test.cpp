@@ -387,3 +387,65 @@ TEST_CASE("A learning-rate scale steps like a learner configured with the scaled
   CHECK_THROWS_AS(learner.set_learning_rate_scale(0.0f), coopnav::Error);
   CHECK_THROWS_AS(learner.set_learning_rate_scale(std::nanf("")), coopnav::Error);
 }
+
+TEST_CASE("rl.actor_polyak keeps an averaged actor that the deterministic policy flies", "[rl][masac]") {
+  coopnav::Rng data_rng(9);
+  const auto batch = RandomBatch(2, 8, 2, data_rng);
+  const auto bc = RandomBc(2, 4, 2, 0.1f, data_rng);
+  RlMatrix window(2, coopnav::kObsDim);
+  for (Eigen::Index i = 0; i < window.size(); ++i) window.data()[i] = static_cast<float>(data_rng.Uniform(-1, 1));
+  const std::vector<RlMatrix> windows = {window, window};
+  auto make = [](float actor_polyak) {
+    coopnav::MasacConfig cfg = TinyConfig(true);
+    cfg.actor_polyak = actor_polyak;
+    coopnav::Rng rng(5);
+    return std::make_unique<coopnav::MasacLearner>(cfg, 2, rng);
+  };
+  auto act = [&](coopnav::MasacLearner& l) {
+    RlMatrix a;
+    l.Act(windows, /*deterministic=*/true, &a);
+    return a;
+  };
+  auto off = make(0.0f), full = make(1.0f), slow = make(0.25f);
+  const RlMatrix initial = act(*off);
+  // The averaged actor starts as a copy: every learner acts alike before any update.
+  CHECK(act(*full) == initial);
+  CHECK(act(*slow) == initial);
+  coopnav::nn::TensorMap before = slow->StateTensors();
+  for (auto* l : {off.get(), full.get(), slow.get()}) l->Update(batch, &bc);
+  // Training is unchanged by the option: the online actors and critics agree bit for bit.
+  const auto t_off = off->StateTensors(), t_slow = slow->StateTensors();
+  for (const auto& kv : t_off) {
+    INFO(kv.first);
+    CHECK(kv.second.data == t_slow.at(kv.first).data);
+  }
+  // tau 1 tracks the online actor; tau 0.25 mixes old and new weights.
+  CHECK(act(*full) == act(*off));
+  const RlMatrix averaged = act(*slow);
+  CHECK(averaged != act(*off));
+  CHECK(averaged != initial);
+  int checked = 0;
+  for (const auto& kv : t_slow) {
+    const std::string name = kv.first;
+    const auto at = name.find(".actor_avg.");
+    if (at == std::string::npos) continue;
+    const std::string online = name.substr(0, at) + ".actor." + name.substr(at + 11);
+    const auto& old_avg = before.at(name).data;
+    const auto& new_online = t_slow.at(online).data;
+    for (std::size_t k = 0; k < kv.second.data.size(); ++k, ++checked)
+      REQUIRE(kv.second.data[k] == Approx(0.75f * old_avg[k] + 0.25f * new_online[k]).margin(1e-7));
+  }
+  CHECK(checked > 0);
+  // Checkpoints carry it, and a learner configured with it refuses a checkpoint without it.
+  const std::string path = std::string(COOPNAV_BINARY_DIR) + "/rl_polyak_test.safetensors";
+  slow->Save(path);
+  auto restored = make(0.25f);
+  restored->Load(path);
+  CHECK(act(*restored) == averaged);
+  off->Save(path);
+  CHECK_THROWS_WITH(make(0.25f)->Load(path), Catch::Contains("actor_avg"));
+  std::remove(path.c_str());
+  coopnav::MasacConfig bad = TinyConfig(true);
+  bad.actor_polyak = 1.5f;
+  CHECK_THROWS_WITH(bad.Validate("cfg.json"), Catch::Contains("/actor_polyak"));
+}

@@ -14,7 +14,7 @@ constexpr double kBig = 1e6;
 #define COOPNAV_MASAC_FIELDS(NUM, INT, BOOL)                                                          \
   INT(window, 1, 1024) INT(hidden, 1, 65536) INT(num_experts, 1, 64) BOOL(moe) INT(critic_hidden, 1, 65536) \
   INT(warmup_steps, 0, 1000000000) INT(update_interval, 1, 1000000) INT(updates_per_interval, 0, 1000000)  \
-  INT(batch_size, 1, 1000000) NUM(gamma, 0, 1) NUM(tau, 0, 1) NUM(actor_lr, 0, 1) NUM(critic_lr, 0, 1)     \
+  INT(batch_size, 1, 1000000) NUM(gamma, 0, 1) NUM(tau, 0, 1) NUM(actor_polyak, 0, 1) NUM(actor_lr, 0, 1) NUM(critic_lr, 0, 1)     \
   NUM(alpha_lr, 0, 1) NUM(initial_alpha, 1e-8, kBig) NUM(target_entropy, -kBig, kBig)                      \
   NUM(max_grad_norm, -kBig, kBig) INT(replay_capacity, 1, 1000000000) BOOL(demo_buffers)                  \
   INT(coop_capacity, 1, 1000000000) INT(scenario_quota, 1, 1000000000) INT(pair_quota, 1, 1000000000)      \
@@ -40,6 +40,8 @@ void MasacConfig::Validate(const std::string& source) const {
   COOPNAV_THROW_UNLESS(batch_size >= 1, source << ": /batch_size: expected >= 1, got " << batch_size);
   COOPNAV_THROW_UNLESS(gamma >= 0.0f && gamma <= 1.0f, source << ": /gamma: expected in [0, 1], got " << gamma);
   COOPNAV_THROW_UNLESS(tau >= 0.0f && tau <= 1.0f, source << ": /tau: expected in [0, 1], got " << tau);
+  COOPNAV_THROW_UNLESS(actor_polyak >= 0.0f && actor_polyak <= 1.0f,
+                       source << ": /actor_polyak: expected in [0, 1], got " << actor_polyak);
   COOPNAV_THROW_UNLESS(initial_alpha > 0.0f, source << ": /initial_alpha: expected > 0, got " << initial_alpha);
   COOPNAV_THROW_UNLESS(replay_capacity >= 1, source << ": /replay_capacity: expected >= 1, got " << replay_capacity);
   COOPNAV_THROW_UNLESS(pair_quota <= scenario_quota,

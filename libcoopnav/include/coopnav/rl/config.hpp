@@ -23,6 +23,10 @@ struct MasacConfig {
   int batch_size = 128;            // replay minibatch
   float gamma = 0.99f;             // discount
   float tau = 0.001f;              // Polyak coefficient for the critic targets
+  // Polyak coefficient of an averaged copy of each actor, updated after every actor step; when
+  // > 0 the deterministic policy (evaluation, deployment) is the averaged actor, while training
+  // still samples from the online one. 0 = off (the paper's). Ours: docs/rl.md.
+  float actor_polyak = 0.0f;
   float actor_lr = 5e-5f;
   float critic_lr = 5e-5f;
   float alpha_lr = 2e-5f;          // per-agent entropy temperature
