@@ -93,6 +93,11 @@ TEST_CASE("The Student t interval over seeds matches hand values", "[experiment]
   const SeedStat one = StudentTOverSeeds({7.0});
   CHECK(one.mean == 7.0);
   CHECK(std::isnan(one.ci.lo));
+  // Clipped to the metric's range: rates (0, 0, 0.3) have mean 0.1 and half-width 0.745.
+  const SeedStat rate = StudentTOverSeeds({0.0, 0.0, 0.3}, 0.0, 1.0);
+  CHECK(rate.ci.lo == 0.0);
+  CHECK(rate.ci.hi == Approx(0.1 + 4.303 * std::sqrt(0.03) / std::sqrt(3.0)));
+  CHECK(StudentTOverSeeds({0.9, 1.0, 1.0}, 0.0, 1.0).ci.hi == 1.0);
   CHECK(StudentT975(1) == Approx(12.706));
   CHECK(StudentT975(100) == Approx(1.96));
 }

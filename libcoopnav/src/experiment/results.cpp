@@ -1,5 +1,6 @@
 #include "coopnav/experiment/results.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
@@ -183,7 +184,7 @@ double StudentT975(int dof) {
   return dof <= 30 ? table[dof - 1] : 1.960;
 }
 
-SeedStat StudentTOverSeeds(const std::vector<double>& values) {
+SeedStat StudentTOverSeeds(const std::vector<double>& values, double lo, double hi) {
   SeedStat s;
   s.per_seed = values;
   s.ci = {kNaN, kNaN};
@@ -199,7 +200,7 @@ SeedStat StudentTOverSeeds(const std::vector<double>& values) {
   double ss = 0.0;
   for (double x : values) ss += (x - s.mean) * (x - s.mean);
   const double half = StudentT975(n - 1) * std::sqrt(ss / (n - 1)) / std::sqrt(static_cast<double>(n));
-  s.ci = {s.mean - half, s.mean + half};
+  s.ci = {std::max(lo, s.mean - half), std::min(hi, s.mean + half)};
   return s;
 }
 
@@ -252,13 +253,13 @@ std::vector<PooledResult> PoolResults(const ExperimentPlan& plan, const std::vec
       p.xi = static_cast<double>(p.collision_episodes) / p.episodes;
       p.eta_ci = WilsonInterval(p.arrived_episodes, p.episodes);
       p.xi_ci = WilsonInterval(p.collision_episodes, p.episodes);
-      p.eta_seeds = StudentTOverSeeds(eta);
-      p.xi_seeds = StudentTOverSeeds(xi);
-      p.terminal_distance = StudentTOverSeeds(dist);
-      p.spl = StudentTOverSeeds(spl);
-      p.arrival_gap = StudentTOverSeeds(gap);
-      p.intervention_rate = StudentTOverSeeds(rate);
-      p.episode_length = StudentTOverSeeds(length);
+      p.eta_seeds = StudentTOverSeeds(eta, 0.0, 1.0);
+      p.xi_seeds = StudentTOverSeeds(xi, 0.0, 1.0);
+      p.terminal_distance = StudentTOverSeeds(dist, 0.0);
+      p.spl = StudentTOverSeeds(spl, 0.0, 1.0);
+      p.arrival_gap = StudentTOverSeeds(gap, 0.0);
+      p.intervention_rate = StudentTOverSeeds(rate, 0.0, 1.0);
+      p.episode_length = StudentTOverSeeds(length, 0.0);
       out.push_back(std::move(p));
     }
   }
@@ -272,7 +273,7 @@ std::string ResultsJson(const ExperimentPlan& plan, const std::vector<CellResult
   j["description"] = plan.description;
   j["intervals"] = {{"eta", "Wilson 95% over the pooled episodes of all seeds"},
                     {"xi", "Wilson 95% over the pooled episodes of all seeds"},
-                    {"means", "Student t 95% over the per-seed values (n - 1 dof; null for one seed)"}};
+                    {"means", "Student t 95% over the per-seed values (n - 1 dof; null for one seed), clipped to the metric's range"}};
   Json jc = Json::array();
   for (const CellResult& c : cells) jc.push_back(Json::parse(CellResultJson(c)));
   j["cells"] = jc;

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -61,7 +62,9 @@ struct SeedStat {
   Interval ci;
   std::vector<double> per_seed;  // the values pooled (seeds without a value are left out)
 };
-SeedStat StudentTOverSeeds(const std::vector<double>& values);
+// The interval is clipped to the metric's range [lo, hi] (a rate cannot be below 0).
+SeedStat StudentTOverSeeds(const std::vector<double>& values, double lo = -std::numeric_limits<double>::infinity(),
+                           double hi = std::numeric_limits<double>::infinity());
 // Two-sided 95% Student-t quantile for `dof` degrees of freedom (table up to 30, then 1.96).
 double StudentT975(int dof);
 
