@@ -41,7 +41,7 @@ MasacLearner::MasacLearner(const MasacConfig& config, int num_agents, Rng& rng)
     auto agent = std::make_unique<Agent>();
     Rng init = rng.Fork(static_cast<std::uint64_t>(10 + i));
     agent->policy = SquashedGaussianPolicy(actor_config, init);
-    if (config_.actor_polyak > 0.0f) agent->averaged = agent->policy;
+    if (AveragesActor()) agent->averaged = agent->policy;
     agent->adam = std::make_unique<nn::Adam>(agent->policy.network().NamedParameters(), actor_adam);
     agent->log_alpha.value(0, 0) = std::log(config_.initial_alpha);
     agent->log_alpha.grad.setZero();
@@ -161,7 +161,7 @@ void MasacLearner::ActorStep(int i, const ReplayBatch& batch, const BcBatch* bc,
   tape.Backward(loss);
   a.nonfinite = coopnav::detail::GuardedStep(a.adam.get(), loss.value()(0, 0), a.actor_step_name, gradient_hook_);
   a.adam->ZeroGrad();
-  if (a.nonfinite.empty() && config_.actor_polyak > 0.0f)
+  if (a.nonfinite.empty() && AveragesActor())
     nn::PolyakUpdate(a.policy.network(), config_.actor_polyak, &a.averaged.network());
   // Temperature (log pi detached): d/d log_alpha of -log_alpha (log pi + H) averaged.
   const float lp_mean = s.log_prob.value().mean();
@@ -293,7 +293,7 @@ void MasacLearner::Act(const std::vector<RlMatrix>& windows, bool deterministic,
     const Eigen::Index rows = w.rows() / config_.window;
     COOPNAV_THROW_UNLESS(rows == 1 || num_agents_ == 1, "MasacLearner::Act: batched windows need one agent");
     if (deterministic) {
-      (config_.actor_polyak > 0.0f ? a.averaged : a.policy).ActDeterministic(w, &a.act_out, &a.ws);
+      (AveragesActor() ? a.averaged : a.policy).ActDeterministic(w, &a.act_out, &a.ws);
     } else {
       FillNormal(a.rng, rows, kActionDim, &a.eps);
       a.policy.Act(w, a.eps, &a.act_out, nullptr, &a.ws);
@@ -333,7 +333,7 @@ nn::TensorMap MasacLearner::StateTensors() const {
     const Agent& a = *agents_[static_cast<std::size_t>(i)];
     const std::string p = "agent" + std::to_string(i) + ".";
     merge(nn::ModuleTensors(a.policy.network(), p + "actor."));
-    if (config_.actor_polyak > 0.0f) merge(nn::ModuleTensors(a.averaged.network(), p + "actor_avg."));
+    if (AveragesActor()) merge(nn::ModuleTensors(a.averaged.network(), p + "actor_avg."));
     merge(a.adam->StateTensors(p + "actor_adam."));
     out[p + "log_alpha"] = nn::Tensor{{1}, {a.log_alpha.value(0, 0)}};
     merge(a.alpha_adam->StateTensors(p + "alpha_adam."));
@@ -350,7 +350,7 @@ void MasacLearner::LoadStateTensors(const nn::TensorMap& tensors, const std::str
     Agent& a = *agents_[static_cast<std::size_t>(i)];
     const std::string p = "agent" + std::to_string(i) + ".";
     nn::AssignModuleTensors(tensors, p + "actor.", source, &a.policy.network());
-    if (config_.actor_polyak > 0.0f) nn::AssignModuleTensors(tensors, p + "actor_avg.", source, &a.averaged.network());
+    if (AveragesActor()) nn::AssignModuleTensors(tensors, p + "actor_avg.", source, &a.averaged.network());
     a.adam->LoadStateTensors(tensors, p + "actor_adam.", source);
     const nn::Tensor& la = Need(tensors, p + "log_alpha", source);
     COOPNAV_THROW_UNLESS(la.data.size() == 1, source << ": " << p << "log_alpha: expected shape [1]");

@@ -115,6 +115,8 @@ class MasacLearner {
   void ActorStep(int i, const ReplayBatch& batch, const BcBatch* bc, const UpdateNoise* noise, UpdateStats* stats);
   template <typename F>
   void ForEachAgent(F&& f);
+  // rl.actor_polyak > 0: each agent keeps an averaged actor, which deterministic acting flies.
+  bool AveragesActor() const { return config_.actor_polyak > 0.0f; }
 
   MasacConfig config_;
   int num_agents_;
