@@ -73,6 +73,37 @@ TEST_CASE("Two fresh trainers with the same seed write the same parameter trace,
   CHECK(other[1] != a1[1]);
 }
 
+TEST_CASE("A resumed run's parameter trace and episode log equal an uninterrupted run's", "[train][trainer][determinism][resume]") {
+  const std::string dir = test::TempDir("trace_resume");
+  TrainConfig c = test::TinyConfig(dir);
+  c.train.trace_params = true;
+  Trainer straight(c, dir + "/straight");
+  straight.Run(6);
+  {
+    Trainer first(c, dir + "/split");
+    first.Run(3);  // checkpoint at episode 3
+  }
+  // What a run killed after that checkpoint leaves: rows past it, and a half-written last row.
+  const std::string trace = dir + "/split/param_trace.csv", log = dir + "/split/episodes.csv";
+  const std::size_t trace_rows = Lines(trace).size();
+  REQUIRE(trace_rows >= 3);
+  WriteFileAtomic(trace, ReadFile(trace) + "999,0123456789abcdef\n1000,01234");
+  WriteFileAtomic(log, ReadFile(log) + "4,tiny,tiny,p1/fwd,40\n");
+  Trainer second(c, dir + "/split");
+  second.Resume();
+  CHECK(Lines(trace).size() == trace_rows);
+  second.Run(6);
+  const std::vector<std::string> a = Lines(dir + "/straight/param_trace.csv"), b = Lines(trace);
+  REQUIRE(a.size() > trace_rows);
+  CHECK(b == a);
+  // The episode log matches too, except for the wall-clock column at the end of each row.
+  auto without_seconds = [](std::vector<std::string> rows) {
+    for (auto& r : rows) r = r.substr(0, r.rfind(','));
+    return rows;
+  };
+  CHECK(without_seconds(Lines(log)) == without_seconds(Lines(dir + "/straight/episodes.csv")));
+}
+
 TEST_CASE("Different seeds and different agents draw from distinct RNG streams", "[train][determinism][rng]") {
   MasacConfig cfg;
   cfg.window = 2;

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstring>
 #include <cmath>
 #include <deque>
 #include <filesystem>
@@ -32,6 +31,30 @@ namespace {
 constexpr const char* kEpisodeCsvHeader =
     "episode,stage,scenario,variant,steps,team_return,all_arrived,collisions,intervention_rate,recent_eta,recent_xi,"
     "env_steps,updates,critic_loss,actor_loss,bc_loss,alpha,beta_coop,replay_size,coop_occupancy,ind_occupancy,seconds";
+constexpr const char* kParamTraceHeader = "update,learner_fnv1a";
+
+// Rewrites the CSV log at `path` (atomically) to its header and the rows whose first column, an
+// integer count (episode or update), is <= `limit`: the rows a cut-off run logged after the
+// checkpoint it resumes from are dropped, so the log continues exactly where the state does. A
+// kill can also leave a half-written last row: only complete rows (newline-terminated, with the
+// header's column count) are kept.
+void KeepLogRowsUpTo(const std::string& path, const std::string& header, std::int64_t limit) {
+  const std::string text = ReadFile(path, std::size_t{1} << 30);
+  const auto columns = std::count(header.begin(), header.end(), ',');
+  const std::string header_start = header.substr(0, header.find(',') + 1);
+  std::string kept = header + "\n";
+  std::size_t begin = 0;
+  for (std::size_t end; (end = text.find('\n', begin)) != std::string::npos; begin = end + 1) {
+    const std::string line = text.substr(begin, end - begin);
+    if (std::count(line.begin(), line.end(), ',') != columns || line.rfind(header_start, 0) == 0) continue;
+    const std::string first = line.substr(0, line.find(','));
+    if (!first.empty() && first.size() < 19 && first.find_first_not_of("0123456789") == std::string::npos &&
+        std::stoll(first) <= limit) {
+      kept += line + "\n";
+    }
+  }
+  WriteFileAtomic(path, kept);
+}
 
 std::uint64_t Fnv1a(const std::string& bytes, std::uint64_t h = 1469598103934665603ULL) {
   for (unsigned char c : bytes) {
@@ -174,7 +197,7 @@ void Trainer::AppendParamTrace() {
   const std::string path = run_dir_ + "/param_trace.csv";
   const bool fresh = !fs::exists(path);
   std::ofstream out(path, std::ios::app);
-  if (fresh) out << "update,learner_fnv1a\n";
+  if (fresh) out << kParamTraceHeader << "\n";
   out << updates_ << "," << Hex(ParameterHash()) << "\n";
 }
 
@@ -547,25 +570,8 @@ void Trainer::Resume() {
   m.recent.clear();
   const detail::JsonView recent = v["recent"];
   for (std::size_t k = 0; k < recent.Size(); ++k) m.recent.emplace_back(recent[k][0].Bool(), recent[k][1].Bool());
-  // Rows logged after this checkpoint belong to a run that was cut off: drop them, so the log
-  // continues exactly where the state does.
-  // A kill can also leave a half-written last row: only complete rows (newline-terminated, with
-  // every column) are kept.
-  {
-    const std::string text = ReadFile(run_dir_ + "/episodes.csv", std::size_t{1} << 30);
-    const auto columns = std::count(kEpisodeCsvHeader, kEpisodeCsvHeader + std::strlen(kEpisodeCsvHeader), ',');
-    std::string kept = std::string(kEpisodeCsvHeader) + "\n";
-    std::size_t begin = 0;
-    for (std::size_t end; (end = text.find('\n', begin)) != std::string::npos; begin = end + 1) {
-      const std::string line = text.substr(begin, end - begin);
-      if (std::count(line.begin(), line.end(), ',') != columns || line.rfind("episode,", 0) == 0) continue;
-      const std::string first = line.substr(0, line.find(','));
-      if (!first.empty() && first.find_first_not_of("0123456789") == std::string::npos && std::stoll(first) <= episode_) {
-        kept += line + "\n";
-      }
-    }
-    WriteFileAtomic(run_dir_ + "/episodes.csv", kept);
-  }
+  KeepLogRowsUpTo(run_dir_ + "/episodes.csv", kEpisodeCsvHeader, episode_);
+  if (fs::exists(run_dir_ + "/param_trace.csv")) KeepLogRowsUpTo(run_dir_ + "/param_trace.csv", kParamTraceHeader, updates_);
   LogEvent(Json({{"event", "resume"}, {"episode", episode_}, {"checkpoint", dir}}).dump());
   // Startup evaluation (Algorithm 1): mastered stages are re-checked and prefilled.
   const CurriculumEvent e = curriculum_.StartupEvaluation([this](int s) { return EvaluateStage(s); });

@@ -10,8 +10,9 @@
 // learner.safetensors (networks, Adam moments, per-agent RNG streams), buffers.safetensors
 // (replay and demo buffers) and state.json (counters, curriculum, RNG states, checksums),
 // LATEST naming the newest complete checkpoint, and policy.safetensors (the final actors).
-// With train.trace_params, param_trace.csv holds ParameterHash() after every update (rows after
-// the resumed checkpoint are not dropped on resume).
+// With train.trace_params, param_trace.csv holds ParameterHash() after every update. On resume,
+// both logs drop the rows written after the checkpoint, so a resumed run's logs equal an
+// uninterrupted run's.
 #pragma once
 
 #include <atomic>
