@@ -381,6 +381,33 @@ TEST_CASE("MappoTrainer runs a few episodes on maze_01 and writes a run director
   std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("MappoTrainer stops after train.max_nonfinite_updates refused updates in a row", "[rl][mappo][nonfinite]") {
+  coopnav::MappoTrainConfig cfg;
+  cfg.seed = 3;
+  cfg.episodes = 10;
+  cfg.scenarios = {"maze_01"};
+  cfg.rl.hidden = 16;
+  cfg.rl.critic_hidden = 16;
+  cfg.rl.rollout_episodes = 1;
+  cfg.rl.epochs = 1;
+  cfg.eval.interval = 100;
+  cfg.train.max_episode_steps = 10;
+  cfg.train.max_nonfinite_updates = 3;
+  const std::string dir = TempDir("nonfinite_stop");
+  coopnav::MappoTrainer trainer(cfg, dir);
+  trainer.learner().set_gradient_hook([](const std::string& step, const std::vector<coopnav::nn::NamedParameter>& params) {
+    if (step == "critic") params[0].parameter->grad(0, 0) = NAN;
+  });
+  REQUIRE_THROWS_WITH(trainer.Run(), Contains("training stopped: 3 non-finite MAPPO updates in a row at update 3") &&
+                                         Contains("train.max_nonfinite_updates") && Contains("critic gradient of"));
+  CHECK(trainer.episode() == 3);  // one update per episode: the third refused update stops the run
+  const std::string events = coopnav::ReadFile(dir + "/events.jsonl");
+  CHECK_THAT(events, Contains("\"event\":\"nonfinite_update\""));
+  // The key round-trips through the resolved config.
+  CHECK(coopnav::ParseMappoTrainConfig(coopnav::MappoTrainConfigToJson(cfg), "resolved").train.max_nonfinite_updates == 3);
+  std::filesystem::remove_all(dir);
+}
+
 // Not run by default: the measurement of docs/mappo.md. Environment:
 //   COOPNAV_MAPPO_CONFIG (config file), COOPNAV_MAPPO_OUT (run directory),
 //   COOPNAV_MAPPO_SECONDS (wall-clock training budget), COOPNAV_MAPPO_EVAL (comma-separated

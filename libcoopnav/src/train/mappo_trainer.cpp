@@ -97,6 +97,7 @@ MappoTrainConfig ParseMappoTrainConfig(const std::string& json_text, const std::
     FieldReader tr(t);
     tr.Integer("log_window", &c.train.log_window, 1, 100000);
     tr.Integer("max_episode_steps", &c.train.max_episode_steps, 0, 1000000);
+    tr.Integer("max_nonfinite_updates", &c.train.max_nonfinite_updates, 1, 1000000);
     if (tr.Has("final_eval")) c.train.final_eval = ReadStrings(t["final_eval"]);
     tr.Finish();
   }
@@ -124,6 +125,7 @@ std::string MappoTrainConfigToJson(const MappoTrainConfig& c) {
                {"deterministic", c.eval.deterministic}};
   j["train"] = {{"log_window", c.train.log_window},
                 {"max_episode_steps", c.train.max_episode_steps},
+                {"max_nonfinite_updates", c.train.max_nonfinite_updates},
                 {"final_eval", c.train.final_eval}};
   return j.dump(2) + "\n";
 }
@@ -266,8 +268,10 @@ MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* s
         LogEvent(Json({{"event", "nonfinite_update"}, {"episode", episode_}, {"update", m.updates},
                        {"skipped", s.skipped}, {"what", s.nonfinite}})
                      .dump());
-        COOPNAV_THROW_UNLESS(++m.nonfinite < 5, "training stopped: 5 non-finite MAPPO updates in a row at update "
-                                                    << m.updates << "; last: " << s.nonfinite);
+        const int limit = config_.train.max_nonfinite_updates;
+        COOPNAV_THROW_UNLESS(++m.nonfinite < limit, "training stopped: " << limit
+                                                        << " non-finite MAPPO updates in a row at update " << m.updates
+                                                        << " (train.max_nonfinite_updates); last: " << s.nonfinite);
       } else {
         m.nonfinite = 0;
       }

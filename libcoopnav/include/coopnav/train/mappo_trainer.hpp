@@ -13,7 +13,7 @@
 //   {"algorithm": "mappo", "seed": 1, "episodes": 2000, "scenarios": ["maze_01"],
 //    "sim": {...}, "obs": {...}, "reward": {...}, "intervention": {...}, "rl": {MappoConfig},
 //    "eval": {"interval", "episodes", "intervention", "deterministic"},
-//    "train": {"log_window", "max_episode_steps", "final_eval"}}
+//    "train": {"log_window", "max_episode_steps", "max_nonfinite_updates", "final_eval"}}
 // Run directory: config.json (resolved), episodes.csv (one row per training episode),
 // events.jsonl (evaluations, updates with non-finite losses, final evaluations, end) and
 // policy.safetensors (the MappoLearner state, rewritten at every evaluation and at the end).
@@ -43,6 +43,7 @@ struct MappoEvalConfig {
 struct MappoLoopConfig {
   int log_window = 20;                       // episodes in the "recent eta/xi" of the log
   int max_episode_steps = 0;                 // training episodes only, as TrainLoopConfig's
+  int max_nonfinite_updates = 5;             // consecutive updates with a non-finite loss before stopping
   std::vector<std::string> final_eval = {};  // scenarios evaluated zero-shot at the end
 };
 
