@@ -187,6 +187,12 @@ TEST_CASE("Learning curves pool evaluations over seeds with a min-max band", "[e
   CHECK(svg.find("<svg") == 0);
   CHECK(svg.find("t &lt;eta&gt;") != std::string::npos);
   CHECK(svg.find("<polyline") != std::string::npos);
+  CHECK(svg.find("width=\"760\"") != std::string::npos);  // short labels: the default 200 px legend
+  // A long label widens the legend column instead of running off the picture.
+  detail::CurveBand long_label = eta;
+  long_label.label = std::string(60, 'x');
+  const std::string wide = detail::LineChartSvg("t", "eta", {long_label});
+  CHECK(wide.find("width=\"989\"") != std::string::npos);  // 60 + 500 + 6.6 px x (60 + 5) characters
   const std::string bars = detail::GroupedBarSvg("g", {"UAV 1"}, {{0.25, 0.75}});
   CHECK(bars.find("expert 2") != std::string::npos);
 }

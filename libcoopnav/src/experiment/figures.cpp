@@ -95,8 +95,13 @@ CurveBand PoolCurves(const std::string& label, const std::vector<std::vector<Cur
 }
 
 std::string LineChartSvg(const std::string& title, const std::string& y_label, const std::vector<CurveBand>& bands) {
-  const double w = 760, h = 440, left = 60, right = 200, top = 40, bottom = 50;
-  const double pw = w - left - right, ph = h - top - bottom;
+  // The legend column is as wide as its longest label (about 6.6 px per character at 12 px
+  // sans-serif, plus the swatch), so long variant labels are not cut off at the edge.
+  std::size_t longest = 24;  // "band: min-max over seeds"
+  for (const auto& b : bands) longest = std::max(longest, b.label.size() + (b.x.empty() ? 10 : 0) + 5);
+  const double right = static_cast<double>(std::max<std::size_t>(200, 33 * longest / 5));  // 6.6 px per character
+  const double pw = 500, h = 440, left = 60, top = 40, bottom = 50;
+  const double w = left + pw + right, ph = h - top - bottom;
   double x_max = 1.0;
   for (const auto& b : bands) {
     for (double x : b.x) x_max = std::max(x_max, x);
