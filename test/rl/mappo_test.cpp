@@ -333,15 +333,23 @@ TEST_CASE("MAPPO learns to reach a goal 5 m away better than random", "[rl][mapp
   CHECK(seconds < 5.0);
 }
 
-TEST_CASE("MappoTrainer runs a few episodes on maze_01 and writes a run directory", "[rl][mappo][smoke]") {
+namespace {
+// A MAPPO trainer small enough for a test: maze_01, width 16, one PPO update per episode.
+coopnav::MappoTrainConfig TinyMappoTrainConfig(int episodes, int epochs) {
   coopnav::MappoTrainConfig cfg;
   cfg.seed = 3;
-  cfg.episodes = 2;
+  cfg.episodes = episodes;
   cfg.scenarios = {"maze_01"};
   cfg.rl.hidden = 16;
   cfg.rl.critic_hidden = 16;
   cfg.rl.rollout_episodes = 1;
-  cfg.rl.epochs = 2;
+  cfg.rl.epochs = epochs;
+  return cfg;
+}
+}  // namespace
+
+TEST_CASE("MappoTrainer runs a few episodes on maze_01 and writes a run directory", "[rl][mappo][smoke]") {
+  coopnav::MappoTrainConfig cfg = TinyMappoTrainConfig(/*episodes=*/2, /*epochs=*/2);
   cfg.eval.interval = 2;
   cfg.eval.episodes = 1;
   cfg.train.final_eval = {"maze_01"};
@@ -382,14 +390,7 @@ TEST_CASE("MappoTrainer runs a few episodes on maze_01 and writes a run director
 }
 
 TEST_CASE("MappoTrainer stops after train.max_nonfinite_updates refused updates in a row", "[rl][mappo][nonfinite]") {
-  coopnav::MappoTrainConfig cfg;
-  cfg.seed = 3;
-  cfg.episodes = 10;
-  cfg.scenarios = {"maze_01"};
-  cfg.rl.hidden = 16;
-  cfg.rl.critic_hidden = 16;
-  cfg.rl.rollout_episodes = 1;
-  cfg.rl.epochs = 1;
+  coopnav::MappoTrainConfig cfg = TinyMappoTrainConfig(/*episodes=*/10, /*epochs=*/1);
   cfg.eval.interval = 100;
   cfg.train.max_episode_steps = 10;
   cfg.train.max_nonfinite_updates = 3;
