@@ -192,7 +192,7 @@ TEST_CASE("Learning curves pool evaluations over seeds with a min-max band", "[e
   detail::CurveBand long_label = eta;
   long_label.label = std::string(60, 'x');
   const std::string wide = detail::LineChartSvg("t", "eta", {long_label});
-  CHECK(wide.find("width=\"989\"") != std::string::npos);  // 60 + 500 + 6.6 px x (60 + 5) characters
+  CHECK(wide.find("width=\"1010\"") != std::string::npos);  // 60 + 500 + 44 + 6.6 px x 60 characters + 10
   const std::string bars = detail::GroupedBarSvg("g", {"UAV 1"}, {{0.25, 0.75}});
   CHECK(bars.find("expert 2") != std::string::npos);
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -95,11 +96,13 @@ CurveBand PoolCurves(const std::string& label, const std::vector<std::vector<Cur
 }
 
 std::string LineChartSvg(const std::string& title, const std::string& y_label, const std::vector<CurveBand>& bands) {
-  // The legend column is as wide as its longest label (about 6.6 px per character at 12 px
-  // sans-serif, plus the swatch), so long variant labels are not cut off at the edge.
-  std::size_t longest = 24;  // "band: min-max over seeds"
-  for (const auto& b : bands) longest = std::max(longest, b.label.size() + (b.x.empty() ? 10 : 0) + 5);
-  const double right = static_cast<double>(std::max<std::size_t>(200, 33 * longest / 5));  // 6.6 px per character
+  constexpr const char* kNoData = " (no data)";
+  // The legend column fits its longest entry: a label starts 44 px into the column (after the
+  // swatch) and takes about 6.6 px per character at 12 px sans-serif, plus a 10 px margin; at
+  // least 200 px, which holds the two footer lines. Long variant labels are not cut off.
+  std::size_t longest = 0;
+  for (const auto& b : bands) longest = std::max(longest, b.label.size() + (b.x.empty() ? std::strlen(kNoData) : 0));
+  const double right = static_cast<double>(std::max<std::size_t>(200, 54 + 33 * longest / 5));
   const double pw = 500, h = 440, left = 60, top = 40, bottom = 50;
   const double w = left + pw + right, ph = h - top - bottom;
   double x_max = 1.0;
@@ -141,7 +144,7 @@ std::string LineChartSvg(const std::string& title, const std::string& y_label, c
     const double ly = top + 14 + 20.0 * static_cast<double>(i);
     o << "<line x1=\"" << left + pw + 14 << "\" x2=\"" << left + pw + 38 << "\" y1=\"" << ly << "\" y2=\"" << ly
       << "\" stroke=\"" << color << "\" stroke-width=\"3\"/><text x=\"" << left + pw + 44 << "\" y=\"" << ly + 4 << "\">"
-      << Escape(b.label) << (b.x.empty() ? " (no data)" : "") << "</text>\n";
+      << Escape(b.label) << (b.x.empty() ? kNoData : "") << "</text>\n";
   }
   o << "<text x=\"" << left + pw + 14 << "\" y=\"" << top + ph << "\" fill=\"#555\">line: mean over seeds</text>\n"
     << "<text x=\"" << left + pw + 14 << "\" y=\"" << top + ph + 16 << "\" fill=\"#555\">band: min-max over seeds</text>\n"
