@@ -78,3 +78,12 @@ TEST_CASE("Every truncation of a valid training config is rejected or accepted, 
   CHECK(rejected == static_cast<int>(end + 1));  // a proper prefix of an object is never complete
   REQUIRE_NOTHROW(ParseTrainConfig(text.substr(0, end + 1), "whole.json"));
 }
+
+TEST_CASE("curriculum.reinstate takes \"in_order\" or \"end\", names a bad value, and round-trips", "[train][config]") {
+  const TrainConfig end = ParseTrainConfig(R"({"curriculum": {"reinstate": "end"}})", "end.json");
+  CHECK(end.curriculum.reinstate == CurriculumConfig::Reinstate::kEnd);
+  CHECK(ParseTrainConfig(TrainConfigToJson(end), "resolved.json").curriculum.reinstate == CurriculumConfig::Reinstate::kEnd);
+  CHECK(ParseTrainConfig("{}", "default.json").curriculum.reinstate == CurriculumConfig::Reinstate::kInOrder);
+  REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"curriculum": {"reinstate": "last"}})", "bad.json"),
+                      Catch::Contains("bad.json") && Catch::Contains("reinstate") && Catch::Contains("last"));
+}

@@ -8,10 +8,11 @@
 using namespace coopnav;
 
 namespace {
-Curriculum ThreeStages(bool safety = true) {
+Curriculum ThreeStages(bool safety = true, CurriculumConfig::Reinstate reinstate = CurriculumConfig::Reinstate::kInOrder) {
   CurriculumConfig c;
   c.stages = {"a", "b", "c"};
   c.safety_condition = safety;
+  c.reinstate = reinstate;
   return Curriculum(c, {StageThresholds{0.8, 0.2}, StageThresholds{0.75, 0.4}, StageThresholds{0.8, 0.2}});
 }
 // A scripted evaluator: fixed results per stage; records the calls.
@@ -80,6 +81,40 @@ TEST_CASE("Retrospective failures are reinstated in curriculum order and not pre
   c.OnEvaluation({1.0, 0.0}, script.Fn());
   CHECK(c.finished());
   CHECK(c.current_stage() == -1);
+}
+
+TEST_CASE("With reinstate \"end\" a forgotten stage is retrained after the stages still queued", "[train][curriculum]") {
+  Curriculum c = ThreeStages(true, CurriculumConfig::Reinstate::kEnd);
+  Script script;
+  c.OnEvaluation({1.0, 0.0}, script.Fn());  // a mastered
+  // b passes, but a has been forgotten: training still advances to c, and a waits behind it.
+  script.results[0] = {1.0, 0.5};
+  const auto e = c.OnEvaluation({0.8, 0.2}, script.Fn());
+  CHECK(e.passed);
+  CHECK(e.reinstated == std::vector<int>{0});
+  CHECK(e.next_stage == 2);
+  CHECK(c.queue() == std::vector<int>{2, 0});
+  CHECK(c.mastered() == std::vector<int>{1});
+  CHECK(e.prefill == std::vector<int>{1});
+  // c passes and b is forgotten now: a is next, b goes behind it.
+  script.results[1] = {0.7, 0.0};
+  const auto e2 = c.OnEvaluation({0.9, 0.1}, script.Fn());
+  CHECK(e2.reinstated == std::vector<int>{1});
+  CHECK(c.queue() == std::vector<int>{0, 1});
+  CHECK(c.current_stage() == 0);
+  // a and b won back with every re-check passing: finished.
+  script.results = {{0, {1.0, 0.0}}, {1, {1.0, 0.0}}, {2, {1.0, 0.0}}};
+  c.OnEvaluation({1.0, 0.0}, script.Fn());
+  CHECK(c.current_stage() == 1);
+  c.OnEvaluation({1.0, 0.0}, script.Fn());
+  CHECK(c.finished());
+  CHECK(c.mastered() == std::vector<int>{2, 0, 1});
+  // A saved out-of-order queue is valid in this mode only.
+  Curriculum restored = ThreeStages(true, CurriculumConfig::Reinstate::kEnd);
+  restored.Restore({1}, {2, 0});
+  CHECK(restored.current_stage() == 2);
+  Curriculum in_order = ThreeStages();
+  REQUIRE_THROWS_AS(in_order.Restore({1}, {2, 0}), Error);
 }
 
 TEST_CASE("History mixing draws mastered stages with probability p_hist", "[train][curriculum]") {

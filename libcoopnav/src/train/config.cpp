@@ -32,6 +32,10 @@ void ReadCurriculum(const JsonView& v, CurriculumConfig* c) {
   r.Integer("prefill_episodes", &c->prefill_episodes, 0, 100000);
   r.Bool("safety_condition", &c->safety_condition);
   r.Bool("retrospective", &c->retrospective);
+  if (r.Has("reinstate")) {
+    c->reinstate = v["reinstate"].StringOneOf({"in_order", "end"}) == "end" ? CurriculumConfig::Reinstate::kEnd
+                                                                          : CurriculumConfig::Reinstate::kInOrder;
+  }
   r.Number("lr_decay", &c->lr_decay, 1e-6, 1.0);
   r.Number("lr_min_scale", &c->lr_min_scale, 1e-6, 1.0);
   r.Finish();
@@ -101,6 +105,7 @@ std::string TrainConfigToJson(const TrainConfig& c) {
                      {"prefill_episodes", c.curriculum.prefill_episodes},
                      {"safety_condition", c.curriculum.safety_condition},
                      {"retrospective", c.curriculum.retrospective},
+                     {"reinstate", c.curriculum.reinstate == CurriculumConfig::Reinstate::kEnd ? "end" : "in_order"},
                      {"lr_decay", c.curriculum.lr_decay},
                      {"lr_min_scale", c.curriculum.lr_min_scale}};
   j["eval"] = {{"intervention", c.eval.intervention}, {"deterministic", c.eval.deterministic}};

@@ -43,7 +43,11 @@ void Curriculum::Recheck(const Evaluate& evaluate, CurriculumEvent* event) const
 
 void Curriculum::Reinstate(int stage) {
   mastered_.erase(std::remove(mastered_.begin(), mastered_.end(), stage), mastered_.end());
-  queue_.insert(std::upper_bound(queue_.begin(), queue_.end(), stage), stage);
+  if (config_.reinstate == CurriculumConfig::Reinstate::kEnd) {
+    queue_.push_back(stage);
+  } else {
+    queue_.insert(std::upper_bound(queue_.begin(), queue_.end(), stage), stage);
+  }
 }
 
 CurriculumEvent Curriculum::OnEvaluation(const StageEvaluation& current, const Evaluate& evaluate) {
@@ -80,7 +84,8 @@ void Curriculum::Restore(const std::vector<int>& mastered, const std::vector<int
   std::vector<int> expected(static_cast<std::size_t>(num_stages()));
   for (int s = 0; s < num_stages(); ++s) expected[s] = s;
   COOPNAV_THROW_UNLESS(all == expected, "curriculum state: mastered and queued stages must partition 0.." << num_stages() - 1);
-  COOPNAV_THROW_UNLESS(std::is_sorted(queue.begin(), queue.end()), "curriculum state: the queue must be in curriculum order");
+  COOPNAV_THROW_UNLESS(config_.reinstate == CurriculumConfig::Reinstate::kEnd || std::is_sorted(queue.begin(), queue.end()),
+                       "curriculum state: the queue must be in curriculum order (curriculum.reinstate \"in_order\")");
   mastered_ = mastered;
   queue_ = queue;
 }

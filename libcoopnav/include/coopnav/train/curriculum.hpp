@@ -19,6 +19,14 @@ struct CurriculumConfig {
   int prefill_episodes = 15;      // K_prefill, episodes per mastered stage after each advance
   bool safety_condition = true;   // require xi <= tau_xi as well as eta >= tau_eta
   bool retrospective = true;      // re-evaluate mastered stages after each advance
+  // Where a stage that fails its retrospective evaluation goes back into the queue. SPEC S11
+  // says only "back into the queue"; Algorithm 1 advances the stage after every pass.
+  //   kInOrder: at its curriculum position, so it is trained again at once (it precedes every
+  //             stage still queued). The default.
+  //   kEnd:     after every stage still queued, so training advances first (Algorithm 1's
+  //             "advance stage" read literally) and the reinstated stages are won back at the end.
+  enum class Reinstate { kInOrder, kEnd };
+  Reinstate reinstate = Reinstate::kInOrder;
   // Learning-rate schedule (ours; the paper keeps its rates constant): after the k-th passed
   // evaluation every learning rate is the configured one times max(lr_min_scale, lr_decay^k).
   // 1 = constant. A policy that keeps changing at the rate that learned maze_01 fast loses
@@ -72,7 +80,7 @@ class Curriculum {
 
   // Called every eval_interval episodes with the evaluation of the current stage. On a pass:
   // the stage is mastered, the previously mastered stages are re-evaluated through `evaluate`
-  // (failures are reinstated into the queue in curriculum order), every stage still mastered is
+  // (failures are reinstated into the queue as config().reinstate says), every stage still mastered is
   // listed for prefill, and the queue advances.
   CurriculumEvent OnEvaluation(const StageEvaluation& current, const Evaluate& evaluate);
 
@@ -91,7 +99,7 @@ class Curriculum {
   CurriculumConfig config_;
   std::vector<StageThresholds> thresholds_;
   std::vector<int> mastered_;  // in the order they were mastered
-  std::vector<int> queue_;     // stages still to learn, in curriculum order
+  std::vector<int> queue_;     // stages still to learn, front = current (see Reinstate)
 };
 
 }  // namespace coopnav
