@@ -14,7 +14,7 @@
 #include <sstream>
 
 #include "coopnav/core/error.hpp"
-#include "coopnav/core/io.hpp"
+#include "coopnav/train/config.hpp"
 #include "coopnav/train/run.hpp"
 
 namespace {
@@ -35,10 +35,10 @@ int main(int argc, char** argv) {
   app.add_flag("--resume", resume, "continue from the newest checkpoint in --out");
   CLI11_PARSE(app, argc, argv);
   try {
-    std::string config_text;
+    coopnav::ConfigFile config;
     if (!resume) {
       COOPNAV_THROW_UNLESS(!config_path.empty(), "--config is required (unless --resume)");
-      config_text = coopnav::ReadFile(config_path);
+      config = coopnav::ReadTrainConfigFile(config_path);
     }
     coopnav::TrainRunOptions options;
     options.seed = seed;
@@ -62,7 +62,7 @@ int main(int argc, char** argv) {
         std::cerr << line.str() << "\n";
       }
     };
-    const coopnav::TrainRunSummary s = coopnav::TrainFromConfig(config_text, config_path, out, options, &g_stop, progress);
+    const coopnav::TrainRunSummary s = coopnav::TrainFromConfig(config.text, config.source, out, options, &g_stop, progress);
     if (tty) std::cerr << "\n";
     std::cout << (s.interrupted ? "interrupted" : "done") << ": " << s.episodes << " episodes, " << s.env_steps
               << " env steps, " << s.updates << " updates, " << std::fixed << std::setprecision(1) << s.seconds << " s";

@@ -60,9 +60,9 @@ std::string ReadPatch(const JsonView& v) {
 void ResolveConfig(const ExperimentPlan& plan, const JsonView& where, PlanVariant* v) {
   const std::string path = v->config_path;
   if (!fs::is_regular_file(path)) where["config"].Fail("'" + v->config + "': no such file (" + path + ")");
-  const std::string text = ReadFile(path);
-  v->algorithm = TrainConfigAlgorithm(text, path);
-  Json config = detail::ParseJsonStrict(text, path);
+  const ConfigFile file = ReadTrainConfigFile(path);
+  v->algorithm = TrainConfigAlgorithm(file.text, file.source);
+  Json config = detail::ParseJsonStrict(file.text, file.source);
   if (!config.is_object()) where["config"].Fail("'" + v->config + "': expected a JSON object");
   config.merge_patch(Json::parse(v->algorithm == "mappo" ? plan.mappo_overrides_json : plan.masac_overrides_json));
   config.merge_patch(Json::parse(v->overrides_json));

@@ -1,5 +1,8 @@
 #include "coopnav/train/config.hpp"
 
+#include <algorithm>
+#include <filesystem>
+
 #include "coopnav/core/io.hpp"
 #include "core/json.hpp"
 #include "env/config_json.hpp"
@@ -87,7 +90,48 @@ TrainConfig ParseTrainConfig(const std::string& json_text, const std::string& so
   return c;
 }
 
-TrainConfig LoadTrainConfig(const std::string& path) { return ParseTrainConfig(ReadFile(path), path); }
+ConfigFile ReadTrainConfigFile(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::vector<Json> layers;          // the file first, its base last
+  std::vector<std::string> names;    // as written (for messages)
+  std::vector<fs::path> canonical;   // for cycle detection
+  std::string current = path;
+  for (;;) {
+    Json doc = detail::ParseJsonStrict(ReadFile(current), current);
+    const JsonView view(doc, current);
+    view.ExpectObject();
+    canonical.push_back(fs::weakly_canonical(current));
+    names.push_back(current);
+    if (!view.Has("base")) {
+      layers.push_back(std::move(doc));
+      break;
+    }
+    const std::string base = view["base"].String();
+    if (base.empty()) view["base"].Fail("expected the path of a config file, got \"\"");
+    const fs::path next = fs::path(base).is_absolute() ? fs::path(base) : (fs::path(current).parent_path() / base).lexically_normal();
+    if (!fs::is_regular_file(next)) view["base"].Fail("'" + base + "': no such file (" + next.string() + ")");
+    if (std::find(canonical.begin(), canonical.end(), fs::weakly_canonical(next)) != canonical.end()) {
+      view["base"].Fail("'" + base + "' is already in this file's chain of bases (a cycle)");
+    }
+    if (static_cast<int>(layers.size()) >= kMaxConfigBases) {
+      view["base"].Fail("more than " + std::to_string(kMaxConfigBases) + " levels of base configs");
+    }
+    doc.erase("base");
+    layers.push_back(std::move(doc));
+    current = next.string();
+  }
+  Json merged = std::move(layers.back());
+  for (std::size_t i = layers.size() - 1; i-- > 0;) merged.merge_patch(layers[i]);
+  ConfigFile out{merged.dump(2) + "\n", path};
+  for (std::size_t i = 1; i < names.size(); ++i) out.source += (i == 1 ? " (base " : ", base ") + names[i];
+  if (names.size() > 1) out.source += ")";
+  return out;
+}
+
+TrainConfig LoadTrainConfig(const std::string& path) {
+  const ConfigFile f = ReadTrainConfigFile(path);
+  return ParseTrainConfig(f.text, f.source);
+}
 
 std::string TrainConfigToJson(const TrainConfig& c) {
   Json j = Json::object();

@@ -12,6 +12,7 @@
 #include "coopnav/obs/layout.hpp"
 #include "coopnav/task/nav_env.hpp"
 #include "coopnav/task/rollout.hpp"
+#include "coopnav/train/config.hpp"
 #include "core/json.hpp"
 #include "env/config_json.hpp"
 #include "task/config_json.hpp"
@@ -106,7 +107,10 @@ MappoTrainConfig ParseMappoTrainConfig(const std::string& json_text, const std::
   return c;
 }
 
-MappoTrainConfig LoadMappoTrainConfig(const std::string& path) { return ParseMappoTrainConfig(ReadFile(path), path); }
+MappoTrainConfig LoadMappoTrainConfig(const std::string& path) {
+  const ConfigFile f = ReadTrainConfigFile(path);
+  return ParseMappoTrainConfig(f.text, f.source);
+}
 
 std::string MappoTrainConfigToJson(const MappoTrainConfig& c) {
   Json j = Json::object();

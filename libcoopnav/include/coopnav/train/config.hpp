@@ -48,8 +48,20 @@ struct TrainConfig {
   TrainLoopConfig train;
 };
 
+// A training config file (MASAC or MAPPO) as the trainers read it. A file may name another as
+// its "base" (a path relative to the file's own directory): the text is then the base, resolved
+// the same way, merge-patched (RFC 7386: objects merge, null deletes a key) with the file minus
+// "base". Chains of up to kMaxConfigBases; a cycle, a missing base or a non-string "base" is an
+// error naming the file. `source` names the file and its bases, for messages.
+inline constexpr int kMaxConfigBases = 8;
+struct ConfigFile {
+  std::string text;
+  std::string source;
+};
+ConfigFile ReadTrainConfigFile(const std::string& path);
+
 TrainConfig ParseTrainConfig(const std::string& json_text, const std::string& source);
-TrainConfig LoadTrainConfig(const std::string& path);
+TrainConfig LoadTrainConfig(const std::string& path);  // ReadTrainConfigFile + ParseTrainConfig
 // The resolved config (every field), as pretty-printed JSON; ParseTrainConfig reads it back.
 std::string TrainConfigToJson(const TrainConfig& config);
 
