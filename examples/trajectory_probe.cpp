@@ -1,0 +1,64 @@
+// Who flies a trained UAV, step by step: the policy or the local-optima intervention?
+//   example_trajectory_probe CHECKPOINT_OR_RUN_DIR SCENARIO VARIANT [SEED]
+// Flies one episode of the deterministic policy (intervention as in the run's config) on one
+// pair variant and prints a CSV row per agent and step: position, whether the action was
+// overridden, whether the diagnosis triggered, the policy's and the executed horizontal action.
+// A summary per agent (overridden steps, longest override, arrival step) goes to stderr.
+// docs/results.md ("Full curriculum", item 14) quotes it for maze_02.
+#include <algorithm>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "coopnav/task/nav_env.hpp"
+#include "coopnav/train/learned_policy.hpp"
+#include "coopnav/train/trainer.hpp"
+
+int main(int argc, char** argv) {
+  if (argc < 4) {
+    std::cerr << "usage: example_trajectory_probe CHECKPOINT_OR_RUN_DIR SCENARIO VARIANT [SEED]\n";
+    return 2;
+  }
+  try {
+    coopnav::TrainConfig config;
+    const auto learner = coopnav::LoadTrainedLearner(argv[1], &config);
+    coopnav::LearnedPolicy policy(learner.get(), /*deterministic=*/true);
+    coopnav::NavEnv env(config.sim, config.task);
+    const int sc = env.ScenarioIndex(argv[2]);
+    const int variant = std::stoi(argv[3]);
+    const std::uint64_t seed = argc > 4 ? std::stoull(argv[4]) : 100;
+    const coopnav::MultiAgentObs* obs = &env.Reset(seed, sc, variant);
+    const int n = env.num_agents();
+    policy.Reset(n);
+    coopnav::Rng rng(1);
+    Eigen::MatrixX3d actions;
+    std::vector<int> overridden(n, 0), run(n, 0), longest(n, 0), arrived_at(n, -1);
+    std::cout << "step,agent,x,y,z,overridden,triggered,dead_end,arrived,policy_vx,policy_vy,executed_vx,executed_vy\n";
+    for (int t = 0; !env.done(); ++t) {
+      policy.Act(*obs, rng, &actions);
+      const coopnav::StepResult& r = env.Step(actions);
+      obs = &r.obs;
+      for (int i = 0; i < n; ++i) {
+        const Eigen::Vector3d& p = env.state().position[i];
+        const bool over = r.info.intervention_active[i];
+        overridden[i] += over;
+        run[i] = over ? run[i] + 1 : 0;
+        longest[i] = std::max(longest[i], run[i]);
+        if (r.info.arrived[i] && arrived_at[i] < 0) arrived_at[i] = t;
+        std::cout << t << "," << i << "," << p.x() << "," << p.y() << "," << p.z() << "," << over << ","
+                  << int(r.info.local_optima_triggered[i]) << "," << int(r.info.dead_end[i]) << ","
+                  << int(r.info.arrived[i]) << "," << actions(i, 0) << "," << actions(i, 1) << ","
+                  << r.info.executed_actions(i, 0) << "," << r.info.executed_actions(i, 1) << "\n";
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      std::cerr << "agent " << i << ": " << overridden[i] << " overridden steps, longest override " << longest[i]
+                << " steps, " << (arrived_at[i] >= 0 ? "arrived at step " + std::to_string(arrived_at[i]) : std::string("not arrived"))
+                << "\n";
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << e.what() << "\n";
+    return 1;
+  }
+}
