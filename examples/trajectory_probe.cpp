@@ -2,7 +2,8 @@
 //   example_trajectory_probe CHECKPOINT_OR_RUN_DIR SCENARIO VARIANT [SEED]
 // Flies one episode of the deterministic policy (intervention as in the run's config) on one
 // pair variant and prints a CSV row per agent and step: position, whether the action was
-// overridden, whether the diagnosis triggered, the policy's and the executed horizontal action.
+// overridden, whether the diagnosis triggered, contacts by type (static, agent, dynamic), the
+// policy's and the executed horizontal action.
 // A summary per agent (overridden steps, longest override, arrival step) goes to stderr.
 // docs/results.md ("Full curriculum", item 14) quotes it for maze_02.
 #include <algorithm>
@@ -33,7 +34,7 @@ int main(int argc, char** argv) {
     coopnav::Rng rng(1);
     Eigen::MatrixX3d actions;
     std::vector<int> overridden(n, 0), run(n, 0), longest(n, 0), arrived_at(n, -1);
-    std::cout << "step,agent,x,y,z,overridden,triggered,dead_end,arrived,policy_vx,policy_vy,executed_vx,executed_vy\n";
+    std::cout << "step,agent,x,y,z,overridden,triggered,dead_end,arrived,static,agent_contact,dynamic,policy_vx,policy_vy,executed_vx,executed_vy\n";
     for (int t = 0; !env.done(); ++t) {
       policy.Act(*obs, rng, &actions);
       const coopnav::StepResult& r = env.Step(actions);
@@ -47,7 +48,9 @@ int main(int argc, char** argv) {
         if (r.info.arrived[i] && arrived_at[i] < 0) arrived_at[i] = t;
         std::cout << t << "," << i << "," << p.x() << "," << p.y() << "," << p.z() << "," << over << ","
                   << int(r.info.local_optima_triggered[i]) << "," << int(r.info.dead_end[i]) << ","
-                  << int(r.info.arrived[i]) << "," << actions(i, 0) << "," << actions(i, 1) << ","
+                  << int(r.info.arrived[i]) << ",";
+        for (int c = 0; c < coopnav::kNumCollisionTypes; ++c) std::cout << int(r.info.collisions[i][c]) << ",";
+        std::cout << actions(i, 0) << "," << actions(i, 1) << ","
                   << r.info.executed_actions(i, 0) << "," << r.info.executed_actions(i, 1) << "\n";
       }
     }

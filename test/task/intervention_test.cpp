@@ -209,14 +209,76 @@ TEST_CASE("DirectionalClearance is the free length of the body corridor, wrappin
   std::vector<float> ranges(500, 12.0f);
   // Ray 5 (3.6 degrees) hits at 2 m: 0.126 m to the side, inside a 0.5 m half width.
   ranges[5] = 2.0f;
-  CHECK(DirectionalClearance(ranges.data(), 500, 0.0, 0.5) == Approx(2.0 * std::cos(2 * kPi * 5 / 500)));
-  CHECK(DirectionalClearance(ranges.data(), 500, kPi / 2, 0.5) == Approx(12.0).epsilon(1e-3));
+  CHECK(DirectionalClearance(ranges.data(), 500, 0.0, 0.5, 0.5) == Approx(2.0 * std::cos(2 * kPi * 5 / 500)));
+  CHECK(DirectionalClearance(ranges.data(), 500, kPi / 2, 0.5, 0.5) == Approx(12.0).epsilon(1e-3));
   // A hit 1 m away at 45 degrees is 0.71 m to the side: outside the corridor.
   ranges[62] = 1.0f;
-  CHECK(DirectionalClearance(ranges.data(), 500, 0.0, 0.5) == Approx(2.0 * std::cos(2 * kPi * 5 / 500)));
+  CHECK(DirectionalClearance(ranges.data(), 500, 0.0, 0.5, 0.5) == Approx(2.0 * std::cos(2 * kPi * 5 / 500)));
   ranges[495] = 1.0f;  // -3.6 degrees
-  CHECK(DirectionalClearance(ranges.data(), 500, 0.0, 0.5) == Approx(std::cos(2 * kPi * 5 / 500)));
-  CHECK(DirectionalClearance(ranges.data(), 500, 2 * kPi - 0.01, 0.5) == Approx(std::cos(2 * kPi * 5 / 500 - 0.01)));
+  CHECK(DirectionalClearance(ranges.data(), 500, 0.0, 0.5, 0.5) == Approx(std::cos(2 * kPi * 5 / 500)));
+  CHECK(DirectionalClearance(ranges.data(), 500, 2 * kPi - 0.01, 0.5, 0.5) == Approx(std::cos(2 * kPi * 5 / 500 - 0.01)));
+}
+
+namespace {
+// Exact ranges of 500 rays from the origin to the walls y = north (if > 0) and x = -west (if > 0),
+// capped at 12 m.
+std::vector<float> WallRanges(double north, double west) {
+  std::vector<float> r(500, 12.0f);
+  for (int i = 0; i < 500; ++i) {
+    const double a = 2 * kPi * i / 500;
+    double d = 12.0;
+    if (north > 0 && std::sin(a) > 1e-9) d = std::min(d, north / std::sin(a));
+    if (west > 0 && std::cos(a) < -1e-9) d = std::min(d, west / -std::cos(a));
+    r[i] = static_cast<float>(d);
+  }
+  return r;
+}
+}  // namespace
+
+TEST_CASE("contact_half_width: a wall the UAV grazes blocks only the directions into it", "[task][intervention]") {
+  // A wall 0.302 m north of the centre: the 0.3 m body nearly touches it.
+  const std::vector<float> wall = WallRanges(0.302, 0.0);
+  const double east = 0.0, north = kPi / 2, south = 3 * kPi / 2;
+  // One 0.5 m width for every hit (contact_half_width off): flying along the wall reads ~0 m,
+  // flying into it 0.302 m, so "into the wall" scores as the clearer way.
+  CHECK(DirectionalClearance(wall.data(), 500, east, 0.5, 0.5) < 0.01);
+  CHECK(DirectionalClearance(wall.data(), 500, north, 0.5, 0.5) == Approx(0.302).margin(1e-4));
+  // With the body's 0.3 m as contact width, a hit beside the path counts only if passing it comes
+  // more than 0.2 m nearer than it is now: along the wall, the first is the hit at r > 0.502 m,
+  // sqrt(0.502^2 - 0.302^2) = 0.401 m on (the nearest ray a little farther).
+  const double along = DirectionalClearance(wall.data(), 500, east, 0.5, 0.3);
+  CHECK(along >= std::sqrt(0.502 * 0.502 - 0.302 * 0.302) - 1e-4);
+  CHECK(along < 0.45);
+  CHECK(DirectionalClearance(wall.data(), 500, north, 0.5, 0.3) == Approx(0.302).margin(1e-4));
+  CHECK(DirectionalClearance(wall.data(), 500, south, 0.5, 0.3) == Approx(12.0).epsilon(1e-3));
+  // The config overload reads the two widths; contact_half_width 0 means half_width.
+  InterventionConfig c;
+  CHECK(c.ContactHalfWidth() == c.half_width);
+  CHECK(DirectionalClearance(wall.data(), 500, east, c) == DirectionalClearance(wall.data(), 500, east, 0.5, 0.5));
+  c.contact_half_width = 0.3;
+  CHECK(DirectionalClearance(wall.data(), 500, east, c) == along);
+}
+
+TEST_CASE("contact_half_width: in a corner the escape leaves through the open quadrant", "[task][intervention]") {
+  // Walls 0.302 m north and 0.305 m west, as where a maze_07 UAV stayed in contact for 150
+  // overridden steps. Every way out (south-east) is then ~0 m under the one-width rule.
+  const std::vector<float> corner = WallRanges(0.302, 0.305);
+  const double south_east = 7 * kPi / 4;
+  CHECK(DirectionalClearance(corner.data(), 500, south_east, 0.5, 0.5) < 0.1);
+  CHECK(DirectionalClearance(corner.data(), 500, south_east, 0.5, 0.3) == Approx(12.0).epsilon(1e-3));
+  MemoryConfig mc;
+  VisitMemory memory({0.0, 0.0}, {40.0, 40.0}, mc);
+  memory.Reset({20.0, 20.0, 1.8});
+  InterventionConfig c;
+  c.contact_half_width = 0.3;
+  EscapeChoice choice;
+  ChooseEscapeDirection({20.0, 20.0}, memory, corner.data(), 500, 12.0, Eigen::Vector2d(-0.05, 0.05), c, &choice,
+                        Eigen::Vector2d(1.0, -0.5));
+  const double a = choice.angle();
+  INFO("chosen angle " << a * 180 / kPi << " deg");
+  CHECK(a > 3 * kPi / 2 - 1e-9);  // between south and east: away from both walls
+  CHECK(a < 2 * kPi);
+  CHECK(choice.candidates[choice.best].clearance > 1.0);
 }
 
 namespace {

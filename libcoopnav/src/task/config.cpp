@@ -24,7 +24,7 @@ constexpr double kBig = 1e6;  // generous upper bound for coefficients: catches 
   BOOL(enabled) NUM(hover_span, 0, 100) NUM(block_distance, 0, 1000) NUM(min_progress, -10, 10)           \
   NUM(block_reading, 0, 1) NUM(wander_distance, 0, 1000) NUM(wander_span, 0, 1000) NUM(goal_margin, 0, 100) \
   INT(duration, 1, 10000) INT(cooldown, 0, 10000) INT(num_candidates, 1, 360) NUM(probe_near, 0, 100)       \
-  NUM(probe_far, 0, 100) NUM(probe_step, 0.01, 100) NUM(probe_radius, 0, 100) NUM(half_width, 0, 100) NUM(w_novelty, 0, kBig) \
+  NUM(probe_far, 0, 100) NUM(probe_step, 0.01, 100) NUM(probe_radius, 0, 100) NUM(half_width, 0, 100) NUM(contact_half_width, 0, 100) NUM(w_novelty, 0, kBig) \
   NUM(w_clearance, 0, kBig) NUM(w_penalty, 0, kBig) NUM(dead_end_clearance, 0, 100) INT(dead_end_count, 0, 360) \
   NUM(dead_w_novelty, 0, kBig) NUM(dead_w_clearance, 0, kBig) NUM(dead_w_penalty, 0, kBig)                  \
   NUM(replan_clearance, 0, 100) NUM(clearance_horizon, 0.01, 1000) INT(max_level, 1, 1000)                  \

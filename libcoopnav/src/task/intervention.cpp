@@ -41,15 +41,25 @@ bool TriggerAllowed(double distance, double r_goal, const InterventionConfig& c)
   return distance > r_goal + c.goal_margin;
 }
 
-double DirectionalClearance(const float* ranges, int num_rays, double angle, double half_width) {
+double DirectionalClearance(const float* ranges, int num_rays, double angle, double half_width,
+                            double contact_half_width) {
+  const double contact = std::min(contact_half_width, half_width);
+  const double margin = half_width - contact;
   double m = std::numeric_limits<double>::infinity();
   for (int i = 0; i < num_rays; ++i) {
     const double delta = std::remainder(kTwoPi * i / num_rays - angle, kTwoPi);
     if (std::abs(delta) >= kTwoPi / 4) continue;
     const double r = ranges[i];
-    if (r * std::abs(std::sin(delta)) < half_width) m = std::min(m, r * std::cos(delta));
+    // A hit counts inside the full corridor only if passing it would bring the UAV more than the
+    // margin (half_width - contact_half_width) closer than it is now; the body's own width always.
+    const double width = std::min(half_width, std::max(contact, r - margin));
+    if (r * std::abs(std::sin(delta)) < width) m = std::min(m, r * std::cos(delta));
   }
   return std::isfinite(m) ? m : 0.0;
+}
+
+double DirectionalClearance(const float* ranges, int num_rays, double angle, const InterventionConfig& c) {
+  return DirectionalClearance(ranges, num_rays, angle, c.half_width, c.ContactHalfWidth());
 }
 
 void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& memory, const float* ranges,
@@ -64,7 +74,7 @@ void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& m
     EscapeCandidate& e = choice->candidates[k];
     e.angle = kTwoPi * k / c.num_candidates;
     const Eigen::Vector2d dir(std::cos(e.angle), std::sin(e.angle));
-    e.clearance = DirectionalClearance(ranges, num_rays, e.angle, c.half_width);
+    e.clearance = DirectionalClearance(ranges, num_rays, e.angle, c);
     blocked += e.clearance < c.dead_end_clearance ? 1 : 0;
     // Novelty of the cells ahead. A cell behind the first obstacle cannot be reached along this
     // direction, so it counts as nothing new rather than as an unexplored promise.

@@ -209,7 +209,7 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
     // Re-score when the chosen way has closed (a wall, or another UAV, came into it), or at
     // every step with hysteresis.
     const double ahead = DirectionalClearance(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
-                                              monitors_[i].escape_angle(), ic.half_width);
+                                              monitors_[i].escape_angle(), ic);
     if (ahead < ic.replan_clearance) {
       ChooseEscape(i);
     } else if (ic.rescore_each_step) {
@@ -248,7 +248,7 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
       const bool goal_visible =
           monitors_[i].active() &&
           DirectionalClearance(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
-                               std::atan2(to_goal.y(), to_goal.x()), ic.half_width) >=
+                               std::atan2(to_goal.y(), to_goal.x()), ic) >=
               std::min(goal_distance_xy, sim_.lidar.range);
       const bool hold = ic.hold_until_goal_visible && monitors_[i].active() && !goal_visible;
       triggered = monitors_[i].Update(d, state_.lidar_sectors(i, k), memory_[i], sim_.uav.r_goal, hold);

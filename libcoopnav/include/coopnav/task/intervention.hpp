@@ -33,6 +33,16 @@ struct InterventionConfig {
   // from 0.2 m beside it. 0 = the centre cell only.
   double probe_radius = 0.45;      // m
   double half_width = 0.5;         // m, UAV radius + margin: the corridor a direction's clearance is measured in
+  // Corridor width for LiDAR hits near the UAV: a hit inside the half_width corridor blocks a
+  // direction only if flying past it would bring the UAV more than the margin (half_width -
+  // contact_half_width) closer to it than it is now, or within contact_half_width of it (the body
+  // would touch it; set it to the UAV radius, 0.3 m). Without this, a UAV grazing a wall reads ~0 m
+  // clearance along and away from the wall (the wall beside it is inside every such corridor at
+  // along-track ~0) but 0.3 m straight into it, so in a corner the escape flew into the wall and
+  // stayed there (docs/results.md, "Full curriculum", item 14). 0 = off: half_width for every hit
+  // (the rule of every run before that item; the default, so earlier results reproduce).
+  double contact_half_width = 0.0;  // m
+  double ContactHalfWidth() const { return contact_half_width > 0.0 ? contact_half_width : half_width; }
   double w_novelty = 1.0;          // w_nu
   double w_clearance = 1.0;        // w_cl (clearance normalised by the LiDAR range)
   double w_penalty = 0.5;          // w_r
@@ -117,9 +127,15 @@ struct EscapeChoice {
 
 // How far (m) a body of half width `half_width` can fly along `angle` before the first LiDAR hit
 // inside its corridor: min over rays within 90 degrees of `angle` whose hit lies less than
-// half_width to the side of r cos(delta). `ranges` holds num_rays rays, ray i at 2 pi i / num_rays
-// (S4); a ray without hit reads the LiDAR range, so the result is at most that range.
-double DirectionalClearance(const float* ranges, int num_rays, double angle, double half_width);
+// half_width to the side of r cos(delta). With contact_half_width < half_width, a hit counts only
+// if it also lies less than max(contact_half_width, r - (half_width - contact_half_width)) to the
+// side: passing a wall the UAV already grazes does not block, flying into it does. Equal widths
+// give one rule for all hits. `ranges` holds num_rays rays, ray i at 2 pi i / num_rays (S4); a ray without hit
+// reads the LiDAR range, so the result is at most that range.
+double DirectionalClearance(const float* ranges, int num_rays, double angle, double half_width,
+                            double contact_half_width);
+// The same with the corridor widths of an intervention config.
+double DirectionalClearance(const float* ranges, int num_rays, double angle, const InterventionConfig& config);
 
 // Scores the candidates of eq. (escape_score) and picks the best. `recent_motion` is the mean
 // horizontal motion (backtracking = moving against it).
