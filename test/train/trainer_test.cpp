@@ -306,4 +306,12 @@ TEST_CASE("curriculum.lr_decay scales the learning rates after every pass, and r
   const std::string events = ReadFile(dir + "/run/events.jsonl");
   CHECK(events.find("\"lr_scale\":0.5") != std::string::npos);
   CHECK(events.find("\"lr_scale\":0.3") != std::string::npos);
+  // Each pass kept the policy that passed, named by the stage file's stem, loadable for eval.
+  CHECK(events.find("\"policy\":\"passes/always_a-episode-3.safetensors\"") != std::string::npos);
+  for (const char* kept : {"/run/passes/always_a-episode-3.safetensors", "/run/passes/always_b-episode-6.safetensors"}) {
+    INFO(kept);
+    REQUIRE(fs::exists(dir + kept));
+    TrainConfig loaded;
+    CHECK(LoadTrainedLearner(dir + kept, &loaded)->num_agents() == 2);
+  }
 }

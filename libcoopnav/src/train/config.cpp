@@ -59,6 +59,7 @@ void ReadLoop(const JsonView& v, TrainLoopConfig* c) {
   r.Bool("trace_params", &c->trace_params);
   r.Bool("terminate_on_collision", &c->terminate_on_collision);
   r.Integer("max_episode_steps", &c->max_episode_steps, 0, 1000000);
+  r.Bool("keep_pass_policies", &c->keep_pass_policies);
   if (r.Has("final_eval")) c->final_eval = ReadStrings(v["final_eval"]);
   r.Finish();
 }
@@ -159,6 +160,7 @@ std::string TrainConfigToJson(const TrainConfig& c) {
                 {"trace_params", c.train.trace_params},
                 {"terminate_on_collision", c.train.terminate_on_collision},
                 {"max_episode_steps", c.train.max_episode_steps},
+                {"keep_pass_policies", c.train.keep_pass_policies},
                 {"final_eval", c.train.final_eval}};
   return j.dump(2) + "\n";
 }

@@ -389,6 +389,15 @@ void Trainer::HandleEvaluation(const std::atomic<bool>* stop) {
     j["retrospective"] = retro;
     j["reinstated"] = reinstated;
     j["next_stage"] = e.next_stage >= 0 ? Json(config_.curriculum.stages[e.next_stage]) : Json(nullptr);
+    if (config_.train.keep_pass_policies) {
+      // Before the learning-rate change: the saved optimiser state is the one that passed.
+      // A stage given as a file path is named by its stem.
+      const std::string stem = fs::path(config_.curriculum.stages[stage]).stem().string();
+      const std::string name = "passes/" + stem + "-episode-" + std::to_string(episode_) + ".safetensors";
+      fs::create_directories(run_dir_ + "/passes");
+      impl_->learner.Save(run_dir_ + "/" + name);
+      j["policy"] = name;
+    }
     ++passes_;
     ApplyLearningRateSchedule();
     j["lr_scale"] = impl_->learner.learning_rate_scale();

@@ -34,6 +34,10 @@ struct TrainLoopConfig {
   // horizon, or sim.max_steps); evaluations keep the full horizon. A budget setting
   // (docs/experiments.md), off by default.
   int max_episode_steps = 0;
+  // At every passed evaluation the learner (the policy that passed) is saved to
+  // passes/<stage>-episode-<N>.safetensors (~2 MB), so the policy of each pass survives the
+  // pruning of checkpoints; `coopnav-eval --checkpoint` reads it (the config is one level up).
+  bool keep_pass_policies = true;
   std::vector<std::string> final_eval = {};  // scenarios evaluated when training ends
 };
 
