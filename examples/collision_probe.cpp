@@ -1,6 +1,6 @@
 // Where does a trained team touch the static world: walls, or the floor and ceiling?
 //   example_collision_probe CHECKPOINT_OR_RUN_DIR SCENARIO [EPISODES]
-// Flies the deterministic policy (intervention as in the run's config) over the pair variants
+// Flies the deterministic policy (intervention as coopnav-eval sets it) over the pair variants
 // and counts static contact events by place: within 0.45 m of the floor or ceiling of the
 // flight volume, or elsewhere (walls, obstacles, the boundary); agent-agent events too.
 // docs/results.md ("Full curriculum") quotes its output for the maze_02 checkpoints.
@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
     coopnav::TrainConfig config;
     const auto learner = coopnav::LoadTrainedLearner(argv[1], &config);
     coopnav::LearnedPolicy policy(learner.get(), /*deterministic=*/true);
+    config.task.intervention.enabled = config.eval.intervention;  // as coopnav-eval flies it
     coopnav::NavEnv env(config.sim, config.task);
     const int sc = env.ScenarioIndex(argv[2]);
     const int episodes = argc > 3 ? std::stoi(argv[3]) : 20;

@@ -1,12 +1,14 @@
 // Who flies a trained UAV, step by step: the policy or the local-optima intervention?
 //   example_trajectory_probe CHECKPOINT_OR_RUN_DIR SCENARIO VARIANT [SEED]
-// Flies one episode of the deterministic policy (intervention as in the run's config) on one
+// Flies one episode of the deterministic policy (intervention as coopnav-eval sets it, from the
+// run config's eval.intervention) on one
 // pair variant and prints a CSV row per agent and step: position, whether the action was
 // overridden, whether the diagnosis triggered, contacts by type (static, agent, dynamic), the
 // policy's and the executed horizontal action.
 // A summary per agent (overridden steps, longest override, arrival step) goes to stderr.
 // docs/results.md ("Full curriculum", item 14) quotes it for maze_02.
 #include <algorithm>
+#include <cstdint>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -21,14 +23,23 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+    const auto number = [](const char* text, const char* what) {
+      std::size_t used = 0;
+      const long long v = std::stoll(text, &used);
+      if (used != std::string(text).size() || v < 0) throw std::invalid_argument(std::string(what) + ": expected a non-negative integer, got '" + text + "'");
+      return v;
+    };
     coopnav::TrainConfig config;
     const auto learner = coopnav::LoadTrainedLearner(argv[1], &config);
     coopnav::LearnedPolicy policy(learner.get(), /*deterministic=*/true);
+    config.task.intervention.enabled = config.eval.intervention;
     coopnav::NavEnv env(config.sim, config.task);
     const int sc = env.ScenarioIndex(argv[2]);
-    const int variant = std::stoi(argv[3]);
-    const std::uint64_t seed = argc > 4 ? std::stoull(argv[4]) : 100;
-    const coopnav::MultiAgentObs* obs = &env.Reset(seed, sc, variant);
+    const int variants = static_cast<int>(env.model(sc).variants().size());
+    const long long variant = number(argv[3], "VARIANT");
+    if (variant >= variants) throw std::invalid_argument("VARIANT: " + std::string(argv[3]) + " >= the scenario's " + std::to_string(variants) + " pair variants");
+    const std::uint64_t seed = argc > 4 ? static_cast<std::uint64_t>(number(argv[4], "SEED")) : 100;
+    const coopnav::MultiAgentObs* obs = &env.Reset(seed, sc, static_cast<int>(variant));
     const int n = env.num_agents();
     policy.Reset(n);
     coopnav::Rng rng(1);

@@ -1,15 +1,39 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <string>
+#include <vector>
+
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
 #include "coopnav/task/config.hpp"
+#include "core/json.hpp"
 
 using namespace coopnav;
+
+namespace {
+// The object keys of `j`, recursively, as "/a/b" paths.
+void KeyPaths(const detail::Json& j, const std::string& prefix, std::vector<std::string>* out) {
+  if (!j.is_object()) return;
+  for (const auto& [k, v] : j.items()) {
+    if (k == "description") continue;
+    out->push_back(prefix + "/" + k);
+    KeyPaths(v, prefix + "/" + k, out);
+  }
+}
+}  // namespace
 
 TEST_CASE("data/configs/task.json holds exactly the code's defaults", "[task][config]") {
   const std::string text = ReadFile(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/task.json");
   const TaskConfig parsed = ParseTaskConfig(text, "task.json");
   CHECK(TaskConfigToJson(parsed) == TaskConfigToJson(TaskConfig{}));
+  // ... and spells out every key, so a new coefficient cannot be missing from it.
+  std::vector<std::string> in_file, in_code;
+  KeyPaths(detail::Json::parse(text), "", &in_file);
+  KeyPaths(detail::Json::parse(TaskConfigToJson(TaskConfig{})), "", &in_code);
+  std::sort(in_file.begin(), in_file.end());
+  std::sort(in_code.begin(), in_code.end());
+  CHECK(in_file == in_code);
 }
 
 TEST_CASE("Task config sections parse strictly", "[task][config]") {

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
+#include "coopnav/core/rng.hpp"
 #include "coopnav/task/intervention.hpp"
 
 using namespace coopnav;
@@ -257,6 +259,35 @@ TEST_CASE("contact_half_width: a wall the UAV grazes blocks only the directions 
   CHECK(DirectionalClearance(wall.data(), 500, east, c) == DirectionalClearance(wall.data(), 500, east, 0.5, 0.5));
   c.contact_half_width = 0.3;
   CHECK(DirectionalClearance(wall.data(), 500, east, c) == along);
+}
+
+TEST_CASE("contact_half_width off reproduces the one-width corridor exactly", "[task][intervention]") {
+  // The rule of every run before contact_half_width existed, written out again.
+  const auto one_width = [](const std::vector<float>& ranges, double angle, double half_width) {
+    double m = std::numeric_limits<double>::infinity();
+    const int n = static_cast<int>(ranges.size());
+    for (int i = 0; i < n; ++i) {
+      const double delta = std::remainder(2 * kPi * i / n - angle, 2 * kPi);
+      if (std::abs(delta) >= 2 * kPi / 4) continue;
+      const double r = ranges[i];
+      if (r * std::abs(std::sin(delta)) < half_width) m = std::min(m, r * std::cos(delta));
+    }
+    return std::isfinite(m) ? m : 0.0;
+  };
+  Rng rng(11);
+  InterventionConfig off;  // contact_half_width 0
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<float> ranges(500);
+    for (float& r : ranges) {
+      const double u = rng.Uniform();
+      r = u < 0.05 ? 0.0f : u < 0.15 ? 12.0f : static_cast<float>(12.0 * rng.Uniform());
+    }
+    const double angle = 2 * kPi * rng.Uniform();
+    INFO("trial " << trial);
+    CHECK(DirectionalClearance(ranges.data(), 500, angle, off) == one_width(ranges, angle, 0.5));
+    CHECK(DirectionalClearance(ranges.data(), 500, angle, 0.5, 0.0) == one_width(ranges, angle, 0.5));
+    CHECK(DirectionalClearance(ranges.data(), 500, angle, 0.5, 0.9) == one_width(ranges, angle, 0.5));
+  }
 }
 
 TEST_CASE("contact_half_width: in a corner the escape leaves through the open quadrant", "[task][intervention]") {

@@ -3,26 +3,22 @@
 #include <catch2/catch.hpp>
 
 #include <filesystem>
-#include <fstream>
 
 #include "coopnav/core/error.hpp"
+#include "coopnav/core/io.hpp"
 #include "coopnav/train/config.hpp"
 #include "coopnav/train/mappo_trainer.hpp"
 #include "core/json.hpp"
+#include "support/tiny_trainer.hpp"
 
 using namespace coopnav;
 namespace fs = std::filesystem;
 
 namespace {
-std::string Dir(const std::string& name) {
-  const std::string d = std::string(COOPNAV_BINARY_DIR) + "/test_runs/config_base/" + name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+std::string Dir(const std::string& name) { return coopnav::test::TempDir("config_base/" + name); }
 void Write(const std::string& path, const std::string& text) {
   fs::create_directories(fs::path(path).parent_path());
-  std::ofstream(path, std::ios::binary | std::ios::trunc) << text;
+  WriteFileAtomic(path, text);
 }
 }  // namespace
 

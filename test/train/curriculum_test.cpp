@@ -115,6 +115,13 @@ TEST_CASE("With reinstate \"end\" a forgotten stage is retrained after the stage
   CHECK(restored.current_stage() == 2);
   Curriculum in_order = ThreeStages();
   REQUIRE_THROWS_AS(in_order.Restore({1}, {2, 0}), Error);
+  // The startup check of a restored run queues its failures behind the rest as well.
+  Script failing;
+  failing.results[1] = {0.5, 0.0};
+  const auto startup = restored.StartupEvaluation(failing.Fn());
+  CHECK(startup.reinstated == std::vector<int>{1});
+  CHECK(restored.queue() == std::vector<int>{2, 0, 1});
+  CHECK(restored.current_stage() == 2);
 }
 
 TEST_CASE("History mixing draws mastered stages with probability p_hist", "[train][curriculum]") {

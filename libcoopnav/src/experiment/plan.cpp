@@ -63,7 +63,6 @@ void ResolveConfig(const ExperimentPlan& plan, const JsonView& where, PlanVarian
   const ConfigFile file = ReadTrainConfigFile(path);
   v->algorithm = TrainConfigAlgorithm(file.text, file.source);
   Json config = detail::ParseJsonStrict(file.text, file.source);
-  if (!config.is_object()) where["config"].Fail("'" + v->config + "': expected a JSON object");
   config.merge_patch(Json::parse(v->algorithm == "mappo" ? plan.mappo_overrides_json : plan.masac_overrides_json));
   config.merge_patch(Json::parse(v->overrides_json));
   config["episodes"] = plan.episodes;

@@ -43,7 +43,7 @@ bool TriggerAllowed(double distance, double r_goal, const InterventionConfig& c)
 
 double DirectionalClearance(const float* ranges, int num_rays, double angle, double half_width,
                             double contact_half_width) {
-  const double contact = std::min(contact_half_width, half_width);
+  const double contact = contact_half_width > 0.0 ? std::min(contact_half_width, half_width) : half_width;
   const double margin = half_width - contact;
   double m = std::numeric_limits<double>::infinity();
   for (int i = 0; i < num_rays; ++i) {

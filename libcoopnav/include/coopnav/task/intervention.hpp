@@ -42,6 +42,7 @@ struct InterventionConfig {
   // stayed there (docs/results.md, "Full curriculum", item 14). 0 = off: half_width for every hit
   // (the rule of every run before that item; the default, so earlier results reproduce).
   double contact_half_width = 0.0;  // m
+  // (Values above half_width act as half_width.)
   double ContactHalfWidth() const { return contact_half_width > 0.0 ? contact_half_width : half_width; }
   double w_novelty = 1.0;          // w_nu
   double w_clearance = 1.0;        // w_cl (clearance normalised by the LiDAR range)
@@ -129,8 +130,8 @@ struct EscapeChoice {
 // inside its corridor: min over rays within 90 degrees of `angle` whose hit lies less than
 // half_width to the side of r cos(delta). With contact_half_width < half_width, a hit counts only
 // if it also lies less than max(contact_half_width, r - (half_width - contact_half_width)) to the
-// side: passing a wall the UAV already grazes does not block, flying into it does. Equal widths
-// give one rule for all hits. `ranges` holds num_rays rays, ray i at 2 pi i / num_rays (S4); a ray without hit
+// side: passing a wall the UAV already grazes does not block, flying into it does. A contact width
+// <= 0 or >= half_width gives one rule for all hits (the rule before contact_half_width existed). `ranges` holds num_rays rays, ray i at 2 pi i / num_rays (S4); a ray without hit
 // reads the LiDAR range, so the result is at most that range.
 double DirectionalClearance(const float* ranges, int num_rays, double angle, double half_width,
                             double contact_half_width);

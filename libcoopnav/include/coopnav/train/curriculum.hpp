@@ -21,8 +21,8 @@ struct CurriculumConfig {
   bool retrospective = true;      // re-evaluate mastered stages after each advance
   // Where a stage that fails its retrospective evaluation goes back into the queue. SPEC S11
   // says only "back into the queue"; Algorithm 1 advances the stage after every pass.
-  //   kInOrder: at its curriculum position, so it is trained again at once (it precedes every
-  //             stage still queued). The default.
+  //   kInOrder: at its curriculum position, ahead of every queued stage that comes after it in
+  //             the curriculum (so usually it is trained again at once). The default.
   //   kEnd:     after every stage still queued, so training advances first (Algorithm 1's
   //             "advance stage" read literally) and the reinstated stages are won back at the end.
   enum class Reinstate { kInOrder, kEnd };
