@@ -274,19 +274,23 @@ TEST_CASE("train.max_episode_steps truncates training episodes only", "[train][t
   CHECK(a.terminal_distance == b.terminal_distance);
 }
 
-TEST_CASE("curriculum.lr_decay scales the learning rates after every pass, and resume restores it", "[train][trainer][resume]") {
-  const std::string dir = TempDir("lr_decay");
-  TrainConfig c = TinyConfig(dir);
-  // Two stages whose thresholds every evaluation meets (eta >= 0, xi <= 1): passes at the
-  // evaluations of episodes 3 and 6.
-  c.curriculum.stages.clear();
+// Replaces the stages by two whose thresholds every evaluation meets (eta >= 0, xi <= 1): with
+// TinyConfig's evaluation interval, passes at the evaluations of episodes 3 and 6.
+void UseAlwaysPassingStages(const std::string& dir, TrainConfig* c) {
+  c->curriculum.stages.clear();
   for (const char* name : {"always_a", "always_b"}) {
     const std::string path = dir + "/" + name + ".json";
     WriteFileAtomic(path, std::string(R"({"name":")") + name + R"(","type":"basic","bounds":{"min":[0,0,0],"max":[12,12,3]},
       "max_steps":20,"obstacles":[],"curriculum":{"tau_eta":0,"tau_xi":1},
       "pairs":[{"starts":[[2,3],[2,9]],"goals":[[10,3],[10,9]]}]})");
-    c.curriculum.stages.push_back(path);
+    c->curriculum.stages.push_back(path);
   }
+}
+
+TEST_CASE("curriculum.lr_decay scales the learning rates after every pass, and resume restores it", "[train][trainer][resume]") {
+  const std::string dir = TempDir("lr_decay");
+  TrainConfig c = TinyConfig(dir);
+  UseAlwaysPassingStages(dir, &c);
   c.curriculum.lr_decay = 0.5;
   c.curriculum.lr_min_scale = 0.3;
   c.episodes = 10;
@@ -313,5 +317,29 @@ TEST_CASE("curriculum.lr_decay scales the learning rates after every pass, and r
     REQUIRE(fs::exists(dir + kept));
     TrainConfig loaded;
     CHECK(LoadTrainedLearner(dir + kept, &loaded)->num_agents() == 2);
+  }
+}
+
+TEST_CASE("Pass policies: none without train.keep_pass_policies, and never a non-finite one", "[train][trainer][checkpoint]") {
+  const std::string dir = TempDir("pass_policies");
+  TrainConfig c = TinyConfig(dir);
+  UseAlwaysPassingStages(dir, &c);
+  c.episodes = 10;
+  SECTION("switched off") {
+    c.train.keep_pass_policies = false;
+    Trainer t(c, dir + "/run");
+    t.Run();
+    CHECK(t.curriculum().finished());
+    CHECK_FALSE(fs::exists(dir + "/run/passes"));
+    CHECK(ReadFile(dir + "/run/events.jsonl").find("\"policy\"") == std::string::npos);
+  }
+  SECTION("a non-finite critic at the pass") {
+    c.train.checkpoint_interval = 100;  // the pass (episode 3) comes before any periodic checkpoint
+    Trainer t(c, dir + "/run");
+    t.Run(2);
+    t.learner().critic().NamedParameters().front().parameter->value(0, 0) = NAN;  // the actor still flies
+    REQUIRE_THROWS_WITH(t.Run(4), Catch::Contains("refusing to save the policy of the pass at episode 3") &&
+                                       Catch::Contains("non-finite"));
+    CHECK_FALSE(fs::exists(dir + "/run/passes/always_a-episode-3.safetensors"));
   }
 }

@@ -56,6 +56,17 @@ void KeepLogRowsUpTo(const std::string& path, const std::string& header, std::in
   WriteFileAtomic(path, kept);
 }
 
+// Refuses to write a network holding a non-finite value, naming the tensor: what is on disk
+// stays a policy that can be flown (`what`: "checkpoint", ...).
+void RequireFinite(const nn::TensorMap& tensors, const std::string& run_dir, const char* what, int episode) {
+  for (const auto& [tensor_name, tensor] : tensors) {
+    for (float v : tensor.data) {
+      COOPNAV_THROW_UNLESS(std::isfinite(v), run_dir << ": refusing to " << what << " episode " << episode << ": tensor "
+                                                     << tensor_name << " holds a non-finite value");
+    }
+  }
+}
+
 std::uint64_t Fnv1a(const std::string& bytes, std::uint64_t h = 1469598103934665603ULL) {
   for (unsigned char c : bytes) {
     h ^= c;
@@ -394,6 +405,7 @@ void Trainer::HandleEvaluation(const std::atomic<bool>* stop) {
       // A stage given as a file path is named by its stem.
       const std::string stem = fs::path(config_.curriculum.stages[stage]).stem().string();
       const std::string name = "passes/" + stem + "-episode-" + std::to_string(episode_) + ".safetensors";
+      RequireFinite(impl_->learner.StateTensors(), run_dir_, "save the policy of the pass at", episode_);
       fs::create_directories(run_dir_ + "/passes");
       impl_->learner.Save(run_dir_ + "/" + name);
       j["policy"] = name;
@@ -481,12 +493,7 @@ void Trainer::SaveCheckpoint() {
   fs::create_directories(dir);
   const nn::TensorMap learner_tensors = m.learner.StateTensors();
   // A non-finite network is never checkpointed: the last good checkpoint stays LATEST.
-  for (const auto& [tensor_name, tensor] : learner_tensors) {
-    for (float v : tensor.data) {
-      COOPNAV_THROW_UNLESS(std::isfinite(v), run_dir_ << ": refusing to checkpoint episode " << episode_ << ": tensor "
-                                                      << tensor_name << " holds a non-finite value");
-    }
-  }
+  RequireFinite(learner_tensors, run_dir_, "checkpoint", episode_);
   const std::string learner_bytes = nn::EncodeSafetensors(learner_tensors);
   nn::TensorMap buffers;
   m.replay.SaveTensors("replay.", &buffers);
