@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The main job of the README's first command: validate the built-in scenarios, train a team on
-# maze_01 with data/configs/quick.json (about 10-15 minutes on 2 cores), and evaluate it next to
+# maze_01 with data/configs/quick.json (about 4-5 minutes on 2 cores, docs/results.md), and evaluate it next to
 # the scripted baselines. DEMO_EPISODES overrides the training budget.
 set -euo pipefail
 build_dir="${1:-build}"

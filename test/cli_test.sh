@@ -78,6 +78,13 @@ one_line_error train-resume-bad-checkpoint "$bin/coopnav-train" --out "$tmp/badc
 check eval-run 0 "$bin/coopnav-eval" --run "$tmp/run" --scenario maze_01 --episodes 2 --seed 1 --json "$tmp/e.json" --svg "$tmp/e.svg"
 python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); need={"scenario","episodes","eta","xi","terminal_distance","arrival_gap","spl","intervention_rate","gate_weights","per_agent","ci"}; assert need <= set(d), need - set(d); assert len(d["gate_weights"])==2 and len(d["gate_weights"][0])==2' "$tmp/e.json" \
   || { echo "FAIL eval json keys"; fail=1; }
+python3 -c 'import json,sys; c=json.load(open(sys.argv[1]))["ci"]; need={"eta","xi","terminal_distance","arrival_gap","spl","intervention_rate","episode_length","per_agent"}; assert need <= set(c), need - set(c); assert len(c["per_agent"])==2 and all(lo <= hi for lo, hi in [c["eta"], c["spl"]] + c["per_agent"])' "$tmp/e.json" \
+  || { echo "FAIL eval json ci keys"; fail=1; }
+grep -q '<svg' "$tmp/e.svg" && grep -q '>height (0..' "$tmp/e.svg" || { echo "FAIL eval svg: no drawing or no height profile"; fail=1; }
+# The newest checkpoint's learner is the final policy: --checkpoint gives the same evaluation.
+check eval-checkpoint 0 "$bin/coopnav-eval" --checkpoint "$tmp/run/$(cat "$tmp/run/LATEST")/learner.safetensors" --scenario maze_01 --episodes 2 --seed 1 --json "$tmp/ec.json"
+python3 -c 'import json,sys; a,b=(json.load(open(f)) for f in sys.argv[1:3]); assert a["records"]==b["records"] and a["eta"]==b["eta"]' "$tmp/e.json" "$tmp/ec.json" \
+  || { echo "FAIL eval --checkpoint differs from --run"; fail=1; }
 check train-mappo 0 "$bin/coopnav-train" --config "$src/test/data/configs/mappo_smoke.json" --out "$tmp/mappo"
 check eval-mappo 0 "$bin/coopnav-eval" --run "$tmp/mappo" --scenario maze_01 --episodes 2 --seed 1 --json "$tmp/m.json"
 check eval-builtin 0 "$bin/coopnav-eval" --policy builtin --scenario maze_01 --episodes 2 --seed 1

@@ -6,7 +6,8 @@
 #   - the newest checkpoint never goes backwards,
 #   - every resume that got as far as logging loaded the checkpoint LATEST named when it started;
 # and at the end that a resume with a finite budget runs to completion (exit 0) and that
-# episodes.csv numbers its rows 1..K without gaps or duplicates.
+# episodes.csv numbers its rows 1..K without gaps or duplicates. Then SIGINT and SIGTERM: a clean
+# stop (exit 0, checkpoint at the last completed episode, policy written) that resumes.
 #   test/kill_resume.sh BIN_DIR SOURCE_DIR [N=5] [MAX_DELAY_S=4]
 set -uo pipefail
 bin="$1"
@@ -106,5 +107,35 @@ if eps != list(range(1, len(eps) + 1)) or not int(sys.argv[2]) <= len(eps) <= in
           % (eps[:3], eps[-3:], len(eps), sys.argv[2], sys.argv[3])); sys.exit(1)
 PY
 fi
+# Ctrl-C and SIGTERM (apps/train.cpp's handler): once a few episodes are logged, the signal stops
+# the run between two steps; it must exit 0 with an "end" event marked interrupted, a checkpoint
+# at the last completed episode (the one episodes.csv ends on) and the policy, and resume from it.
+signal_stop() {  # signal_stop SIGNAL
+  local sig="$1" dir="$tmp/sig-$1" rc rows
+  "$bin/coopnav-train" --config "$src/test/data/configs/kill_resume.json" --out "$dir" --episodes "$budget" >"$tmp/out" 2>"$tmp/err" &
+  local pid=$!
+  for ((t = 0; t < 600; t++)); do  # up to 60 s for 3 episodes
+    [ -f "$dir/episodes.csv" ] && [ "$(wc -l <"$dir/episodes.csv")" -ge 4 ] && break
+    sleep 0.1
+  done
+  kill "-$sig" "$pid"
+  wait "$pid"
+  rc=$?
+  rows=$(($(wc -l <"$dir/episodes.csv") - 1))
+  if [ $rc -ne 0 ]; then echo "FAIL $sig: exit $rc: $(tail -n 3 "$tmp/err")"; fail=1; return; fi
+  tail -n 1 "$dir/events.jsonl" | grep -q '"event":"end".*"interrupted":true' \
+    || { echo "FAIL $sig: the last event is not an interrupted end: $(tail -n 1 "$dir/events.jsonl")"; fail=1; }
+  case "$(cat "$dir/LATEST")" in  # checkpoint-<rows>_2 when the periodic save already took the name
+    "checkpoint-$rows" | "checkpoint-${rows}_"*) ;;
+    *) echo "FAIL $sig: LATEST $(cat "$dir/LATEST"), episodes.csv has $rows rows"; fail=1 ;;
+  esac
+  [ -f "$dir/policy.safetensors" ] || { echo "FAIL $sig: no policy.safetensors"; fail=1; }
+  "$bin/coopnav-train" --out "$dir" --resume --episodes $((rows + 1)) >"$tmp/out" 2>"$tmp/err" \
+    || { echo "FAIL $sig: resume after the signal: $(tail -n 3 "$tmp/err")"; fail=1; }
+  echo "signal $sig: stopped after $rows episodes, exit $rc, resumed"
+}
+signal_stop INT
+signal_stop TERM
+
 echo "kill_resume: iterations=$n kills=$kills resumes_logged=$resumes_logged newest_checkpoint_episode=$last_episode status=$fail"
 exit $fail

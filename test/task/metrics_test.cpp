@@ -44,6 +44,29 @@ TEST_CASE("Bootstrap interval brackets the mean and is reproducible", "[task][me
   CHECK(c.hi == 3.0);
 }
 
+TEST_CASE("Bootstrap interval of a ratio of sums resamples numerator and denominator together", "[task][metrics]") {
+  // Equal denominators: the ratio of sums is the mean of the per-item ratios, resample by resample.
+  const std::vector<double> rates = {0.1, 0.4, 0.0, 0.25, 0.6};
+  const Interval mean = BootstrapMeanInterval(rates);
+  std::vector<double> num;
+  for (double r : rates) num.push_back(r * 300.0);
+  const Interval ratio = BootstrapRatioInterval(num, std::vector<double>(rates.size(), 300.0));
+  CHECK(ratio.lo == Approx(mean.lo));
+  CHECK(ratio.hi == Approx(mean.hi));
+  // Every item at 10 / 40 whatever its length: every resample gives exactly 0.25.
+  const Interval same = BootstrapRatioInterval({10, 20, 5}, {40, 80, 20});
+  CHECK(same.lo == 0.25);
+  CHECK(same.hi == 0.25);
+  // Long items weigh more: 90 / 100 and 0 / 10 pool to 90 / 110 = 0.818, and every resample holds
+  // at least one of them, so the interval stays inside [0, 0.9].
+  const Interval weighted = BootstrapRatioInterval({90, 0}, {100, 10});
+  CHECK(weighted.lo >= 0.0);
+  CHECK(weighted.hi == Approx(0.9));
+  CHECK(weighted.lo < 90.0 / 110.0);
+  CHECK(BootstrapRatioInterval({}, {}).hi == 0.0);
+  CHECK_THROWS_WITH(BootstrapRatioInterval({1, 2}, {1}), Catch::Contains("2 numerators but 1 denominators"));
+}
+
 TEST_CASE("Summarize computes eta, xi, distance, gap, SPL and rates on scripted episodes", "[task][metrics]") {
   std::vector<EpisodeRecord> episodes = {
       Episode({1, 1}, {40, 50}, {1.0, 1.5}, {0, 0}),   // success, gap 10
@@ -65,6 +88,37 @@ TEST_CASE("Summarize computes eta, xi, distance, gap, SPL and rates on scripted 
   CHECK(s.per_agent_success == std::vector<double>{0.75, 0.5});
   CHECK(s.intervention_rate == Approx(40.0 / 800.0));
   CHECK(s.episode_length == 100);
+  // Intervals: Wilson for eta, xi and each agent's success; bootstrap over episodes for the means
+  // (every episode has the same length and intervention rate here, so those intervals are points).
+  CHECK(s.eta_ci.lo == WilsonInterval(2, 4).lo);
+  CHECK(s.xi_ci.hi == WilsonInterval(2, 4).hi);
+  REQUIRE(s.per_agent_success_ci.size() == 2);
+  CHECK(s.per_agent_success_ci[0].lo == WilsonInterval(3, 4).lo);
+  CHECK(s.per_agent_success_ci[1].hi == WilsonInterval(2, 4).hi);
+  CHECK(s.episode_length_ci.lo == 100.0);
+  CHECK(s.episode_length_ci.hi == 100.0);
+  CHECK(s.intervention_rate_ci.lo == Approx(0.05));
+  CHECK(s.intervention_rate_ci.hi == Approx(0.05));
+  CHECK(s.terminal_distance_ci.lo < s.terminal_distance);
+  CHECK(s.terminal_distance_ci.hi > s.terminal_distance);
+  CHECK(s.arrival_gap_ci.lo == 10.0);  // the two all-arrived episodes have gaps 10 and 30
+  CHECK(s.arrival_gap_ci.hi == 30.0);
+}
+
+TEST_CASE("Mean gate weights are per step, over the episodes that have a gate", "[task][metrics]") {
+  std::vector<EpisodeRecord> episodes = {Episode({1, 1}, {40, 50}, {1, 1}, {0, 0}, 100),
+                                         Episode({1, 1}, {40, 50}, {1, 1}, {0, 0}, 300)};
+  episodes[0].gate_weight_sum = {{60, 40}, {10, 90}};    // 100 steps
+  episodes[1].gate_weight_sum = {{240, 60}, {150, 150}};  // 300 steps
+  const MetricSummary s = Summarize(episodes);
+  REQUIRE(s.mean_gate_weights.size() == 2);
+  CHECK(s.mean_gate_weights[0][0] == Approx(300.0 / 400.0));
+  CHECK(s.mean_gate_weights[0][1] == Approx(100.0 / 400.0));
+  CHECK(s.mean_gate_weights[1][0] == Approx(160.0 / 400.0));
+  CHECK(s.mean_gate_weights[1][1] == Approx(240.0 / 400.0));
+  episodes[0].gate_weight_sum.clear();
+  episodes[1].gate_weight_sum.clear();
+  CHECK(Summarize(episodes).mean_gate_weights.empty());
 }
 
 TEST_CASE("Collision types count episodes, and overridden events are a share of all events", "[task][metrics]") {

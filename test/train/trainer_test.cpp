@@ -102,6 +102,30 @@ TEST_CASE("A stop request saves a checkpoint and returns", "[train][trainer][int
   CHECK(resumed.episode() == 2);
 }
 
+TEST_CASE("A resume drops the events a killed run logged after its checkpoint", "[train][trainer][resume]") {
+  const std::string dir = TempDir("events_trim");
+  const TrainConfig c = TinyConfig(dir);
+  {
+    Trainer t(c, dir + "/run");
+    t.Run(3);  // the last checkpoint is episode 3's
+  }
+  const std::string path = dir + "/run/events.jsonl";
+  const std::string before = ReadFile(path);
+  REQUIRE(before.find("\"event\":\"end\"") != std::string::npos);
+  // What a run killed during episodes 4-5 could leave: events past the checkpoint (by episode, or
+  // by update for one logged mid-episode) and a half-written line.
+  WriteFileAtomic(path, before + R"({"event":"evaluation","episode":5,"stage":"x","eta":1,"xi":0,"passed":true})" "\n" +
+                            R"({"event":"nonfinite_update","episode":3,"update":999999})" "\n" + R"({"event":"checkpo)");
+  Trainer resumed(c, dir + "/run");
+  resumed.Resume();
+  const std::string after = ReadFile(path);
+  CHECK(after.rfind(before, 0) == 0);  // everything up to the checkpoint is kept, in order
+  CHECK(after.find("\"episode\":5") == std::string::npos);
+  CHECK(after.find("999999") == std::string::npos);
+  CHECK(after.find("checkpo\n") == std::string::npos);
+  CHECK(after.find("\"event\":\"resume\"") != std::string::npos);
+}
+
 TEST_CASE("Corrupted checkpoints are refused with a clear message", "[train][trainer][checkpoint]") {
   const std::string dir = TempDir("corrupt");
   const TrainConfig c = TinyConfig(dir);
@@ -309,6 +333,12 @@ TEST_CASE("curriculum.lr_decay scales the learning rates after every pass, and r
   CHECK(resumed.learner().learning_rate_scale() == Approx(0.3f));
   const std::string events = ReadFile(dir + "/run/events.jsonl");
   CHECK(events.find("\"lr_scale\":0.5") != std::string::npos);
+  // The resume's startup evaluation re-checked the mastered stage and logged its result.
+  const auto startup = events.find("\"event\":\"startup_evaluation\"");
+  REQUIRE(startup != std::string::npos);
+  const std::string startup_line = events.substr(events.rfind('\n', startup) + 1, events.find('\n', startup) - events.rfind('\n', startup) - 1);
+  CHECK(startup_line.find("\"results\":[{\"eta\":") != std::string::npos);
+  CHECK(startup_line.find("always_a.json") != std::string::npos);
   CHECK(events.find("\"lr_scale\":0.3") != std::string::npos);
   // Each pass kept the policy that passed, named by the stage file's stem, loadable for eval.
   CHECK(events.find("\"policy\":\"passes/always_a-episode-3.safetensors\"") != std::string::npos);

@@ -32,18 +32,30 @@ Interval WilsonInterval(int successes, int n, double z) {
 }
 
 Interval BootstrapMeanInterval(const std::vector<double>& values, int resamples, std::uint64_t seed) {
-  if (values.empty()) return {0.0, 0.0};
-  COOPNAV_THROW_UNLESS(resamples >= 10, "BootstrapMeanInterval: expected >= 10 resamples, got " << resamples);
+  return BootstrapRatioInterval(values, std::vector<double>(values.size(), 1.0), resamples, seed);
+}
+
+Interval BootstrapRatioInterval(const std::vector<double>& numerators, const std::vector<double>& denominators,
+                                int resamples, std::uint64_t seed) {
+  COOPNAV_THROW_UNLESS(numerators.size() == denominators.size(), "BootstrapRatioInterval: " << numerators.size()
+                                                                     << " numerators but " << denominators.size()
+                                                                     << " denominators");
+  if (numerators.empty()) return {0.0, 0.0};
+  COOPNAV_THROW_UNLESS(resamples >= 10, "bootstrap interval: expected >= 10 resamples, got " << resamples);
   Rng rng(seed);
-  const std::size_t n = values.size();
-  std::vector<double> means(static_cast<std::size_t>(resamples));
-  for (double& m : means) {
-    double sum = 0.0;
-    for (std::size_t k = 0; k < n; ++k) sum += values[rng.UniformInt(n)];
-    m = sum / n;
+  const std::size_t n = numerators.size();
+  std::vector<double> ratios(static_cast<std::size_t>(resamples));
+  for (double& r : ratios) {
+    double num = 0.0, den = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t pick = rng.UniformInt(n);
+      num += numerators[pick];
+      den += denominators[pick];
+    }
+    r = den != 0.0 ? num / den : 0.0;
   }
-  std::sort(means.begin(), means.end());
-  auto at = [&](double q) { return means[std::min(means.size() - 1, static_cast<std::size_t>(q * (means.size() - 1) + 0.5))]; };
+  std::sort(ratios.begin(), ratios.end());
+  auto at = [&](double q) { return ratios[std::min(ratios.size() - 1, static_cast<std::size_t>(q * (ratios.size() - 1) + 0.5))]; };
   return {at(0.025), at(0.975)};
 }
 
@@ -54,7 +66,7 @@ MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
   const int n_agents = episodes.front().num_agents();
   int successes = 0, collided = 0;
   long agent_steps = 0, overridden = 0;
-  std::vector<double> distances, gaps, spl;
+  std::vector<double> distances, gaps, spl, lengths, overridden_steps, episode_agent_steps;
   std::vector<double> agent_success(static_cast<std::size_t>(n_agents), 0.0);
   std::vector<std::vector<double>> gate_sum;
   long gate_steps = 0;
@@ -68,16 +80,20 @@ MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
     successes += e.AllArrived();
     collided += e.AnyCollision();
     if (e.AllArrived()) gaps.push_back(e.ArrivalGap());
-    s.episode_length += e.steps;
+    lengths.push_back(e.steps);
+    long episode_overridden = 0;
     for (int i = 0; i < n_agents; ++i) {
       distances.push_back(e.terminal_distance.at(i));
       agent_success[i] += e.arrived[i] ? 1.0 : 0.0;
       agent_steps += e.steps;
-      if (!e.intervention_steps.empty()) overridden += e.intervention_steps[i];
+      if (!e.intervention_steps.empty()) episode_overridden += e.intervention_steps[i];
       const double l = e.shortest_path.empty() ? 0.0 : e.shortest_path[i];
       const double p = e.path_length.empty() ? 0.0 : e.path_length[i];
       spl.push_back(e.arrived[i] && l > 0 ? l / std::max(p, l) : 0.0);
     }
+    overridden += episode_overridden;
+    overridden_steps.push_back(static_cast<double>(episode_overridden));
+    episode_agent_steps.push_back(static_cast<double>(e.steps) * n_agents);
     if (!e.gate_weight_sum.empty()) {
       if (gate_sum.empty()) gate_sum.assign(n_agents, std::vector<double>(e.gate_weight_sum.front().size(), 0.0));
       for (int i = 0; i < n_agents; ++i)
@@ -101,10 +117,15 @@ MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
   s.spl = mean(spl);
   s.spl_ci = BootstrapMeanInterval(spl);
   s.intervention_rate = agent_steps > 0 ? static_cast<double>(overridden) / agent_steps : 0.0;
-  s.episode_length /= n;
+  s.intervention_rate_ci = BootstrapRatioInterval(overridden_steps, episode_agent_steps);
+  s.episode_length = mean(lengths);
+  s.episode_length_ci = BootstrapMeanInterval(lengths);
   for (std::size_t t = 0; t < by_type.size(); ++t) s.xi_by_type[t] = static_cast<double>(by_type[t]) / n;
   s.overridden_collision_share = events > 0 ? static_cast<double>(overridden_events) / events : 0.0;
-  for (double& a : agent_success) a /= n;
+  for (double& a : agent_success) {
+    s.per_agent_success_ci.push_back(WilsonInterval(static_cast<int>(a), n));
+    a /= n;
+  }
   s.per_agent_success = agent_success;
   if (gate_steps > 0) {
     for (auto& row : gate_sum)

@@ -139,7 +139,12 @@ std::string RolloutReportJson(const RolloutReport& r) {
              {"xi", interval(s.xi_ci)},
              {"terminal_distance", interval(s.terminal_distance_ci)},
              {"arrival_gap", interval(s.arrival_gap_ci)},
-             {"spl", interval(s.spl_ci)}};
+             {"spl", interval(s.spl_ci)},
+             {"intervention_rate", interval(s.intervention_rate_ci)},
+             {"episode_length", interval(s.episode_length_ci)}};
+  Json per_agent_ci = Json::array();
+  for (const Interval& i : s.per_agent_success_ci) per_agent_ci.push_back(interval(i));
+  j["ci"]["per_agent"] = per_agent_ci;
   Json records = Json::array();
   for (const auto& ep : r.records) {
     const EpisodeRecord& e = ep.record;

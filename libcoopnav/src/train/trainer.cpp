@@ -56,6 +56,43 @@ void KeepLogRowsUpTo(const std::string& path, const std::string& header, std::in
   WriteFileAtomic(path, kept);
 }
 
+// Rewrites events.jsonl (atomically) to the events a resumed checkpoint has seen: complete JSON
+// lines whose "episode" is <= `episode` and, for events logged during an episode (they carry
+// "update"), whose "update" is <= `updates`. Events a killed run logged after its newest
+// checkpoint are dropped, so a resumed run does not list a pass or an evaluation twice.
+void KeepEventsUpTo(const std::string& path, std::int64_t episode, std::int64_t updates) {
+  const std::string text = ReadFile(path, std::size_t{1} << 30);
+  std::string kept;
+  std::size_t begin = 0;
+  for (std::size_t end; (end = text.find('\n', begin)) != std::string::npos; begin = end + 1) {
+    const std::string line = text.substr(begin, end - begin);
+    const Json e = Json::parse(line, nullptr, /*allow_exceptions=*/false);
+    if (!e.is_object() || !e.contains("episode") || !e["episode"].is_number_integer()) continue;
+    if (e["episode"].get<std::int64_t>() > episode) continue;
+    if (e.contains("update") && e["update"].is_number_integer() && e["update"].get<std::int64_t>() > updates) continue;
+    kept += line + "\n";
+  }
+  WriteFileAtomic(path, kept);
+}
+
+// Stage names of `stages` (indices into `names`), for events.
+Json StageNamesJson(const std::vector<std::string>& names, const std::vector<int>& stages) {
+  Json out = Json::array();
+  for (int s : stages) out.push_back(names[static_cast<std::size_t>(s)]);
+  return out;
+}
+
+// The re-checked stages of a curriculum event with their eta and xi, for events.
+Json StageResultsJson(const std::vector<std::string>& names, const CurriculumEvent& e) {
+  Json out = Json::array();
+  for (std::size_t k = 0; k < e.retrospective.size(); ++k) {
+    out.push_back({{"stage", names[static_cast<std::size_t>(e.retrospective[k])]},
+                   {"eta", e.retrospective_results[k].eta},
+                   {"xi", e.retrospective_results[k].xi}});
+  }
+  return out;
+}
+
 // Refuses to write a network holding a non-finite value, naming the tensor: what is on disk
 // stays a policy that can be flown (`what`: "checkpoint", ...).
 void RequireFinite(const nn::TensorMap& tensors, const std::string& run_dir, const char* what, int episode) {
@@ -389,16 +426,8 @@ void Trainer::HandleEvaluation(const std::atomic<bool>* stop) {
   Json j = {{"event", "evaluation"}, {"episode", episode_}, {"env_steps", env_steps_},
             {"stage", config_.curriculum.stages[stage]}, {"eta", current.eta}, {"xi", current.xi}, {"passed", e.passed}};
   if (e.passed) {
-    Json retro = Json::array();
-    for (std::size_t k = 0; k < e.retrospective.size(); ++k) {
-      retro.push_back({{"stage", config_.curriculum.stages[e.retrospective[k]]},
-                       {"eta", e.retrospective_results[k].eta},
-                       {"xi", e.retrospective_results[k].xi}});
-    }
-    Json reinstated = Json::array();
-    for (int s : e.reinstated) reinstated.push_back(config_.curriculum.stages[s]);
-    j["retrospective"] = retro;
-    j["reinstated"] = reinstated;
+    j["retrospective"] = StageResultsJson(config_.curriculum.stages, e);
+    j["reinstated"] = StageNamesJson(config_.curriculum.stages, e.reinstated);
     j["next_stage"] = e.next_stage >= 0 ? Json(config_.curriculum.stages[e.next_stage]) : Json(nullptr);
     if (config_.train.keep_pass_policies) {
       // Before the learning-rate change: the saved optimiser state is the one that passed.
@@ -588,12 +617,13 @@ void Trainer::Resume() {
   for (std::size_t k = 0; k < recent.Size(); ++k) m.recent.emplace_back(recent[k][0].Bool(), recent[k][1].Bool());
   KeepLogRowsUpTo(run_dir_ + "/episodes.csv", kEpisodeCsvHeader, episode_);
   if (fs::exists(run_dir_ + "/param_trace.csv")) KeepLogRowsUpTo(run_dir_ + "/param_trace.csv", kParamTraceHeader, updates_);
+  if (fs::exists(run_dir_ + "/events.jsonl")) KeepEventsUpTo(run_dir_ + "/events.jsonl", episode_, updates_);
   LogEvent(Json({{"event", "resume"}, {"episode", episode_}, {"checkpoint", dir}}).dump());
   // Startup evaluation (Algorithm 1): mastered stages are re-checked and prefilled.
   const CurriculumEvent e = curriculum_.StartupEvaluation([this](int s) { return EvaluateStage(s); });
-  Json reinstated = Json::array();
-  for (int s : e.reinstated) reinstated.push_back(config_.curriculum.stages[s]);
-  LogEvent(Json({{"event", "startup_evaluation"}, {"episode", episode_}, {"reinstated", reinstated}}).dump());
+  LogEvent(Json({{"event", "startup_evaluation"}, {"episode", episode_}, {"results", StageResultsJson(config_.curriculum.stages, e)},
+                 {"reinstated", StageNamesJson(config_.curriculum.stages, e.reinstated)}})
+               .dump());
   Prefill(e.prefill, nullptr);
 }
 

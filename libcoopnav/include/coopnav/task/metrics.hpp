@@ -47,6 +47,14 @@ Interval WilsonInterval(int successes, int n, double z = 1.959963984540054);
 // generator seeded by `seed` (so the interval is reproducible). {0, 0} for an empty sample.
 Interval BootstrapMeanInterval(const std::vector<double>& values, int resamples = 2000, std::uint64_t seed = 12345);
 
+// Percentile bootstrap interval at 95% of a ratio of sums, sum(numerators) / sum(denominators),
+// resampling the (numerator, denominator) pairs together (episodes, for a rate over steps such as
+// the intervention rate). Same generator and resample order as BootstrapMeanInterval, so with
+// equal denominators the two agree. {0, 0} for an empty sample; a resample whose denominators sum
+// to 0 counts as 0.
+Interval BootstrapRatioInterval(const std::vector<double>& numerators, const std::vector<double>& denominators,
+                                int resamples = 2000, std::uint64_t seed = 12345);
+
 struct MetricSummary {
   int episodes = 0;
   int all_arrived_episodes = 0;  // eta's numerator
@@ -63,12 +71,15 @@ struct MetricSummary {
   double spl = 0.0;                // mean over agents and episodes of S_i * l_i / max(p_i, l_i)
   Interval spl_ci;
   double intervention_rate = 0.0;  // overridden agent-steps / agent-steps
+  Interval intervention_rate_ci;   // bootstrap over episodes (BootstrapRatioInterval)
   double episode_length = 0.0;     // mean steps
+  Interval episode_length_ci;
   // Fraction of episodes with at least one collision of each type (static, agent, dynamic).
   std::array<double, 3> xi_by_type{};
   // Collision events while the intervention overrode the policy / all collision events (0 if none).
   double overridden_collision_share = 0.0;
   std::vector<double> per_agent_success;               // (N)
+  std::vector<Interval> per_agent_success_ci;          // (N) Wilson
   std::vector<std::vector<double>> mean_gate_weights;  // (N, experts), per-step means; empty if none
 };
 
