@@ -193,3 +193,45 @@ TEST_CASE("SampleBc weights the coop term 1 and the individual term lambda", "[r
   }
   for (int r = 0; r < 6; ++r) CHECK(bc.windows[1](r * 4 + 3, 0) == Approx(1100.0f + bc.actions[1](r, 0) / 0.01f).margin(1e-3));
 }
+
+TEST_CASE("Demo buffers round-trip through checkpoint tensors, and refuse a foreign shape", "[rl][demo][checkpoint]") {
+  DemoBuffers d(SmallConfig(), 2, 4);
+  REQUIRE(d.OnEpisodeEnd(Traj(6, {3, 5}, 0, 0, 0, 100.0f), {}) == DemoOutcome::kCoopStored);  // stored twice
+  REQUIRE(d.OnEpisodeEnd(Traj(9, {0, 8}, 1, 1, 2, 200.0f), {}) == DemoOutcome::kCoopStored);
+  REQUIRE(d.OnEpisodeEnd(Traj(8, {7, -1}, 0, 0, 0, 500.0f), {}) == DemoOutcome::kIndividualStored);
+  coopnav::nn::TensorMap tensors;
+  d.SaveTensors("demo.", &tensors);
+
+  DemoBuffers back(SmallConfig(), 2, 4);
+  back.LoadTensors(tensors, "demo.", "buffers.safetensors");
+  REQUIRE(back.coop().entries().size() == d.coop().entries().size());
+  for (std::size_t k = 0; k < d.coop().entries().size(); ++k) {
+    const auto& a = d.coop().entries()[k];
+    const auto& b = back.coop().entries()[k];
+    CHECK(a.observations == b.observations);
+    CHECK(a.actions == b.actions);
+    CHECK(a.score == b.score);
+    CHECK(a.copies == b.copies);
+    CHECK(a.scenario_id == b.scenario_id);
+    CHECK(a.pair_id == b.pair_id);
+  }
+  CHECK(back.coop().occupancy() == d.coop().occupancy());
+  CHECK(back.coop().PairOccupancy(1, 2) == 9);
+  for (int i = 0; i < 2; ++i) {
+    REQUIRE(back.individual(i).num_trajectories() == d.individual(i).num_trajectories());
+    CHECK(back.individual(i).occupancy() == d.individual(i).occupancy());
+  }
+  CHECK(back.individual(0).trajectory_observations(0) == d.individual(0).trajectory_observations(0));
+  CHECK(back.Beta() == d.Beta());
+  // The same draws from the restored buffers: what resume equivalence needs.
+  coopnav::Rng r1(5), r2(5);
+  coopnav::BcBatch b1, b2;
+  d.SampleBc(r1, &b1);
+  back.SampleBc(r2, &b2);
+  CHECK(b1.windows[0] == b2.windows[0]);
+  CHECK(b1.actions[1] == b2.actions[1]);
+
+  // Three agents cannot load a two-agent checkpoint: the error names the source.
+  DemoBuffers other(SmallConfig(), 3, 4);
+  CHECK_THROWS_WITH(other.LoadTensors(tensors, "demo.", "buffers.safetensors"), Catch::Contains("buffers.safetensors"));
+}

@@ -210,6 +210,28 @@ TEST_CASE("RunRollouts reports the S12 metrics and their JSON keys", "[task][nav
     CHECK(json.find(key) != std::string::npos);
 }
 
+TEST_CASE("RunRollouts flies the pair variants round-robin and repeats itself", "[task][nav_env]") {
+  RolloutOptions options;
+  options.scenario = "maze_05";
+  options.episodes = 10;
+  options.seed = 3;
+  const RolloutReport a = RunRollouts(options);
+  NavEnv env(options.sim, options.task);
+  const auto& variants = env.model(env.ScenarioIndex("maze_05")).variants();
+  REQUIRE(variants.size() == 8);
+  REQUIRE(a.records.size() == 10);
+  for (int e = 0; e < 10; ++e) CHECK(a.records[e].record.variant == variants[e % 8].id);
+  // Same seed, same report; on a static maze without sensor noise the greedy policy does not
+  // depend on the seed at all, so episodes of one variant are identical (docs/results.md).
+  CHECK(RolloutReportJson(RunRollouts(options)) == RolloutReportJson(a));
+  options.seed = 4;
+  const RolloutReport b = RunRollouts(options);
+  CHECK(b.summary.eta == a.summary.eta);
+  CHECK(b.summary.terminal_distance == a.summary.terminal_distance);
+  CHECK(a.records[8].record.terminal_distance == a.records[0].record.terminal_distance);
+  CHECK(a.records[9].record.steps == a.records[1].record.steps);
+}
+
 TEST_CASE("obs.lidar_log_r0 puts the log-encoded LiDAR sectors at indices 6-13", "[task][nav_env]") {
   TaskConfig task;
   task.obs.lidar_log_r0 = 0.5;

@@ -373,3 +373,29 @@ TEST_CASE("Pass policies: none without train.keep_pass_policies, and never a non
     CHECK_FALSE(fs::exists(dir + "/run/passes/always_a-episode-3.safetensors"));
   }
 }
+
+TEST_CASE("A pass prefills K_prefill episodes of every mastered stage into the replay buffer", "[train][trainer][curriculum]") {
+  const std::string dir = TempDir("prefill");
+  TrainConfig c = TinyConfig(dir);
+  UseAlwaysPassingStages(dir, &c);  // 20-step episodes that never arrive (8 m to fly in 20 steps)
+  c.curriculum.prefill_episodes = 2;
+  c.episodes = 4;
+  Trainer t(c, dir + "/run");
+  t.Run();
+  // Episodes 1-3 fill 3 x 20 transitions; the pass at episode 3 masters always_a and prefills
+  // 2 x 20 more; episode 4 (always_b, or always_a with p_hist) adds 20.
+  const std::string events = ReadFile(dir + "/run/events.jsonl");
+  CHECK(events.find(R"("episodes":2,"event":"prefill","replay_size":100,"stage":")") != std::string::npos);
+  // episodes.csv: replay_size (column 19) after episodes 3 and 4.
+  const std::string csv = ReadFile(dir + "/run/episodes.csv");
+  std::vector<std::string> rows;
+  for (std::size_t b = 0, e; (e = csv.find('\n', b)) != std::string::npos; b = e + 1) rows.push_back(csv.substr(b, e - b));
+  REQUIRE(rows.size() == 5);
+  auto replay_size = [](const std::string& row) {
+    std::size_t at = 0;
+    for (int k = 0; k < 18; ++k) at = row.find(',', at) + 1;
+    return std::stoi(row.substr(at, row.find(',', at) - at));
+  };
+  CHECK(replay_size(rows[3]) == 60);
+  CHECK(replay_size(rows[4]) == 120);
+}
