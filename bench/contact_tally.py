@@ -27,15 +27,16 @@ def variants(probe, policy, scenario):
 
 def episode(probe, policy, scenario, variant, seed):
     out = subprocess.run([probe, policy, scenario, str(variant), seed], capture_output=True, text=True, check=True).stdout
-    steps, first_overridden, types = 0, None, set()
+    # One row per agent and step: a step counts once however many UAVs are in contact.
+    steps, first_overridden, types = set(), None, set()
     for row in csv.DictReader(io.StringIO(out)):
         contact = {t for t, key in zip("SAD", ("static", "agent_contact", "dynamic")) if row[key] == "1"}
         if contact:
-            steps += 1
+            steps.add(row["step"])
             types |= contact
             if first_overridden is None:
                 first_overridden = row["overridden"] == "1"
-    return steps, first_overridden, types
+    return len(steps), first_overridden, types
 
 
 def main(argv):

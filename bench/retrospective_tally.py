@@ -27,12 +27,17 @@ def main(runs):
         sys.exit(__doc__)
     print("run\tchecks\tpassed\tfailed on xi only\ton eta only\ton both")
     for run in runs:
-        counts = {"passed": 0, "xi": 0, "eta": 0, "both": 0}
+        # A run resumed before resumes trimmed events.jsonl may list an evaluation twice: the last
+        # one at an (episode, stage) is the one the run's state continued from.
+        passes = {}
         with open(os.path.join(run, "events.jsonl")) as f:
             for line in f:
                 e = json.loads(line)
-                if e.get("event") != "evaluation" or not e.get("passed"):
-                    continue
+                if e.get("event") == "evaluation":
+                    passes[(e["episode"], e["stage"])] = e
+        counts = {"passed": 0, "xi": 0, "eta": 0, "both": 0}
+        for e in passes.values():
+            if e.get("passed"):
                 for check in e.get("retrospective", []):
                     tau_eta, tau_xi = thresholds(check["stage"])
                     low_eta = check["eta"] < tau_eta - 1e-9

@@ -132,6 +132,9 @@ signal_stop() {  # signal_stop SIGNAL
   [ -f "$dir/policy.safetensors" ] || { echo "FAIL $sig: no policy.safetensors"; fail=1; }
   "$bin/coopnav-train" --out "$dir" --resume --episodes $((rows + 1)) >"$tmp/out" 2>"$tmp/err" \
     || { echo "FAIL $sig: resume after the signal: $(tail -n 3 "$tmp/err")"; fail=1; }
+  # The resumed run adds exactly the one episode: rows 1..rows+1, no gap, no duplicate.
+  [ "$(tail -n +2 "$dir/episodes.csv" | cut -d, -f1 | tr '\n' ' ')" = "$(seq -s ' ' 1 $((rows + 1))) " ] \
+    || { echo "FAIL $sig: episodes.csv after the resume: $(tail -n +2 "$dir/episodes.csv" | cut -d, -f1 | tr '\n' ' ')"; fail=1; }
   echo "signal $sig: stopped after $rows episodes, exit $rc, resumed"
 }
 signal_stop INT

@@ -57,12 +57,16 @@ TEST_CASE("Bootstrap interval of a ratio of sums resamples numerator and denomin
   const Interval same = BootstrapRatioInterval({10, 20, 5}, {40, 80, 20});
   CHECK(same.lo == 0.25);
   CHECK(same.hi == 0.25);
-  // Long items weigh more: 90 / 100 and 0 / 10 pool to 90 / 110 = 0.818, and every resample holds
-  // at least one of them, so the interval stays inside [0, 0.9].
-  const Interval weighted = BootstrapRatioInterval({90, 0}, {100, 10});
-  CHECK(weighted.lo >= 0.0);
-  CHECK(weighted.hi == Approx(0.9));
-  CHECK(weighted.lo < 90.0 / 110.0);
+  // Long items weigh more. Rates 0.9 (90 / 100), 0, 0 and 0.5 (each x / 10): one pick of the long
+  // item already pulls a resample's pooled ratio to >= 90 / 130 = 0.69, while the mean of the four
+  // rates is at most 0.9 and typically near 0.35; so the upper end of the ratio-of-sums interval
+  // lies well above the mean-of-rates one.
+  const Interval pooled = BootstrapRatioInterval({90, 0, 0, 5}, {100, 10, 10, 10});
+  const Interval of_rates = BootstrapMeanInterval({0.9, 0.0, 0.0, 0.5});
+  CHECK(pooled.hi > 0.8);
+  CHECK(pooled.hi <= 0.9);
+  CHECK(of_rates.hi < 0.8);
+  CHECK(pooled.hi > of_rates.hi + 0.1);
   CHECK(BootstrapRatioInterval({}, {}).hi == 0.0);
   CHECK_THROWS_WITH(BootstrapRatioInterval({1, 2}, {1}), Catch::Contains("2 numerators but 1 denominators"));
 }

@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -110,20 +111,46 @@ TEST_CASE("A resume drops the events a killed run logged after its checkpoint", 
     t.Run(3);  // the last checkpoint is episode 3's
   }
   const std::string path = dir + "/run/events.jsonl";
+  std::string latest = ReadFile(dir + "/run/LATEST");
+  while (!latest.empty() && latest.back() == '\n') latest.pop_back();
   const std::string before = ReadFile(path);
-  REQUIRE(before.find("\"event\":\"end\"") != std::string::npos);
-  // What a run killed during episodes 4-5 could leave: events past the checkpoint (by episode, or
-  // by update for one logged mid-episode) and a half-written line.
-  WriteFileAtomic(path, before + R"({"event":"evaluation","episode":5,"stage":"x","eta":1,"xi":0,"passed":true})" "\n" +
-                            R"({"event":"nonfinite_update","episode":3,"update":999999})" "\n" + R"({"event":"checkpo)");
-  Trainer resumed(c, dir + "/run");
-  resumed.Resume();
-  const std::string after = ReadFile(path);
-  CHECK(after.rfind(before, 0) == 0);  // everything up to the checkpoint is kept, in order
-  CHECK(after.find("\"episode\":5") == std::string::npos);
-  CHECK(after.find("999999") == std::string::npos);
-  CHECK(after.find("checkpo\n") == std::string::npos);
-  CHECK(after.find("\"event\":\"resume\"") != std::string::npos);
+  const std::size_t at = before.rfind("\"event\":\"checkpoint\"");
+  REQUIRE(at != std::string::npos);
+  REQUIRE(before.find(latest, at) != std::string::npos);  // the last checkpoint event is LATEST's
+  const std::string upto = before.substr(0, before.find('\n', at) + 1);
+  // What later runs killed before their next checkpoint could leave: a resume's own events at the
+  // same episode, a pass, an event logged mid-episode, and a half-written line.
+  const std::string later = R"({"checkpoint":"x","episode":3,"event":"resume"})" "\n"
+                            R"({"episode":3,"event":"startup_evaluation","reinstated":[],"results":[]})" "\n"
+                            R"({"event":"evaluation","episode":5,"stage":"x","eta":1,"xi":0,"passed":true})" "\n"
+                            R"({"event":"nonfinite_update","episode":3,"update":999999})" "\n"
+                            R"({"event":"checkpo)";
+  auto check_trimmed = [&](const std::string& log, const std::string& expected_start) {
+    WriteFileAtomic(path, log);
+    Trainer resumed(c, dir + "/run");
+    resumed.Resume();
+    const std::string after = ReadFile(path);
+    CHECK(after.rfind(expected_start, 0) == 0);
+    const std::string rest = after.substr(expected_start.size());
+    // Only this resume's two events follow, and every line is whole JSON.
+    CHECK(std::count(rest.begin(), rest.end(), '\n') == 2);
+    CHECK(rest.substr(0, rest.find('\n')).find("\"event\":\"resume\"") != std::string::npos);
+    CHECK(after.find("999999") == std::string::npos);
+    CHECK(after.find("checkpo{") == std::string::npos);
+    CHECK(after.find("\"episode\":5") == std::string::npos);
+  };
+  SECTION("cut after the checkpoint's own event") { check_trimmed(before + later, upto); }
+  SECTION("without that event, by episode and update") {
+    // Drop the checkpoint events: the rule falls back to episode <= 3 and update <= the state's.
+    std::string no_checkpoint_events;
+    for (std::size_t b = 0, e; (e = before.find('\n', b)) != std::string::npos; b = e + 1) {
+      const std::string line = before.substr(b, e - b + 1);
+      if (line.find("\"event\":\"checkpoint\"") == std::string::npos) no_checkpoint_events += line;
+    }
+    check_trimmed(no_checkpoint_events + R"({"event":"evaluation","episode":5,"passed":false})" "\n" +
+                      R"({"event":"nonfinite_update","episode":3,"update":999999})" "\n",
+                  no_checkpoint_events);
+  }
 }
 
 TEST_CASE("Corrupted checkpoints are refused with a clear message", "[train][trainer][checkpoint]") {

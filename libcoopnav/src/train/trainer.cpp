@@ -56,21 +56,34 @@ void KeepLogRowsUpTo(const std::string& path, const std::string& header, std::in
   WriteFileAtomic(path, kept);
 }
 
-// Rewrites events.jsonl (atomically) to the events a resumed checkpoint has seen: complete JSON
-// lines whose "episode" is <= `episode` and, for events logged during an episode (they carry
-// "update"), whose "update" is <= `updates`. Events a killed run logged after its newest
-// checkpoint are dropped, so a resumed run does not list a pass or an evaluation twice.
-void KeepEventsUpTo(const std::string& path, std::int64_t episode, std::int64_t updates) {
+// Rewrites events.jsonl (atomically) to the events a resumed checkpoint has seen: the complete
+// JSON lines up to the "checkpoint" event of `checkpoint_name`. Without that event (a kill between
+// writing LATEST and logging it), the lines whose "episode" is <= `episode` and, for events logged
+// during an episode (they carry "update"), whose "update" is <= `updates`. Events a killed run
+// logged after its newest checkpoint (passes, prefills, a startup evaluation of its own) are
+// dropped, so the log continues exactly where the state does.
+void KeepEventsUpTo(const std::string& path, const std::string& checkpoint_name, std::int64_t episode,
+                    std::int64_t updates) {
   const std::string text = ReadFile(path, std::size_t{1} << 30);
-  std::string kept;
+  std::vector<std::string> lines;
+  std::vector<Json> events;
+  std::size_t cut = std::string::npos;  // index of the checkpoint's own event
   std::size_t begin = 0;
   for (std::size_t end; (end = text.find('\n', begin)) != std::string::npos; begin = end + 1) {
-    const std::string line = text.substr(begin, end - begin);
-    const Json e = Json::parse(line, nullptr, /*allow_exceptions=*/false);
-    if (!e.is_object() || !e.contains("episode") || !e["episode"].is_number_integer()) continue;
-    if (e["episode"].get<std::int64_t>() > episode) continue;
-    if (e.contains("update") && e["update"].is_number_integer() && e["update"].get<std::int64_t>() > updates) continue;
-    kept += line + "\n";
+    Json e = Json::parse(text.substr(begin, end - begin), nullptr, /*allow_exceptions=*/false);
+    if (!e.is_object() || !e.contains("episode") || !e["episode"].is_number_integer()) continue;  // half-written
+    if (e.value("event", "") == "checkpoint" && e.value("path", "") == checkpoint_name) cut = events.size();
+    lines.push_back(text.substr(begin, end - begin));
+    events.push_back(std::move(e));
+  }
+  std::string kept;
+  for (std::size_t k = 0; k < events.size(); ++k) {
+    const Json& e = events[k];
+    const bool seen = cut != std::string::npos
+                          ? k <= cut
+                          : e["episode"].get<std::int64_t>() <= episode &&
+                                !(e.contains("update") && e["update"].is_number_integer() && e["update"].get<std::int64_t>() > updates);
+    if (seen) kept += lines[k] + "\n";
   }
   WriteFileAtomic(path, kept);
 }
@@ -617,7 +630,7 @@ void Trainer::Resume() {
   for (std::size_t k = 0; k < recent.Size(); ++k) m.recent.emplace_back(recent[k][0].Bool(), recent[k][1].Bool());
   KeepLogRowsUpTo(run_dir_ + "/episodes.csv", kEpisodeCsvHeader, episode_);
   if (fs::exists(run_dir_ + "/param_trace.csv")) KeepLogRowsUpTo(run_dir_ + "/param_trace.csv", kParamTraceHeader, updates_);
-  if (fs::exists(run_dir_ + "/events.jsonl")) KeepEventsUpTo(run_dir_ + "/events.jsonl", episode_, updates_);
+  if (fs::exists(run_dir_ + "/events.jsonl")) KeepEventsUpTo(run_dir_ + "/events.jsonl", fs::path(dir).filename().string(), episode_, updates_);
   LogEvent(Json({{"event", "resume"}, {"episode", episode_}, {"checkpoint", dir}}).dump());
   // Startup evaluation (Algorithm 1): mastered stages are re-checked and prefilled.
   const CurriculumEvent e = curriculum_.StartupEvaluation([this](int s) { return EvaluateStage(s); });

@@ -66,9 +66,9 @@ RolloutReport RunRollouts(const RolloutOptions& options);
 // terminal_distance, arrival_gap (null if no episode all-arrived), spl, intervention_rate,
 // episode_length, xi_by_type (static/agent/dynamic), overridden_collision_share, gate_weights
 // (N x experts, empty without a gate), per_agent (success per agent), ci (95% intervals as
-// [lo, hi] of eta, xi, per_agent (one per agent): Wilson; of terminal_distance, arrival_gap, spl,
-// episode_length and intervention_rate: percentile bootstrap over episodes) and records (one
-// object per episode). docs/evaluation.md lists the keys.
+// [lo, hi] of eta, xi, per_agent (one per agent): Wilson; of terminal_distance and spl:
+// percentile bootstrap over agent-episodes; of arrival_gap, episode_length and intervention_rate:
+// over episodes) and records (one object per episode). docs/training.md lists the keys.
 std::string RolloutReportJson(const RolloutReport& report);
 
 // Top view of the scenario with the recorded trajectories of `record`.
