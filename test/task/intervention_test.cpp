@@ -255,7 +255,8 @@ TEST_CASE("contact_half_width: a wall the UAV grazes blocks only the directions 
   CHECK(DirectionalClearance(wall.data(), 500, south, 0.5, 0.3) == Approx(12.0).epsilon(1e-3));
   // The config overload reads the two widths; contact_half_width 0 means half_width.
   InterventionConfig c;
-  CHECK(c.ContactHalfWidth() == c.half_width);
+  CHECK(c.contact_half_width == 0.0);
+  CHECK(DirectionalClearance(wall.data(), 500, east, 0.5, 0.0) == DirectionalClearance(wall.data(), 500, east, 0.5, 0.5));
   CHECK(DirectionalClearance(wall.data(), 500, east, c) == DirectionalClearance(wall.data(), 500, east, 0.5, 0.5));
   c.contact_half_width = 0.3;
   CHECK(DirectionalClearance(wall.data(), 500, east, c) == along);

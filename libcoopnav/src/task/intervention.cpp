@@ -59,7 +59,7 @@ double DirectionalClearance(const float* ranges, int num_rays, double angle, dou
 }
 
 double DirectionalClearance(const float* ranges, int num_rays, double angle, const InterventionConfig& c) {
-  return DirectionalClearance(ranges, num_rays, angle, c.half_width, c.ContactHalfWidth());
+  return DirectionalClearance(ranges, num_rays, angle, c.half_width, c.contact_half_width);
 }
 
 void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& memory, const float* ranges,

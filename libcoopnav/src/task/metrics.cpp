@@ -65,7 +65,6 @@ MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
   if (episodes.empty()) return s;
   const int n_agents = episodes.front().num_agents();
   int successes = 0, collided = 0;
-  long agent_steps = 0, overridden = 0;
   std::vector<double> distances, gaps, spl, lengths, overridden_steps, episode_agent_steps;
   std::vector<double> agent_success(static_cast<std::size_t>(n_agents), 0.0);
   std::vector<std::vector<double>> gate_sum;
@@ -85,13 +84,11 @@ MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
     for (int i = 0; i < n_agents; ++i) {
       distances.push_back(e.terminal_distance.at(i));
       agent_success[i] += e.arrived[i] ? 1.0 : 0.0;
-      agent_steps += e.steps;
       if (!e.intervention_steps.empty()) episode_overridden += e.intervention_steps[i];
       const double l = e.shortest_path.empty() ? 0.0 : e.shortest_path[i];
       const double p = e.path_length.empty() ? 0.0 : e.path_length[i];
       spl.push_back(e.arrived[i] && l > 0 ? l / std::max(p, l) : 0.0);
     }
-    overridden += episode_overridden;
     overridden_steps.push_back(static_cast<double>(episode_overridden));
     episode_agent_steps.push_back(static_cast<double>(e.steps) * n_agents);
     if (!e.gate_weight_sum.empty()) {
@@ -116,7 +113,8 @@ MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
   s.arrival_gap_episodes = static_cast<int>(gaps.size());
   s.spl = mean(spl);
   s.spl_ci = BootstrapMeanInterval(spl);
-  s.intervention_rate = agent_steps > 0 ? static_cast<double>(overridden) / agent_steps : 0.0;
+  const double agent_steps = std::accumulate(episode_agent_steps.begin(), episode_agent_steps.end(), 0.0);
+  s.intervention_rate = agent_steps > 0 ? std::accumulate(overridden_steps.begin(), overridden_steps.end(), 0.0) / agent_steps : 0.0;
   s.intervention_rate_ci = BootstrapRatioInterval(overridden_steps, episode_agent_steps);
   s.episode_length = mean(lengths);
   s.episode_length_ci = BootstrapMeanInterval(lengths);

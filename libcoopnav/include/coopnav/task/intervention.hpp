@@ -41,9 +41,7 @@ struct InterventionConfig {
   // along-track ~0) but 0.3 m straight into it, so in a corner the escape flew into the wall and
   // stayed there (docs/results.md, "Full curriculum", item 14). 0 = off: half_width for every hit
   // (the rule of every run before that item; the default, so earlier results reproduce).
-  double contact_half_width = 0.0;  // m
-  // (Values above half_width act as half_width.)
-  double ContactHalfWidth() const { return contact_half_width > 0.0 ? contact_half_width : half_width; }
+  double contact_half_width = 0.0;  // m; values above half_width act as half_width
   double w_novelty = 1.0;          // w_nu
   double w_clearance = 1.0;        // w_cl (clearance normalised by the LiDAR range)
   double w_penalty = 0.5;          // w_r
