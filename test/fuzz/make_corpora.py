@@ -53,6 +53,8 @@ configs = [
     ("32_comment.json", '{"episodes": 5 /* five */}', "invalid JSON"),
     ("33_uav_radius_huge.json", '{"sim": {"uav": {"radius": 1e300}}}', "/sim/uav/radius: expected a number in [0.01, 5]"),
     ("34_history_zero.json", '{"obs": {"history": 0}, "rl": {"window": 0}}', "/obs/history: expected an integer in [1, 1024], got 0"),
+    ("35_start_jitter_too_large.json", '{"sim": {"start_jitter": 6}}', "/sim/start_jitter: expected a number in [0, 5], got 6"),
+    ("36_command_sigma_negative.json", '{"sim": {"uav": {"command_sigma": -0.1}}}', "/sim/uav/command_sigma: expected a number in [0, 1], got -0.1"),
 ]
 expected = {}
 for name, text, want in configs:

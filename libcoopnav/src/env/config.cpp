@@ -10,6 +10,7 @@ void ReadSimConfig(const JsonView& view, SimConfig* out) {
   r.Number("dt", &out->dt, 1e-4, 1.0);
   r.Bool("terminate_on_collision", &out->terminate_on_collision);
   r.Integer("max_steps", &out->max_steps, 0, 1000000);
+  r.Number("start_jitter", &out->start_jitter, 0.0, 5.0);
   if (r.Has("uav")) {
     FieldReader u(view["uav"]);
     UavConfig& c = out->uav;
@@ -20,6 +21,7 @@ void ReadSimConfig(const JsonView& view, SimConfig* out) {
     u.Number("takeoff_z", &c.takeoff_z, 0.0, 1000.0);
     u.Number("r_goal", &c.r_goal, 0.01, 100.0);
     u.Number("r_near", &c.r_near, 0.01, 100.0);
+    u.Number("command_sigma", &c.command_sigma, 0.0, 1.0);
     u.Finish();
   }
   if (r.Has("lidar")) {
@@ -40,9 +42,11 @@ Json SimConfigJson(const SimConfig& c) {
   return {{"dt", c.dt},
           {"terminate_on_collision", c.terminate_on_collision},
           {"max_steps", c.max_steps},
+          {"start_jitter", c.start_jitter},
           {"uav",
            {{"radius", c.uav.radius}, {"v_max_xy", c.uav.v_max_xy}, {"v_max_z", c.uav.v_max_z}, {"tau_v", c.uav.tau_v},
-            {"takeoff_z", c.uav.takeoff_z}, {"r_goal", c.uav.r_goal}, {"r_near", c.uav.r_near}}},
+            {"takeoff_z", c.uav.takeoff_z}, {"r_goal", c.uav.r_goal}, {"r_near", c.uav.r_near},
+            {"command_sigma", c.uav.command_sigma}}},
           {"lidar",
            {{"num_rays", c.lidar.num_rays}, {"range", c.lidar.range}, {"mount_height", c.lidar.mount_height},
             {"num_sectors", c.lidar.num_sectors}, {"noise_sigma", c.lidar.noise_sigma}, {"dropout", c.lidar.dropout}}}};

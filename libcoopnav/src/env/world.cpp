@@ -1,5 +1,6 @@
 #include "coopnav/env/world.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "coopnav/core/error.hpp"
@@ -26,6 +27,13 @@ bool WorldState::AllArrived() const {
 
 namespace {
 
+constexpr double kTwoPi = 6.283185307179586476925286766559;
+
+// Stream ids of Rng(seed).Fork(k) for the episode's random draws (WorldState::rng).
+constexpr std::uint64_t kPhaseStream = 1;
+constexpr std::uint64_t kStartJitterStream = 2;
+constexpr std::uint64_t kCommandNoiseStream = 3;
+
 void CheckSimConfig(const SimConfig& c) {
   // Every length, speed and time must be finite: an infinite v_max turns a zero command into
   // 0 * inf = NaN velocities (the first report of a non-finite state traced back to this).
@@ -34,7 +42,8 @@ void CheckSimConfig(const SimConfig& c) {
                                 {"sim.uav.tau_v", c.uav.tau_v}, {"sim.uav.takeoff_z", c.uav.takeoff_z},
                                 {"sim.uav.r_goal", c.uav.r_goal}, {"sim.uav.r_near", c.uav.r_near},
                                 {"sim.lidar.range", c.lidar.range}, {"sim.lidar.mount_height", c.lidar.mount_height},
-                                {"sim.lidar.noise_sigma", c.lidar.noise_sigma}}) {
+                                {"sim.lidar.noise_sigma", c.lidar.noise_sigma}, {"sim.start_jitter", c.start_jitter},
+                                {"sim.uav.command_sigma", c.uav.command_sigma}}) {
     COOPNAV_THROW_UNLESS(std::isfinite(x), name << ": expected a finite number, got " << x);
   }
   COOPNAV_THROW_UNLESS(c.dt > 0 && c.dt <= 1.0, "sim.dt: expected (0, 1] s, got " << c.dt);
@@ -44,6 +53,10 @@ void CheckSimConfig(const SimConfig& c) {
   COOPNAV_THROW_UNLESS(c.uav.r_goal > 0, "sim.uav.r_goal: expected > 0, got " << c.uav.r_goal);
   COOPNAV_THROW_UNLESS(c.lidar.noise_sigma >= 0, "sim.lidar.noise_sigma: expected >= 0");
   COOPNAV_THROW_UNLESS(c.lidar.dropout >= 0 && c.lidar.dropout <= 1, "sim.lidar.dropout: expected [0, 1]");
+  COOPNAV_THROW_UNLESS(c.start_jitter >= 0 && c.start_jitter <= 5,
+                       "sim.start_jitter: expected [0, 5] m, got " << c.start_jitter);
+  COOPNAV_THROW_UNLESS(c.uav.command_sigma >= 0 && c.uav.command_sigma <= 1,
+                       "sim.uav.command_sigma: expected [0, 1], got " << c.uav.command_sigma);
 }
 
 // The simulator never steps from, or returns, a non-finite state; `when` is "before" or "after"
@@ -161,6 +174,15 @@ void WorldModel::Reset(std::uint64_t seed, int variant, WorldState* state) const
       s.start[i] = pv.reversed ? extra_goals_[i - n0] : extra_starts_[i - n0];
       s.goal[i] = pv.reversed ? extra_starts_[i - n0] : extra_goals_[i - n0];
     }
+  }
+  if (config_.start_jitter > 0) {
+    // Rng(seed) is s.rng as seeded: its fork is a sibling of the phase stream, and s.rng (which
+    // the LiDAR noise draws from) does not advance.
+    Rng jitter_rng = Rng(seed).Fork(kStartJitterStream);
+    JitterStarts(&jitter_rng, state);
+  }
+  s.command_rng = Rng(seed).Fork(kCommandNoiseStream);
+  for (int i = 0; i < num_agents_; ++i) {
     s.position[i] = s.start[i];
     s.velocity[i].setZero();
     s.action[i].setZero();
@@ -171,7 +193,7 @@ void WorldModel::Reset(std::uint64_t seed, int variant, WorldState* state) const
     s.arrival_step[i] = at_goal ? 0 : -1;
   }
   // Moving obstacles: random phase and direction, redrawn while one overlaps a UAV start.
-  Rng phase_rng = s.rng.Fork(1);
+  Rng phase_rng = s.rng.Fork(kPhaseStream);
   for (std::size_t m = 0; m < scenario_.moving.size(); ++m) {
     const MovingObstacle& mo = scenario_.moving[m];
     for (int attempt = 0; attempt < 64; ++attempt) {
@@ -186,6 +208,32 @@ void WorldModel::Reset(std::uint64_t seed, int variant, WorldState* state) const
   }
   s.done = s.AllArrived();
   UpdateLidar(state);
+}
+
+void WorldModel::JitterStarts(Rng* rng, WorldState* state) const {
+  const double max_radius = config_.start_jitter;
+  const double r = config_.uav.radius;
+  const double min_gap = 2.0 * r + 0.1;
+  std::vector<Eigen::Vector3d>& start = state->start;
+  for (int i = 0; i < num_agents_; ++i) {
+    const Eigen::Vector3d nominal = start[i];
+    for (int attempt = 0; attempt < 32; ++attempt) {
+      // Uniform in the disk: radius ~ sqrt(u) spreads the draws evenly over the area.
+      const double rho = max_radius * std::sqrt(rng->Uniform());
+      const double phi = kTwoPi * rng->Uniform();
+      const Eigen::Vector3d p = nominal + Eigen::Vector3d(rho * std::cos(phi), rho * std::sin(phi), 0.0);
+      const bool inside = p.x() - r >= scenario_.bounds_min.x() && p.x() + r <= scenario_.bounds_max.x() &&
+                          p.y() - r >= scenario_.bounds_min.y() && p.y() + r <= scenario_.bounds_max.y();
+      if (!inside || collision_->SphereHitsStatic(p)) continue;
+      // Agents before i hold their final starts, agents after i their nominal ones; so whichever
+      // start a later agent ends with (a draw or the nominal fallback) was checked against i's.
+      bool clear = true;
+      for (int j = 0; j < num_agents_ && clear; ++j) clear = j == i || (p - start[j]).norm() >= min_gap;
+      if (!clear) continue;
+      start[i] = p;
+      break;
+    }
+  }
 }
 
 void WorldModel::MoveObstacles(WorldState* state) const {
@@ -275,6 +323,7 @@ void WorldModel::Step(const Eigen::MatrixX3d& actions, WorldState* state) const 
 
   MoveObstacles(state);
   ResolveDynamicContacts(state);
+  const double command_sigma = config_.uav.command_sigma;
   for (int i = 0; i < num_agents_; ++i) {
     if (s.arrived[i]) {
       // Arrived UAVs hover in place, ignore their action, and remain obstacles for the others.
@@ -283,8 +332,14 @@ void WorldModel::Step(const Eigen::MatrixX3d& actions, WorldState* state) const 
       continue;
     }
     const Eigen::Vector3d a = actions.row(i).transpose().cwiseMax(-1.0).cwiseMin(1.0);
-    s.action[i] = a;
-    MoveAgent(i, a, state);
+    s.action[i] = a;  // as commanded: the command noise below is not part of the action
+    if (command_sigma > 0) {
+      Eigen::Vector3d flown;
+      for (int c = 0; c < 3; ++c) flown[c] = std::clamp(a[c] + command_sigma * s.command_rng.Normal(), -1.0, 1.0);
+      MoveAgent(i, flown, state);
+    } else {
+      MoveAgent(i, a, state);
+    }
   }
   s.step += 1;
   bool any_collision = false;

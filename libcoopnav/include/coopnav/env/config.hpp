@@ -12,6 +12,10 @@ struct UavConfig {
   double takeoff_z = 1.8;     // m, altitude at reset (and of goals)
   double r_goal = 2.0;        // m, arrival radius
   double r_near = 3.0;        // m, near-goal radius
+  // Evaluation/domain-randomisation noise, 0 = off: standard deviation of the Gaussian noise
+  // added to each component of the executed (clipped) command, in normalised units [-1, 1],
+  // before the velocity lag; the noisy command is clipped to [-1, 1] again. In [0, 1].
+  double command_sigma = 0.0;
 };
 
 struct LidarConfig {
@@ -32,6 +36,10 @@ struct SimConfig {
   // max_steps) steps; 0 = the scenario's own. The reward's arrival-gap normalisation keeps the
   // scenario's horizon T, so a capped episode is a prefix of the uncapped one.
   int max_steps = 0;
+  // m, 0 = off, at most 5: at Reset each UAV's start (x, y) moves by a uniform draw in a disk of
+  // this radius (goals stay put); a draw that collides, leaves the bounds or comes within
+  // 2 radius + 0.1 m of another UAV's start is redrawn, up to 32 times, then the nominal start is used.
+  double start_jitter = 0.0;
 };
 
 // The tighter of two step limits where 0 means "no limit".
@@ -47,7 +55,7 @@ inline int CappedSteps(int limit, int cap) {
 namespace coopnav {
 
 // Parses a JSON object with the fields above ({"dt":..,"uav":{..},"lidar":{..},
-// "terminate_on_collision":..,"max_steps":..}); missing fields keep their defaults, unknown keys and
+// "terminate_on_collision":..,"max_steps":..,"start_jitter":..}); missing fields keep their defaults, unknown keys and
 // out-of-range values throw naming `source` and the JSON pointer.
 SimConfig ParseSimConfig(const std::string& json_text, const std::string& source);
 std::string SimConfigToJson(const SimConfig& config);

@@ -38,13 +38,19 @@ struct WorldState {
   bool done = false;           // all arrived, horizon reached, or a collision ended it
   bool truncated = false;      // done because the horizon T = max_steps was reached
   int variant = 0;             // pair variant index in Scenario::Variants()
-  Rng rng{0};                  // episode RNG (moving-obstacle phase, LiDAR noise)
+  // Episode RNG, seeded by Reset's seed. LiDAR noise draws from it directly; every other use
+  // has its own stream Rng(seed).Fork(k) (k = 1 moving-obstacle phase, 2 start jitter,
+  // 3 command noise), so switching one noise option on leaves the other streams as they were.
+  Rng rng{0};
+  Rng command_rng{0};          // sim.uav.command_sigma noise; drawn from only when sigma > 0
 
   std::vector<Eigen::Vector3d> position;   // (N) metres
   std::vector<Eigen::Vector3d> velocity;   // (N) m/s
   std::vector<Eigen::Vector3d> goal;       // (N) metres
-  std::vector<Eigen::Vector3d> start;      // (N) metres
-  std::vector<Eigen::Vector3d> action;     // (N) executed (clipped) action of the last step
+  std::vector<Eigen::Vector3d> start;      // (N) metres, after sim.start_jitter
+  // (N) the clipped action of the last step, as commanded: sim.uav.command_sigma's noise is
+  // applied to the flown command only, never stored here (0 for agents that had arrived).
+  std::vector<Eigen::Vector3d> action;
   std::vector<char> arrived;               // (N) 0/1, never reset within an episode
   std::vector<int> arrival_step;           // (N) step at which the agent arrived, -1 if not
   // Collision events of the last step, per agent and type (0/1), and totals over the episode.
@@ -82,8 +88,8 @@ class WorldModel {
   // A state with every buffer allocated for this model.
   WorldState MakeState() const;
 
-  // Starts an episode: agents at the starts of `variant` at take-off altitude, velocity zero,
-  // moving obstacles at a random phase drawn from Rng(seed).
+  // Starts an episode: agents at the starts of `variant` at take-off altitude (displaced by
+  // sim.start_jitter if set), velocity zero, moving obstacles at a random phase drawn from Rng(seed).
   void Reset(std::uint64_t seed, int variant, WorldState* state) const;
 
   // Advances one control step. `actions` is (N, 3) in [-1, 1] (clipped if outside; a non-finite
@@ -106,6 +112,7 @@ class WorldModel {
   void MoveObstacles(WorldState* state) const;
   void ResolveDynamicContacts(WorldState* state) const;
   void MoveAgent(int i, const Eigen::Vector3d& command, WorldState* state) const;
+  void JitterStarts(Rng* rng, WorldState* state) const;
 
   Scenario scenario_;
   SimConfig config_;
