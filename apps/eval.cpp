@@ -1,11 +1,12 @@
 // coopnav-eval (--run RUN_DIR | --checkpoint FILE | --policy builtin|greedy|random)
 //              --scenario NAME_OR_FILE --episodes N --seed N [--json OUT.json] [--svg OUT.svg]
-//              [--intervention on|off]
+//              [--intervention on|off] [--safety on|off]
 // Evaluates a team over the scenario's pair variants (round-robin) with the metrics of S12.
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
@@ -35,7 +36,7 @@ std::string BuiltinPolicyDir() {
 
 int main(int argc, char** argv) {
   CLI::App app{"coopnav-eval: evaluate a trained or scripted team"};
-  std::string run, checkpoint, policy_name, scenario, json_path, svg_path, intervention;
+  std::string run, checkpoint, policy_name, scenario, json_path, svg_path, intervention, safety;
   int episodes = 20;
   std::uint64_t seed = 0;
   auto* g = app.add_option_group("policy");
@@ -50,6 +51,8 @@ int main(int argc, char** argv) {
   app.add_option("--svg", svg_path, "draw the first episode's trajectories (top view and height profile)");
   app.add_option("--intervention", intervention, "local-optima intervention on|off (default: the run's eval.intervention: on for the full framework, off for MAPPO and the ablations without it; on for scripted policies)")
       ->check(CLI::IsMember({"on", "off"}));
+  app.add_option("--safety", safety, "execution-level safety filter on|off (default: the run's safety.enabled; off for scripted policies)")
+      ->check(CLI::IsMember({"on", "off"}));
   CLI11_PARSE(app, argc, argv);
   try {
     std::unique_ptr<coopnav::EvalTeam> team =
@@ -58,7 +61,10 @@ int main(int argc, char** argv) {
         : policy_name == "builtin" ? coopnav::EvalTeam::FromRun(BuiltinPolicyDir(), "builtin")
                                    : coopnav::EvalTeam::Scripted(policy_name);
     const bool with_intervention = intervention.empty() ? team->default_intervention() : intervention == "on";
-    const coopnav::RolloutReport r = team->Evaluate(scenario, episodes, seed, with_intervention, svg_path.empty() ? -1 : 0);
+    std::optional<bool> with_safety;
+    if (!safety.empty()) with_safety = safety == "on";
+    const coopnav::RolloutReport r =
+        team->Evaluate(scenario, episodes, seed, with_intervention, svg_path.empty() ? -1 : 0, with_safety);
     const coopnav::MetricSummary& s = r.summary;
     std::cout << std::fixed << std::setprecision(3) << r.scenario << " policy=" << r.policy << " episodes=" << s.episodes
               << "\n  eta " << s.eta << " [" << s.eta_ci.lo << ", " << s.eta_ci.hi << "]  xi " << s.xi << " [" << s.xi_ci.lo
@@ -66,6 +72,9 @@ int main(int argc, char** argv) {
               << " steps  spl " << s.spl << "  intervention_rate " << s.intervention_rate << "\n  collision episodes by type: static "
               << s.xi_by_type[0] << "  agent " << s.xi_by_type[1] << "  dynamic " << s.xi_by_type[2]
               << "  (events while overridden: " << s.overridden_collision_share << ")\n";
+    if (r.safety)
+      std::cout << "  safety filter: corrected " << s.safety_rate << " of agent-steps, mean correction "
+                << s.safety_correction << "\n";
     if (!json_path.empty()) coopnav::WriteFileAtomic(json_path, coopnav::RolloutReportJson(r));
     if (!svg_path.empty()) {
       const auto& ep = r.records.front();

@@ -1,6 +1,6 @@
 // The `rollout` subcommand of coopnav-inspect (S13):
 //   coopnav-inspect rollout SCENARIO --policy greedy|random [--intervention on|off]
-//                   [--episodes N] [--seed N] [--json FILE] [--svg FILE]
+//                   [--safety on|off] [--task FILE] [--sim FILE] [--episodes N] [--seed N] [--json FILE] [--svg FILE]
 // Prints eta, xi, mean terminal distance, arrival gap and intervention rate; --json writes them
 // as one object (keys eta, xi, terminal_distance, arrival_gap, intervention_rate, episodes);
 // --svg draws the trajectories of the first episode. Call AddRolloutCommand(app) before parsing;
@@ -23,6 +23,9 @@ struct RolloutArgs {
   std::string scenario;
   std::string policy = "greedy";
   std::string intervention = "on";
+  std::string safety = "off";
+  std::string task;  // task config JSON (obs, reward, intervention, safety sections)
+  std::string sim;   // simulator config JSON
   int episodes = 20;
   std::uint64_t seed = 0;
   std::string json;
@@ -33,15 +36,22 @@ inline void RunRolloutCommand(const RolloutArgs& a) {
   coopnav::RolloutOptions options;
   options.scenario = a.scenario;
   options.policy = a.policy;
+  if (!a.task.empty()) options.task = coopnav::LoadTaskConfig(a.task);
+  if (!a.sim.empty()) options.sim = coopnav::ParseSimConfig(coopnav::ReadFile(a.sim), a.sim);
   options.intervention = a.intervention == "on";
+  options.task.safety.enabled = a.safety == "on";
   options.episodes = a.episodes;
   options.seed = a.seed;
   options.record_episode = a.svg.empty() ? -1 : 0;
   const coopnav::RolloutReport r = coopnav::RunRollouts(options);
   std::cout << std::fixed << std::setprecision(3) << r.scenario << " policy=" << r.policy
-            << " intervention=" << (r.intervention ? "on" : "off") << " episodes=" << r.episodes << "\n"
+            << " intervention=" << (r.intervention ? "on" : "off") << " safety=" << (r.safety ? "on" : "off")
+            << " episodes=" << r.episodes << "\n"
             << "  eta " << r.eta << "  xi " << r.xi << "  terminal_distance " << r.terminal_distance << " m"
             << "  arrival_gap " << r.arrival_gap << " steps  intervention_rate " << r.intervention_rate << "\n";
+  if (r.safety)
+    std::cout << "  safety filter: corrected " << r.summary.safety_rate << " of agent-steps, mean correction "
+              << r.summary.safety_correction << "\n";
   if (!a.json.empty()) coopnav::WriteFileAtomic(a.json, coopnav::RolloutReportJson(r));
   if (!a.svg.empty()) {
     const coopnav::Scenario s = coopnav::LoadScenario(a.scenario);
@@ -61,6 +71,10 @@ inline CLI::App* AddRolloutCommand(CLI::App& app) {
   cmd->add_option("--policy", args->policy, "greedy or random")->check(CLI::IsMember({"greedy", "random"}));
   cmd->add_option("--intervention", args->intervention, "local-optima intervention on|off")
       ->check(CLI::IsMember({"on", "off"}));
+  cmd->add_option("--safety", args->safety, "execution-level safety filter on|off (default off)")
+      ->check(CLI::IsMember({"on", "off"}));
+  cmd->add_option("--task", args->task, "task config JSON (obs, reward, intervention, safety; --intervention and --safety still apply)");
+  cmd->add_option("--sim", args->sim, "simulator config JSON (the \"sim\" section of a training config)");
   cmd->add_option("--episodes", args->episodes, "number of episodes")->check(CLI::Range(1, 1000000));
   cmd->add_option("--seed", args->seed, "base seed");
   cmd->add_option("--json", args->json, "write the metrics as one JSON object");

@@ -17,7 +17,7 @@ constexpr double kBig = 1e6;  // generous upper bound for coefficients: catches 
   NUM(w_prog, 0, kBig) NUM(w_opt, 0, kBig) NUM(p_static, 0, kBig) NUM(p_agent, 0, kBig)                  \
   NUM(p_dynamic, 0, kBig) NUM(r_progressive, 0, kBig) NUM(progressive_fraction, 0, 1) NUM(r_near, 0, kBig) \
   NUM(r_arrive, 0, kBig) NUM(c_1, 0, kBig) NUM(c_2, 0, kBig) NUM(c_3, 0, kBig) NUM(b_all_arrived, 0, kBig) \
-  NUM(b_all_near, 0, kBig) NUM(b_all_progressive, 0, kBig) NUM(b_team_collision, 0, kBig) \
+  NUM(b_all_near, 0, kBig) NUM(b_all_progressive, 0, kBig) NUM(b_team_collision, 0, kBig) NUM(w_safe, 0, kBig) \
   BOOL(vertical_proximity)
 
 #define COOPNAV_INTERVENTION_FIELDS(NUM, INT, BOOL)                                                        \
@@ -30,6 +30,10 @@ constexpr double kBig = 1e6;  // generous upper bound for coefficients: catches 
   NUM(replan_clearance, 0, 100) NUM(clearance_horizon, 0.01, 1000) INT(max_level, 1, 1000)                  \
   NUM(escalation_progress, 0, 1000) BOOL(release_on_goal_visible) INT(min_override, 0, 10000) BOOL(hold_until_goal_visible) INT(max_override, 1, 100000)              \
   BOOL(rescore_each_step) NUM(switch_margin, 0, kBig) NUM(speed, 0, 1) NUM(altitude_gain, 0, 100) NUM(motion_decay, 0, 1) NUM(goal_regress, 0, kBig)
+
+#define COOPNAV_SAFETY_FIELDS(NUM, INT, BOOL)                                                               \
+  BOOL(enabled) NUM(gamma, 1e-6, 1) NUM(margin, 0, 10) INT(neighbourhood, 1, 1000) NUM(jump, 0, 100) BOOL(agents) \
+  BOOL(vertical) NUM(max_obstacle_speed, 0, 100) NUM(min_obstacle_speed, 0, 100)
 
 #define COOPNAV_MEMORY_FIELDS(NUM, INT, BOOL) \
   NUM(cell, 0.01, 100) INT(window, 2, 100000) NUM(span_scale, 0.01, 1000) NUM(rho_target, 0, 1)
@@ -83,11 +87,34 @@ void ReadInterventionConfig(const JsonView& view, InterventionConfig* out) {
                                 std::to_string(out->dead_end_count));
 }
 
+void ReadSafetyConfig(const JsonView& view, SafetyConfig* out) {
+  FieldReader r(view);
+  COOPNAV_SAFETY_FIELDS(COOPNAV_READ_NUM, COOPNAV_READ_INT, COOPNAV_READ_BOOL)
+  if (r.Has("moving")) {
+    const std::string m = view["moving"].StringOneOf({"off", "scan", "truth"});
+    out->moving = m == "off" ? MovingEstimate::kOff : m == "scan" ? MovingEstimate::kScan : MovingEstimate::kTruth;
+  }
+  if (r.Has("replay_action"))
+    out->replay_action = view["replay_action"].StringOneOf({"proposed", "executed"}) == "executed"
+                             ? ReplayAction::kExecuted
+                             : ReplayAction::kProposed;
+  r.Finish();
+}
+
+Json SafetyConfigJson(const SafetyConfig& c) {
+  Json j = Json::object();
+  COOPNAV_SAFETY_FIELDS(COOPNAV_WRITE_NUM, COOPNAV_WRITE_INT, COOPNAV_WRITE_BOOL)
+  j["moving"] = ToString(c.moving);
+  j["replay_action"] = ToString(c.replay_action);
+  return j;
+}
+
 void ReadTaskConfig(const JsonView& view, TaskConfig* out) {
   FieldReader r(view);
   if (r.Has("obs")) ReadObsConfig(view["obs"], &out->obs);
   if (r.Has("reward")) ReadRewardConfig(view["reward"], &out->reward);
   if (r.Has("intervention")) ReadInterventionConfig(view["intervention"], &out->intervention);
+  if (r.Has("safety")) ReadSafetyConfig(view["safety"], &out->safety);
   r.Finish();
 }
 
@@ -138,12 +165,16 @@ RewardConfig ParseRewardConfig(const std::string& text, const std::string& sourc
 InterventionConfig ParseInterventionConfig(const std::string& text, const std::string& source) {
   return ParseSection<InterventionConfig>(text, source, detail::ReadInterventionConfig);
 }
+SafetyConfig ParseSafetyConfig(const std::string& text, const std::string& source) {
+  return ParseSection<SafetyConfig>(text, source, detail::ReadSafetyConfig);
+}
 
 std::string TaskConfigToJson(const TaskConfig& config) {
   detail::Json j = detail::Json::object();
   j["obs"] = detail::ObsConfigJson(config.obs);
   j["reward"] = detail::RewardConfigJson(config.reward);
   j["intervention"] = detail::InterventionConfigJson(config.intervention);
+  j["safety"] = detail::SafetyConfigJson(config.safety);
   return j.dump(2) + "\n";
 }
 

@@ -10,10 +10,12 @@ namespace coopnav::detail {
 void ReadObsConfig(const JsonView& view, ObsConfig* out);
 void ReadRewardConfig(const JsonView& view, RewardConfig* out);
 void ReadInterventionConfig(const JsonView& view, InterventionConfig* out);
+void ReadSafetyConfig(const JsonView& view, SafetyConfig* out);
 void ReadTaskConfig(const JsonView& view, TaskConfig* out);
 
 Json ObsConfigJson(const ObsConfig& c);
 Json RewardConfigJson(const RewardConfig& c);
 Json InterventionConfigJson(const InterventionConfig& c);
+Json SafetyConfigJson(const SafetyConfig& c);
 
 }  // namespace coopnav::detail

@@ -70,11 +70,15 @@ MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
   std::vector<std::vector<double>> gate_sum;
   long gate_steps = 0;
   long events = 0, overridden_events = 0;
+  long safety_steps = 0;
+  double safety_correction = 0.0;
   std::array<int, 3> by_type{};
   for (const EpisodeRecord& e : episodes) {
     for (std::size_t t = 0; t < by_type.size(); ++t) by_type[t] += e.collisions_by_type[t] > 0;
     for (int c : e.collisions) events += c;
     overridden_events += e.overridden_collisions;
+    for (int c : e.safety_steps) safety_steps += c;
+    safety_correction += e.safety_correction_sum;
     COOPNAV_THROW_UNLESS(e.num_agents() == n_agents, "Summarize: episodes with different agent counts");
     successes += e.AllArrived();
     collided += e.AnyCollision();
@@ -116,6 +120,8 @@ MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
   const double agent_steps = std::accumulate(episode_agent_steps.begin(), episode_agent_steps.end(), 0.0);
   s.intervention_rate = agent_steps > 0 ? std::accumulate(overridden_steps.begin(), overridden_steps.end(), 0.0) / agent_steps : 0.0;
   s.intervention_rate_ci = BootstrapRatioInterval(overridden_steps, episode_agent_steps);
+  s.safety_rate = agent_steps > 0 ? static_cast<double>(safety_steps) / agent_steps : 0.0;
+  s.safety_correction = safety_steps > 0 ? safety_correction / static_cast<double>(safety_steps) : 0.0;
   s.episode_length = mean(lengths);
   s.episode_length_ci = BootstrapMeanInterval(lengths);
   for (std::size_t t = 0; t < by_type.size(); ++t) s.xi_by_type[t] = static_cast<double>(by_type[t]) / n;

@@ -47,6 +47,12 @@ NavEnv::NavEnv(const SimConfig& sim, const TaskConfig& task) : sim_(sim), task_(
   COOPNAV_THROW_UNLESS(sim.lidar.num_sectors == kNumSectors,
                        "NavEnv: the observation needs " << kNumSectors << " LiDAR sectors, got "
                                                         << sim.lidar.num_sectors);
+  if (task.safety.enabled) safety_ = std::make_unique<SafetyFilter>(task.safety, sim);
+}
+
+const Eigen::MatrixX3d& NavEnv::buffer_actions() const {
+  const bool proposed = safety_ && task_.safety.replay_action == ReplayAction::kProposed;
+  return proposed ? result_.info.proposed_actions : result_.info.executed_actions;
 }
 NavEnv::~NavEnv() = default;
 NavEnv::NavEnv(NavEnv&&) noexcept = default;
@@ -121,6 +127,8 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
     r.info.local_optima.assign(n, LocalOptimaFlags{});
     r.info.dead_end.assign(n, 0);
     r.info.executed_actions.setZero(n, kActionDim);
+    r.info.proposed_actions.setZero(n, kActionDim);
+    r.info.safety.assign(n, SafetyOutcome{});
   }
   current_ = scenario;
   m.Reset(seed, variant, &state_);
@@ -153,6 +161,9 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
   }
   r.info.team_terms.fill(0.0);
   r.info.executed_actions.setZero();
+  r.info.proposed_actions.setZero();
+  r.info.safety.assign(n, SafetyOutcome{});
+  if (safety_) safety_->Reset(state_);
   BuildObservations();
   CheckFiniteResult(r, current_model().scenario().name, 0, "NavEnv::Reset");
   for (int i = 0; i < n; ++i) windows_[i].Reset(r.obs.current.row(i).transpose());
@@ -227,8 +238,19 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
     command_.row(i) =
         OverrideAction(monitors_[i].escape_angle(), state_.position[i].z(), sim_.uav.takeoff_z, ic).transpose();
   }
-  prev_sectors_ = state_.lidar_sectors;
   const WorldModel& m = current_model();
+  // What the simulator will execute before the filter: its clipping, and zero for arrived agents.
+  for (int i = 0; i < n; ++i) {
+    if (state_.arrived[i])
+      info.proposed_actions.row(i).setZero();
+    else
+      info.proposed_actions.row(i) = command_.row(i).cwiseMax(-1.0).cwiseMin(1.0);
+  }
+  if (safety_) {
+    command_ = info.proposed_actions;
+    safety_->Apply(m, state_, &command_, &info.safety);
+  }
+  prev_sectors_ = state_.lidar_sectors;
   m.Step(command_, &state_);
 
   for (int i = 0; i < n; ++i) {
@@ -278,6 +300,7 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
     in.previous_visits = memory_[i].current_previous_visits();
     in.unique_ratio = memory_[i].UniqueRatio();
     in.local_optima_triggered = triggered;
+    in.safety_correction = info.safety[i].correction * info.safety[i].correction;
     in.collided = state_.collided[i];
     in.arrived = state_.arrived[i] != 0;
     in.arrival_step = state_.arrival_step[i];

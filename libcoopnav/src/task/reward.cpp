@@ -27,6 +27,7 @@ const char* ToString(RewardTerm term) {
     case RewardTerm::kLocalOptima: return "local_optima";
     case RewardTerm::kCollision: return "collision";
     case RewardTerm::kArrival: return "arrival";
+    case RewardTerm::kSafety: return "safety";
     case RewardTerm::kCount: break;
   }
   return "?";
@@ -171,6 +172,10 @@ double TeamEventBonus(const RewardConfig& c, bool all_arrived, bool all_near, bo
   return r;
 }
 
+double SafetyCorrectionPenalty(const RewardConfig& c, double squared_correction) {
+  return -c.w_safe * squared_correction;
+}
+
 double TeamCollisionPenalty(const RewardConfig& c, bool any_collision) {
   return any_collision ? -c.b_team_collision : 0.0;
 }
@@ -231,6 +236,7 @@ void RewardTracker::Compute(const std::vector<AgentRewardInput>& agents, StepRew
       b[static_cast<int>(RewardTerm::kCollision)] = CollisionPenalty(config_, a.collided);
       b[static_cast<int>(RewardTerm::kArrival)] =
           ArrivalReward(config_, a.distance, initial_[i], context_.r_near, a.arrived, &milestones_[i]);
+      b[static_cast<int>(RewardTerm::kSafety)] = SafetyCorrectionPenalty(config_, a.safety_correction);
       best_[i] = std::min(best_[i], a.distance);
       previous_[i] = a.distance;
     }

@@ -19,6 +19,7 @@ RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episode
   report.scenario = model.scenario().name;
   report.policy = policy->name();
   report.intervention = env->task_config().intervention.enabled;
+  report.safety = env->task_config().safety.enabled;
   report.episodes = episodes;
   // A* lengths for SPL, once per variant (obstacles inflated by the UAV radius, S5).
   const OccupancyGrid grid(model.scenario(), env->sim_config().uav.takeoff_z, env->sim_config().uav.radius);
@@ -61,6 +62,7 @@ RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episode
       const StepResult& r = env->Step(actions);
       obs = &r.obs;
       ep.team_return += r.reward;
+      RecordSafetyStep(r.info, &rec);
       for (int i = 0; i < n; ++i) {
         const Eigen::Vector3d& p = env->state().position[i];
         rec.path_length[i] += (p - last[i]).norm();
@@ -88,6 +90,15 @@ RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episode
 }
 
 static_assert(kNumCollisionTypes == 3, "EpisodeRecord::collisions_by_type has one entry per CollisionType");
+
+void RecordSafetyStep(const StepInfo& info, EpisodeRecord* rec) {
+  const std::size_t n = info.safety.size();
+  if (rec->safety_steps.size() != n) rec->safety_steps.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    rec->safety_steps[i] += info.safety[i].corrected ? 1 : 0;
+    rec->safety_correction_sum += info.safety[i].correction;
+  }
+}
 
 void RecordEpisodeEnd(const WorldState& s, EpisodeRecord* rec) {
   const int n = static_cast<int>(s.position.size());
@@ -130,6 +141,7 @@ std::string RolloutReportJson(const RolloutReport& r) {
   j["arrival_gap"] = s.arrival_gap_episodes > 0 ? Json(s.arrival_gap) : Json(nullptr);
   j["spl"] = s.spl;
   j["intervention_rate"] = s.intervention_rate;
+  j["safety"] = {{"enabled", r.safety}, {"rate", s.safety_rate}, {"correction", s.safety_correction}};
   j["episode_length"] = s.episode_length;
   j["xi_by_type"] = {{"static", s.xi_by_type[0]}, {"agent", s.xi_by_type[1]}, {"dynamic", s.xi_by_type[2]}};
   j["overridden_collision_share"] = s.overridden_collision_share;
@@ -157,6 +169,7 @@ std::string RolloutReportJson(const RolloutReport& r) {
     x["terminal_distance"] = e.terminal_distance;
     x["arrival_gap"] = e.AllArrived() ? Json(e.ArrivalGap()) : Json(nullptr);
     x["intervention_steps"] = e.intervention_steps;
+    x["safety_steps"] = e.safety_steps;
     x["team_return"] = ep.team_return;
     Json arrived = Json::array();
     for (char a : e.arrived) arrived.push_back(a != 0);

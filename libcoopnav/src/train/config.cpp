@@ -77,6 +77,7 @@ TrainConfig ParseTrainConfig(const std::string& json_text, const std::string& so
   if (r.Has("obs")) detail::ReadObsConfig(view["obs"], &c.task.obs);
   if (r.Has("reward")) detail::ReadRewardConfig(view["reward"], &c.task.reward);
   if (r.Has("intervention")) detail::ReadInterventionConfig(view["intervention"], &c.task.intervention);
+  if (r.Has("safety")) detail::ReadSafetyConfig(view["safety"], &c.task.safety);
   if (r.Has("rl")) detail::ReadMasacConfig(view["rl"], &c.rl);
   if (r.Has("curriculum")) ReadCurriculum(view["curriculum"], &c.curriculum);
   if (r.Has("eval")) ReadEval(view["eval"], &c.eval);
@@ -142,6 +143,7 @@ std::string TrainConfigToJson(const TrainConfig& c) {
   j["obs"] = detail::ObsConfigJson(c.task.obs);
   j["reward"] = detail::RewardConfigJson(c.task.reward);
   j["intervention"] = detail::InterventionConfigJson(c.task.intervention);
+  j["safety"] = detail::SafetyConfigJson(c.task.safety);
   j["rl"] = Json::parse(MasacConfigToJson(c.rl));
   j["curriculum"] = {{"stages", c.curriculum.stages},
                      {"eval_interval", c.curriculum.eval_interval},

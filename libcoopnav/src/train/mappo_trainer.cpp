@@ -83,6 +83,7 @@ MappoTrainConfig ParseMappoTrainConfig(const std::string& json_text, const std::
   if (r.Has("obs")) detail::ReadObsConfig(view["obs"], &c.task.obs);
   if (r.Has("reward")) detail::ReadRewardConfig(view["reward"], &c.task.reward);
   if (r.Has("intervention")) detail::ReadInterventionConfig(view["intervention"], &c.task.intervention);
+  if (r.Has("safety")) detail::ReadSafetyConfig(view["safety"], &c.task.safety);
   if (r.Has("rl")) detail::ReadMappoConfig(view["rl"], &c.rl);
   if (r.Has("eval")) {
     const JsonView e = view["eval"];
@@ -122,6 +123,7 @@ std::string MappoTrainConfigToJson(const MappoTrainConfig& c) {
   j["obs"] = detail::ObsConfigJson(c.task.obs);
   j["reward"] = detail::RewardConfigJson(c.task.reward);
   j["intervention"] = detail::InterventionConfigJson(c.task.intervention);
+  j["safety"] = detail::SafetyConfigJson(c.task.safety);
   j["rl"] = detail::MappoConfigJson(c.rl);
   j["eval"] = {{"interval", c.eval.interval},
                {"episodes", c.eval.episodes},

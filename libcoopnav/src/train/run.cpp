@@ -121,9 +121,10 @@ std::unique_ptr<EvalTeam> EvalTeam::Scripted(const std::string& policy, SimConfi
 }
 
 RolloutReport EvalTeam::Evaluate(const std::string& scenario, int episodes, std::uint64_t seed, bool intervention,
-                                 int record_episode) {
+                                 int record_episode, std::optional<bool> safety) {
   TaskConfig task = task_;
   task.intervention.enabled = intervention;
+  if (safety) task.safety.enabled = *safety;
   NavEnv env(sim_, task);
   const int index = env.ScenarioIndex(scenario);
   std::unique_ptr<Policy> policy;

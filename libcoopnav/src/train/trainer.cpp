@@ -30,7 +30,8 @@ namespace {
 
 constexpr const char* kEpisodeCsvHeader =
     "episode,stage,scenario,variant,steps,team_return,all_arrived,collisions,intervention_rate,recent_eta,recent_xi,"
-    "env_steps,updates,critic_loss,actor_loss,bc_loss,alpha,beta_coop,replay_size,coop_occupancy,ind_occupancy,seconds";
+    "env_steps,updates,critic_loss,actor_loss,bc_loss,alpha,beta_coop,replay_size,coop_occupancy,ind_occupancy,"
+    "safety_rate,safety_correction,seconds";
 constexpr const char* kParamTraceHeader = "update,learner_fnv1a";
 
 // Rewrites the CSV log at `path` (atomically) to its header and the rows whose first column, an
@@ -267,8 +268,8 @@ void Trainer::AppendEpisodeRow(const EpisodeLog& l) {
   out << l.episode << "," << l.stage << "," << l.scenario << "," << l.variant << "," << l.steps << "," << l.team_return << ","
       << l.all_arrived << "," << l.collisions << "," << l.intervention_rate << "," << l.recent_eta << "," << l.recent_xi << ","
       << l.env_steps << "," << l.updates << "," << l.critic_loss << "," << l.actor_loss << "," << l.bc_loss << "," << l.alpha
-      << "," << l.beta_coop << "," << l.replay_size << "," << l.coop_occupancy << "," << l.ind_occupancy << "," << l.seconds
-      << "\n";
+      << "," << l.beta_coop << "," << l.replay_size << "," << l.coop_occupancy << "," << l.ind_occupancy << ","
+      << l.safety_rate << "," << l.safety_correction << "," << l.seconds << "\n";
 }
 
 Trainer::EpisodeResult Trainer::RunEpisode(int stage, bool training, const std::atomic<bool>* stop) {
@@ -294,7 +295,7 @@ Trainer::EpisodeResult Trainer::RunEpisode(int stage, bool training, const std::
   trajectory.observations.resize(horizon, n * kObsDim);
   trajectory.actions.resize(horizon, n * kActionDim);
 
-  RlMatrix obs_now(n, kObsDim), obs_next(n, kObsDim), executed(n, kActionDim);
+  RlMatrix obs_now(n, kObsDim), obs_next(n, kObsDim), stored(n, kActionDim);
   Eigen::MatrixX3d actions(n, 3);
   const MasacConfig& rl = config_.rl;
   int t = 0;
@@ -314,12 +315,12 @@ Trainer::EpisodeResult Trainer::RunEpisode(int stage, bool training, const std::
     const StepResult& r = env.Step(actions);
     obs = &r.obs;
     obs_next = r.obs.current;
-    executed = r.info.executed_actions.cast<float>();
+    stored = env.buffer_actions().cast<float>();  // the executed action, or the proposed one (safety.replay_action)
     const bool terminal = env.state().AllArrived() || (r.done && !env.state().truncated);
     TeamStep step;
     step.obs = &obs_now;
     step.next_obs = &obs_next;
-    step.action = &executed;
+    step.action = &stored;
     step.reward = static_cast<float>(r.reward);
     step.done = terminal;
     step.episode_start = t == 0;
@@ -328,11 +329,12 @@ Trainer::EpisodeResult Trainer::RunEpisode(int stage, bool training, const std::
     m.replay.Add(step);
     for (int i = 0; i < n; ++i) {
       trajectory.observations.block(t, i * kObsDim, 1, kObsDim) = obs_now.row(i);
-      trajectory.actions.block(t, i * kActionDim, 1, kActionDim) = executed.row(i);
+      trajectory.actions.block(t, i * kActionDim, 1, kActionDim) = stored.row(i);
       rec.intervention_steps[i] += r.info.intervention_active[i];
       rec.path_length[i] += (env.state().position[i] - last[i]).norm();
       last[i] = env.state().position[i];
     }
+    RecordSafetyStep(r.info, &rec);
     result.team_return += r.reward;
     ++t;
     if (!training) continue;
@@ -482,6 +484,10 @@ TrainSummary Trainer::Run(int max_episodes, const std::atomic<bool>* stop, const
     int overridden = 0;
     for (int c : r.record.intervention_steps) overridden += c;
     log.intervention_rate = r.record.steps > 0 ? static_cast<double>(overridden) / (r.record.steps * r.record.num_agents()) : 0.0;
+    int corrected = 0;
+    for (int c : r.record.safety_steps) corrected += c;
+    log.safety_rate = r.record.steps > 0 ? static_cast<double>(corrected) / (r.record.steps * r.record.num_agents()) : 0.0;
+    log.safety_correction = corrected > 0 ? r.record.safety_correction_sum / corrected : 0.0;
     detail::PushRecentOutcome(&m.recent, config_.train.log_window, r.record.AllArrived(), r.record.AnyCollision(),
                               &log.recent_eta, &log.recent_xi);
     log.env_steps = env_steps_;

@@ -1,7 +1,7 @@
 // The task layer's configuration: observation, reward and intervention sections. Each parses
 // from a JSON object with strict validation (ranges checked, unknown keys rejected, messages
 // naming file and JSON pointer), so a training config can embed them as sections
-//   { "obs": {...}, "reward": {...}, "intervention": {...} }
+//   { "obs": {...}, "reward": {...}, "intervention": {...}, "safety": {...} }
 // data/configs/task.json holds every default.
 #pragma once
 
@@ -10,6 +10,7 @@
 #include "coopnav/obs/observation.hpp"
 #include "coopnav/task/intervention.hpp"
 #include "coopnav/task/reward.hpp"
+#include "coopnav/task/safety_filter.hpp"
 
 namespace coopnav {
 
@@ -17,9 +18,10 @@ struct TaskConfig {
   ObsConfig obs;
   RewardConfig reward;
   InterventionConfig intervention;
+  SafetyConfig safety;
 };
 
-// Parses a JSON object whose keys are a subset of {"obs", "reward", "intervention"}; missing
+// Parses a JSON object whose keys are a subset of {"obs", "reward", "intervention", "safety"}; missing
 // sections and fields keep their defaults. `source` names the text in error messages.
 TaskConfig ParseTaskConfig(const std::string& json_text, const std::string& source);
 TaskConfig LoadTaskConfig(const std::string& path);
@@ -27,6 +29,7 @@ TaskConfig LoadTaskConfig(const std::string& path);
 ObsConfig ParseObsConfig(const std::string& json_text, const std::string& source);
 RewardConfig ParseRewardConfig(const std::string& json_text, const std::string& source);
 InterventionConfig ParseInterventionConfig(const std::string& json_text, const std::string& source);
+SafetyConfig ParseSafetyConfig(const std::string& json_text, const std::string& source);
 
 // The resolved config as JSON text (every field), written next to a run's outputs.
 std::string TaskConfigToJson(const TaskConfig& config);

@@ -27,6 +27,8 @@ struct EpisodeRecord {
   std::array<int, 3> collisions_by_type{};
   int overridden_collisions = 0;
   std::vector<int> intervention_steps;    // (N) steps with the intervention overriding the policy
+  std::vector<int> safety_steps;          // (N) steps the safety filter changed the command (empty = none)
+  double safety_correction_sum = 0.0;     // sum over agent-steps of ||u - u_f|| (normalised units)
   std::vector<std::vector<double>> gate_weight_sum;  // (N, experts) summed over steps (empty if none)
 
   int num_agents() const { return static_cast<int>(arrived.size()); }
@@ -72,6 +74,10 @@ struct MetricSummary {
   Interval spl_ci;
   double intervention_rate = 0.0;  // overridden agent-steps / agent-steps
   Interval intervention_rate_ci;   // bootstrap over episodes (BootstrapRatioInterval)
+  // Safety filter: corrected agent-steps / agent-steps, and the mean ||u - u_f|| over corrected
+  // agent-steps (0 if none); both 0 with the filter off.
+  double safety_rate = 0.0;
+  double safety_correction = 0.0;
   double episode_length = 0.0;     // mean steps
   Interval episode_length_ci;
   // Fraction of episodes with at least one collision of each type (static, agent, dynamic).

@@ -10,9 +10,12 @@
 //   Eigen::MatrixX3d actions(env.num_agents(), 3);
 //   while (!env.done()) { policy.Act(*obs, rng, &actions); obs = &env.Step(actions).obs; }
 //
-// The executed action (clipped, or the override while the intervention is active, zero for an
-// arrived agent) is what `info.executed_actions` and the next observation report; it is the
-// action every buffer must store.
+// The executed action (clipped, or the override while the intervention is active, then the safety
+// filter's correction when `safety.enabled`; zero for an arrived agent) is what
+// `info.executed_actions` and the next observation report. `info.proposed_actions` is the same
+// before the filter. The action every buffer stores is `buffer_actions()`: the executed one, or the
+// proposed one with the filter on and `safety.replay_action = "proposed"` (the filtered-MDP view:
+// the critic learns what proposing an action leads to).
 #pragma once
 
 #include <Eigen/Core>
@@ -38,6 +41,8 @@ struct StepInfo {
   std::vector<LocalOptimaFlags> local_optima;                 // (N) raw conditions at this step
   std::vector<char> dead_end;                                 // (N) escape chosen in dead-end mode
   Eigen::MatrixX3d executed_actions;                          // (N, 3) what the simulator executed
+  Eigen::MatrixX3d proposed_actions;                          // (N, 3) the same before the safety filter
+  std::vector<SafetyOutcome> safety;                          // (N) the filter's work (all default when off)
 };
 
 struct StepResult {
@@ -92,6 +97,8 @@ class NavEnv {
   // yet arrived, since the last Reset.
   int override_steps() const { return override_steps_; }
   int active_agent_steps() const { return active_agent_steps_; }
+  // What the replay and demo buffers store for the last step (see the top of this file).
+  const Eigen::MatrixX3d& buffer_actions() const;
 
  private:
   void BuildObservations();
@@ -110,6 +117,7 @@ class NavEnv {
   std::vector<AgentRewardInput> reward_inputs_;
   StepRewards rewards_;
   EscapeChoice escape_;
+  std::unique_ptr<SafetyFilter> safety_;  // null when safety.enabled is false
   std::vector<Eigen::Vector2d> motion_;  // (N) decayed mean displacement per step, m
   Eigen::MatrixX3d command_;
   StepResult result_;

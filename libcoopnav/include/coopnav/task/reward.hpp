@@ -58,6 +58,10 @@ struct RewardConfig {
   double b_all_near = 5.0;
   double b_all_progressive = 2.0;
   double b_team_collision = 1.0;      // subtracted on any collision of any agent in the step
+  // Safety-filter correction (not the paper's; docs/task.md, "Safety filter"): -w_safe ||u - u_f||^2
+  // per step, u the proposed and u_f the filtered normalised command, so the policy learns to need
+  // the filter less. 0 with the filter off.
+  double w_safe = 0.0;
 };
 
 enum class RewardTerm : int {
@@ -71,6 +75,7 @@ enum class RewardTerm : int {
   kLocalOptima,    // -w_opt I[opt]
   kCollision,      // -p_col
   kArrival,        // milestone bonuses
+  kSafety,         // -w_safe ||u - u_f||^2 (safety filter)
   kCount
 };
 inline constexpr int kNumRewardTerms = static_cast<int>(RewardTerm::kCount);
@@ -111,6 +116,8 @@ double GoalAlignment(const Eigen::Vector3d& velocity, const Eigen::Vector3d& to_
 double AlignmentReward(const RewardConfig& c, double alpha, double delta_progress);
 double LocalOptimaPenalty(const RewardConfig& c, bool triggered);
 double CollisionPenalty(const RewardConfig& c, const std::array<char, kNumCollisionTypes>& collided);
+// -w_safe * ||u - u_f||^2, given the squared correction of the safety filter.
+double SafetyCorrectionPenalty(const RewardConfig& c, double squared_correction);
 
 // Which once-only milestones were paid.
 struct ArrivalMilestones {
@@ -163,6 +170,7 @@ struct AgentRewardInput {
   int previous_visits = 0;                              // n_t
   double unique_ratio = 1.0;                            // rho_t
   bool local_optima_triggered = false;
+  double safety_correction = 0.0;                       // ||u - u_f||^2 of the safety filter
   std::array<char, kNumCollisionTypes> collided{};
   bool arrived = false;                                 // after the step
   int arrival_step = -1;

@@ -28,6 +28,7 @@ struct RolloutReport {
   std::string scenario;
   std::string policy;
   bool intervention = false;
+  bool safety = false;             // the safety filter flew (task.safety.enabled)
   int episodes = 0;
   double eta = 0.0;                // fraction of episodes where every agent arrived within T
   double xi = 0.0;                 // fraction of episodes with any collision
@@ -45,6 +46,8 @@ struct RolloutReport {
 // arrived, arrival_step, terminal_distance, collisions (per agent) and collisions_by_type.
 // Shared by the evaluator and the trainer.
 void RecordEpisodeEnd(const WorldState& state, EpisodeRecord* record);
+// Adds one step's safety-filter work (StepInfo::safety) to `record`'s safety fields.
+void RecordSafetyStep(const StepInfo& info, EpisodeRecord* record);
 
 RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episodes, std::uint64_t seed,
                           int record_episode = -1);
@@ -64,7 +67,7 @@ RolloutReport RunRollouts(const RolloutOptions& options);
 // The evaluation as one JSON object (the `coopnav-eval --json` contract, also written by
 // `coopnav-inspect rollout`): scenario, policy, intervention, episodes, eta, xi,
 // terminal_distance, arrival_gap (null if no episode all-arrived), spl, intervention_rate,
-// episode_length, xi_by_type (static/agent/dynamic), overridden_collision_share, gate_weights
+// safety (enabled, rate, correction), episode_length, xi_by_type (static/agent/dynamic), overridden_collision_share, gate_weights
 // (N x experts, empty without a gate), per_agent (success per agent), ci (95% intervals as
 // [lo, hi] of eta, xi, per_agent (one per agent): Wilson; of terminal_distance and spl:
 // percentile bootstrap over agent-episodes; of arrival_gap, episode_length and intervention_rate:

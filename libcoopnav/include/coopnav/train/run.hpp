@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -83,8 +84,10 @@ class EvalTeam {
 
   // `episodes` episodes on `scenario` (built-in name or path), pair variants round-robin, with
   // the intervention on or off; `record_episode` >= 0 keeps that episode's trajectories.
+  // `safety` switches the safety filter on or off (its other settings are the team's, or the
+  // defaults); unset = the team's own task.safety.enabled.
   RolloutReport Evaluate(const std::string& scenario, int episodes, std::uint64_t seed, bool intervention,
-                         int record_episode = -1);
+                         int record_episode = -1, std::optional<bool> safety = std::nullopt);
 
  private:
   EvalTeam() = default;

@@ -54,6 +54,8 @@ struct EpisodeLog {
   int coop_occupancy = 0;
   int ind_occupancy = 0;        // summed over agents
   double seconds = 0.0;         // wall-clock since the run (or resume) started
+  double safety_rate = 0.0;     // agent-steps the safety filter corrected / agent-steps
+  double safety_correction = 0.0;  // mean ||u - u_f|| over corrected agent-steps
 };
 
 struct TrainSummary {
