@@ -260,8 +260,24 @@ void SafetyFilter::Apply(const WorldModel& model, const WorldState& state, Eigen
     const Eigen::Vector3d& x = state.position[i];
     const Eigen::Vector3d& v = state.velocity[i];
 
+    // The pairwise barrier with agent j as g^T u <= rhs in 3-D:
+    // dt e^T v_i' <= share gamma h, v_i' = a v + b diag(v_max) u.
+    auto barrier = [&](int j, Eigen::Vector3d* g, double* rhs) {
+      const Eigen::Vector3d dx = state.position[j] - x;
+      const double dist = dx.norm();
+      if (j == i || dist < 1e-9) return false;
+      const Eigen::Vector3d e = dx / dist;
+      const double h = dist - 2.0 * r - c.margin;
+      const double share = state.arrived[j] ? 1.0 : 0.5;
+      *g = Eigen::Vector3d(b * sim_.uav.v_max_xy * e.x(), b * sim_.uav.v_max_xy * e.y(), b * sim_.uav.v_max_z * e.z());
+      *rhs = share * gamma * h / dt - a * e.dot(v);
+      return true;
+    };
+
     // Vertical: floor and ceiling bound u_z to an interval.
     double u_z = u_nom.z();
+    double z_lo = -1.0, z_hi = 1.0;
+    bool z_fixed = false;
     if (c.vertical) {
       const double g = b * sim_.uav.v_max_z;
       const double hi = (gamma * (s.bounds_max.z() - x.z() - rho) / dt - a * v.z()) / g;
@@ -270,30 +286,46 @@ void SafetyFilter::Apply(const WorldModel& model, const WorldState& state, Eigen
       if (lo > hi) {
         out.feasible = false;  // floor and ceiling both too close: split the difference
         u_z = std::clamp(0.5 * (lo + hi), -1.0, 1.0);
+        z_fixed = true;
       } else if (lo > 1.0 || hi < -1.0) {
         out.feasible = false;  // even the full command away from it does not suffice
         u_z = lo > 1.0 ? 1.0 : -1.0;
+        z_fixed = true;
       } else {
-        u_z = std::clamp(u_nom.z(), std::max(lo, -1.0), std::min(hi, 1.0));
+        z_lo = std::max(lo, -1.0);
+        z_hi = std::min(hi, 1.0);
+      }
+    }
+    if (!z_fixed) {
+      // u_z is fixed before the horizontal QP, so a barrier along a (near-)vertical line of
+      // centres, which the horizontal command cannot meet, must be met here: keep u_z where the
+      // full horizontal command away still meets every pairwise barrier. Floor and ceiling win.
+      double a_lo = -std::numeric_limits<double>::infinity(), a_hi = std::numeric_limits<double>::infinity();
+      Eigen::Vector3d g;
+      double rhs;
+      for (int j = 0; c.agents && j < n; ++j) {
+        if (!barrier(j, &g, &rhs)) continue;
+        const double slack = rhs + std::abs(g.x()) + std::abs(g.y());  // g_z u_z <= slack
+        if (g.z() > 0.0) a_hi = std::min(a_hi, slack / g.z());
+        if (g.z() < 0.0) a_lo = std::max(a_lo, slack / g.z());
+      }
+      const double lo = std::max(z_lo, a_lo), hi = std::min(z_hi, a_hi);
+      if (lo <= hi) {
+        u_z = std::clamp(u_nom.z(), lo, hi);
+      } else {
+        out.feasible = false;
+        u_z = std::clamp(0.5 * (lo + hi), z_lo, z_hi);
       }
     }
 
     BuildLidarRows(model, state, i, a, b);
-    if (c.agents) {
-      for (int j = 0; j < n; ++j) {
-        if (j == i) continue;
-        const Eigen::Vector3d dx = state.position[j] - x;
-        const double dist = dx.norm();
-        if (dist < 1e-9) continue;
-        const Eigen::Vector3d e = dx / dist;
-        const double h = dist - 2.0 * r - c.margin;
-        const double share = state.arrived[j] ? 1.0 : 0.5;
-        // dt e^T v_i' <= share gamma h, v_i' = a v + b diag(v_max) u; u_z is already fixed.
-        const Eigen::Vector3d g(b * sim_.uav.v_max_xy * e.x(), b * sim_.uav.v_max_xy * e.y(), b * sim_.uav.v_max_z * e.z());
-        const double rhs = share * gamma * h / dt - a * e.dot(v) - g.z() * u_z;
-        if (std::abs(g.x()) + std::abs(g.y()) <= rhs) continue;  // no command in the box can break it
-        rows.emplace_back(g.x(), g.y(), rhs);
-      }
+    for (int j = 0; c.agents && j < n; ++j) {
+      Eigen::Vector3d g;
+      double rhs;
+      if (!barrier(j, &g, &rhs)) continue;
+      rhs -= g.z() * u_z;  // u_z is already fixed
+      if (std::abs(g.x()) + std::abs(g.y()) <= rhs) continue;  // no command in the box can break it
+      rows.emplace_back(g.x(), g.y(), rhs);
     }
     out.constraints += static_cast<int>(rows.size());
     Eigen::Vector2d u_xy = u_nom.head<2>();
