@@ -37,7 +37,7 @@ inline void RunRolloutCommand(const RolloutArgs& a) {
   options.scenario = a.scenario;
   options.policy = a.policy;
   if (!a.task.empty()) options.task = coopnav::LoadTaskConfig(a.task);
-  if (!a.sim.empty()) options.sim = coopnav::ParseSimConfig(coopnav::ReadFile(a.sim), a.sim);
+  if (!a.sim.empty()) options.sim = coopnav::PatchSimConfig(options.sim, coopnav::ReadFile(a.sim), a.sim);
   options.intervention = a.intervention == "on";
   options.task.safety.enabled = a.safety == "on";
   options.episodes = a.episodes;

@@ -5,28 +5,47 @@
 #include "coopnav/core/rng.hpp"
 #include "coopnav/env/lidar.hpp"
 #include "coopnav/env/world.hpp"
+#include "coopnav/task/safety_filter.hpp"
 
 namespace coopnav::bench {
 namespace {
 
+// How the safety filter takes part in a throughput run.
+enum class Filter { kNone, kShadow, kApplied };
+
 // Team steps per second of `model` under uniform random actions (episodes reset when done).
-double TeamStepsPerSecond(const WorldModel& model, int steps, int repeats) {
+// kShadow runs the safety filter on a copy of the commands and steps the unfiltered ones, so the
+// trajectories, and the simulator's share of the time, are exactly those of kNone: the ratio is
+// the filter's own cost. kApplied steps the filtered commands.
+double TeamStepsPerSecond(const WorldModel& model, int steps, int repeats, Filter filter = Filter::kNone) {
   WorldState state = model.MakeState();
   Rng rng(1);
-  Eigen::MatrixX3d actions(model.num_agents(), 3);
+  Eigen::MatrixX3d actions(model.num_agents(), 3), filtered(model.num_agents(), 3);
+  SafetyConfig safety;
+  safety.enabled = true;
+  SafetyFilter shield(safety, model.config());
+  std::vector<SafetyOutcome> outcomes;
   std::vector<double> rates;
   std::uint64_t episode = 0;
   model.Reset(episode, 0, &state);
+  shield.Reset(state);
   for (int r = 0; r < repeats; ++r) {
     const double seconds = TimeSeconds([&] {
       for (int k = 0; k < steps; ++k) {
         if (state.done) {
           ++episode;
           model.Reset(episode, static_cast<int>(episode % model.variants().size()), &state);
+          shield.Reset(state);
         }
         for (int i = 0; i < actions.rows(); ++i)
           for (int c = 0; c < 3; ++c) actions(i, c) = rng.Uniform(-1, 1);
-        model.Step(actions, &state);
+        if (filter == Filter::kNone) {
+          model.Step(actions, &state);
+          continue;
+        }
+        filtered = actions;
+        shield.Apply(model, state, &filtered, &outcomes);
+        model.Step(filter == Filter::kApplied ? filtered : actions, &state);
       }
     });
     rates.push_back(steps / seconds);
@@ -91,8 +110,20 @@ nlohmann::json RunEnvBench(const BenchOptions& options) {
     const double rate = TeamStepsPerSecond(m, steps / 2, options.repeats);
     scaling.push_back({{"agents", 2}, {"obstacles", boxes}, {"team_steps_per_s", rate}, {"agent_steps_per_s", rate * 2}});
   }
+  // The safety filter's cost (task/safety_filter): the same random flights with the filter in
+  // shadow mode, and flights that execute its output, on a static and a dynamic maze.
+  nlohmann::json safety = nlohmann::json::array();
+  for (const char* name : {"maze_05", "maze_07"}) {
+    const WorldModel m(LoadScenario(name), config);
+    const double off = TeamStepsPerSecond(m, steps, options.repeats);
+    const double shadow = TeamStepsPerSecond(m, steps, options.repeats, Filter::kShadow);
+    const double applied = TeamStepsPerSecond(m, steps, options.repeats, Filter::kApplied);
+    safety.push_back({{"scenario", name}, {"team_steps_per_s", off}, {"team_steps_per_s_shadow", shadow},
+                      {"team_steps_per_s_applied", applied}, {"shadow_ratio", shadow / off}});
+  }
   return {{"env",
            {{"scenario", "maze_05"},
+            {"safety_filter", safety},
             {"agents", model.num_agents()},
             {"rays", config.lidar.num_rays},
             {"team_steps_per_s", team_steps},

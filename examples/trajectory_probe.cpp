@@ -6,7 +6,7 @@
 // overridden, whether the diagnosis triggered, contacts by type (static, agent, dynamic), the
 // policy's and the executed horizontal action.
 // A summary per agent (overridden steps, longest override, arrival step) goes to stderr.
-// docs/results.md ("Full curriculum", item 14) quotes it for maze_02.
+// docs/notebook.md ("Full curriculum", item 14) quotes it for maze_02.
 #include <algorithm>
 #include <cstdint>
 #include <iostream>

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The main job of the README's first command: validate the built-in scenarios, train a team on
-# maze_01 with data/configs/quick.json (about 4-5 minutes on 2 cores, docs/results.md), and evaluate it next to
-# the scripted baselines. DEMO_EPISODES overrides the training budget.
+# maze_01 with data/configs/quick.json (about 4-5 minutes on 2 cores, docs/notebook.md), and evaluate it next to
+# the scripted baselines, then fly the shipped team (data/policies/builtin, trained through the
+# full curriculum with the safety filter) beside it on the unseen maze_mix. DEMO_EPISODES
+# overrides the training budget.
 set -euo pipefail
 build_dir="${1:-build}"
 bin="$build_dir/apps"
@@ -13,22 +15,30 @@ echo "== Training on maze_01 (data/configs/quick.json) -> $run"
 rm -rf "$run"
 "$bin/coopnav-train" --config data/configs/quick.json --out "$run" ${DEMO_EPISODES:+--episodes "$DEMO_EPISODES"}
 echo
-echo "== Evaluation on maze_01: 20 episodes over the pair variants, seed 100"
-printf '%-28s %6s %6s %9s %6s %7s\n' policy eta xi dist_m spl interv
-row() {  # row LABEL ARGS...
-  local label="$1"
-  shift
-  "$bin/coopnav-eval" "$@" --scenario maze_01 --episodes 20 --seed 100 --json "$run/eval.json" >/dev/null
+row() {  # row SCENARIO LABEL ARGS...
+  local scenario="$1" label="$2"
+  shift 2
+  "$bin/coopnav-eval" "$@" --scenario "$scenario" --episodes 20 --seed 100 --json "$run/eval.json" >/dev/null
   python3 - "$label" "$run/eval.json" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[2]))
-print(f"{sys.argv[1]:<28} {d['eta']:6.2f} {d['xi']:6.2f} {d['terminal_distance']:9.2f} {d['spl']:6.2f} {d['intervention_rate']:7.3f}")
+print(f"{sys.argv[1]:<34} {d['eta']:6.2f} {d['xi']:6.2f} {d['terminal_distance']:9.2f} {d['spl']:6.2f} {d['intervention_rate']:7.3f} {d['safety']['rate']:7.3f}")
 PY
 }
-row "random"                    --policy random --intervention off
-row "greedy"                    --policy greedy --intervention off
-row "greedy + intervention"     --policy greedy --intervention on
-row "trained now (quick.json)"  --run "$run"
-row "shipped builtin policy"   --policy builtin
+header() { printf '%-34s %6s %6s %9s %6s %7s %7s\n' policy eta xi dist_m spl interv safety; }
+echo "== Evaluation on maze_01: 20 episodes over the pair variants, seed 100"
+header
+row maze_01 "random"                          --policy random --intervention off
+row maze_01 "greedy"                          --policy greedy --intervention off
+row maze_01 "greedy + intervention"           --policy greedy --intervention on
+row maze_01 "greedy + intervention + filter"  --policy greedy --intervention on --safety on
+row maze_01 "trained now (quick.json)"        --run "$run"
+row maze_01 "shipped builtin team"            --policy builtin
+echo
+echo "== Zero-shot on maze_mix (unseen: dead ends, narrow door, moving boxes), seed 100"
+header
+row maze_mix "greedy + intervention + filter" --policy greedy --intervention on --safety on
+row maze_mix "trained now (quick.json)"       --run "$run"
+row maze_mix "shipped builtin team"           --policy builtin
 echo
 echo "Per-episode log: $run/episodes.csv; events: $run/events.jsonl"

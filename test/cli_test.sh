@@ -89,6 +89,23 @@ check train-mappo 0 "$bin/coopnav-train" --config "$src/test/data/configs/mappo_
 check eval-mappo 0 "$bin/coopnav-eval" --run "$tmp/mappo" --scenario maze_01 --episodes 2 --seed 1 --json "$tmp/m.json"
 check eval-builtin 0 "$bin/coopnav-eval" --policy builtin --scenario maze_01 --episodes 2 --seed 1
 check eval-greedy 0 "$bin/coopnav-eval" --policy greedy --scenario maze_05 --episodes 4 --seed 1
+# The safety filter and the evaluation noise protocols (docs/task.md, "Safety filter"; docs/results.md).
+check eval-greedy-safety 0 "$bin/coopnav-eval" --policy greedy --scenario maze_01 --episodes 2 --seed 1 --safety on \
+  --sim "$src/data/configs/eval/noise_on.json" --json "$tmp/gs.json"
+python3 - "$tmp/gs.json" <<'PY' || { echo "FAIL eval-greedy-safety: safety keys"; fail=1; }
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["safety"]["enabled"] is True and 0 <= d["safety"]["rate"] <= 1 and d["safety"]["correction"] >= 0, d["safety"]
+assert len(d["records"][0]["safety_steps"]) == 2
+PY
+check eval-builtin-no-safety 0 "$bin/coopnav-eval" --policy builtin --scenario maze_01 --episodes 2 --seed 1 --safety off \
+  --sim "$src/data/configs/eval/noise_off.json"
+check rollout-safety 0 "$bin/coopnav-inspect" rollout maze_07 --policy greedy --safety on --episodes 2 --seed 1 \
+  --sim "$src/data/configs/eval/noise_on.json"
+echo '{"start_jitter": -1}' > "$tmp/bad_sim.json"
+one_line_error eval-bad-sim "$bin/coopnav-eval" --policy greedy --scenario maze_01 --episodes 1 --sim "$tmp/bad_sim.json"
+echo '{"safety": {"gamma": 0}}' > "$tmp/bad_task.json"
+one_line_error rollout-bad-task "$bin/coopnav-inspect" rollout maze_01 --task "$tmp/bad_task.json" --episodes 1
 check eval-no-policy nonzero "$bin/coopnav-eval" --scenario maze_05
 check eval-bad-scenario nonzero "$bin/coopnav-eval" --policy random --scenario "$src/test/data/bad_scenarios/10_start_in_wall.json"
 exit $fail

@@ -24,7 +24,7 @@ one_line_error() {  # one_line_error NAME EXPECTED_SUBSTRING CMD...
 }
 one_line_error missing-plan "no_such_plan.json" "$exe" --plan "$tmp/no_such_plan.json" --out "$tmp/x"
 printf '{"seeds": [1], "episodes": 2, "train_scenarios": ["maze_01"], "eval": {"scenarios": ["maze_01"]}, "variants": [{"name": "g", "scripted": "astar"}]}' >"$tmp/bad_scripted.json"
-one_line_error bad-scripted "$tmp/bad_scripted.json: /variants/0/scripted: expected one of random, greedy, greedy+intervention, got \"astar\"" "$exe" --plan "$tmp/bad_scripted.json" --out "$tmp/x"
+one_line_error bad-scripted "$tmp/bad_scripted.json: /variants/0/scripted: expected one of random, greedy, greedy+intervention, greedy+intervention+safety, got \"astar\"" "$exe" --plan "$tmp/bad_scripted.json" --out "$tmp/x"
 printf '{"seeds": [1], "episodes": 2, "train_scenarios": ["maze_01"], "eval": {"scenarios": ["maze_01"]}, "variants": [{"name": "f", "config": "%s/data/configs/paper.json", "overrides": {"rl": {"hidden": "big"}}}]}' "$src" >"$tmp/bad_override.json"
 one_line_error bad-override "variant 'f'" "$exe" --plan "$tmp/bad_override.json" --out "$tmp/x"
 printf '{"seeds": [1], "episodes": 2, "train_scenarios": ["maze_01"], "eval": {"scenarios": ["maze_01"]}, "variants": [{"name": "f", "config": "%s/data/configs/paper.json"}], "seed": 3}' "$src" >"$tmp/unknown_key.json"

@@ -47,16 +47,21 @@ TEST_CASE("The shipped experiment plans load and list their cells variant by see
   CHECK(paper.episodes == 1500);
   CHECK(paper.train_scenarios == std::vector<std::string>{"maze_05"});
   CHECK(paper.eval_scenarios == std::vector<std::string>{"maze_05", "maze_mix"});
-  REQUIRE(paper.variants.size() == 9);
+  REQUIRE(paper.variants.size() == 12);
   CHECK(paper.variants[0].paper == "full");
-  CHECK(paper.variants[1].algorithm == "mappo");
-  CHECK(paper.variants[8].scripted == "greedy+intervention");
-  CHECK(paper.variants[8].paper == "greedy+intervention");
+  CHECK(paper.variants[1].name == "full_safety");
+  CHECK(paper.variants[1].paper.empty());  // beyond the paper: no paper row to compare with
+  CHECK(paper.variants[2].algorithm == "mappo");
+  CHECK(paper.variants[3].algorithm == "mappo");
+  CHECK(paper.variants[3].name == "mappo_safety");
+  CHECK(paper.variants[10].scripted == "greedy+intervention");
+  CHECK(paper.variants[10].paper == "greedy+intervention");
+  CHECK(paper.variants[11].scripted == "greedy+intervention+safety");
   const auto cells = PlanCells(paper);
-  REQUIRE(cells.size() == 27);
-  CHECK(cells[4].variant == 1);
-  CHECK(cells[4].seed == 2);
-  CHECK(cells[4].dir == "cells/mappo/seed-2");
+  REQUIRE(cells.size() == 36);
+  CHECK(cells[7].variant == 2);
+  CHECK(cells[7].seed == 2);
+  CHECK(cells[7].dir == "cells/mappo/seed-2");
 
   const ExperimentPlan smoke = LoadPlan(kData + "/experiments/smoke.json");
   CHECK(PlanCells(smoke).size() == 6);
@@ -104,6 +109,7 @@ TEST_CASE("The ablation configs differ from paper.json only in their switches", 
     return paths;
   };
   CHECK(diff_paths("variants/wo_moe.json") == std::vector<std::string>{"/rl/moe"});
+  CHECK(diff_paths("variants/safety.json") == std::vector<std::string>{"/reward/w_safe", "/safety/enabled"});
   CHECK(diff_paths("variants/wo_demo.json") == std::vector<std::string>{"/rl/bc", "/rl/demo_buffers"});
   CHECK(diff_paths("variants/wo_intervention.json") == std::vector<std::string>{"/eval/intervention", "/intervention/enabled"});
   CHECK(diff_paths("variants/standard_masac.json") ==
@@ -143,7 +149,7 @@ TEST_CASE("Malformed plans are rejected with the file, field and value", "[exper
       {"config_and_scripted",
        {{"variants", {{{"name", "x"}, {"config", kData + "/configs/paper.json"}, {"scripted", "greedy"}}}}},
        "/variants/0: expected exactly one of \"config\""},
-      {"bad_scripted", {{"variants", {{{"name", "x"}, {"scripted", "astar"}}}}}, "/variants/0/scripted: expected one of random, greedy, greedy+intervention, got \"astar\""},
+      {"bad_scripted", {{"variants", {{{"name", "x"}, {"scripted", "astar"}}}}}, "/variants/0/scripted: expected one of random, greedy, greedy+intervention, greedy+intervention+safety, got \"astar\""},
       {"bad_name", {{"variants", {{{"name", "a/b"}, {"scripted", "greedy"}}}}}, "/variants/0/name: 'a/b'"},
       {"duplicate_name",
        {{"variants", {{{"name", "g"}, {"scripted", "greedy"}}, {{"name", "g"}, {"scripted", "random"}}}}},

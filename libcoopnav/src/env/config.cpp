@@ -61,6 +61,12 @@ SimConfig ParseSimConfig(const std::string& json_text, const std::string& source
   return c;
 }
 
+SimConfig PatchSimConfig(SimConfig base, const std::string& json_text, const std::string& source) {
+  const detail::Json root = detail::ParseJsonStrict(json_text, source);
+  detail::ReadSimConfig(detail::JsonView(root, source), &base);
+  return base;
+}
+
 std::string SimConfigToJson(const SimConfig& config) { return detail::SimConfigJson(config).dump(2); }
 
 }  // namespace coopnav

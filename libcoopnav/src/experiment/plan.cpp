@@ -149,7 +149,7 @@ ExperimentPlan ParsePlan(const std::string& json_text, const std::string& source
     const bool has_config = f.Has("config"), has_scripted = f.Has("scripted");
     if (has_config == has_scripted) vv.Fail("expected exactly one of \"config\" (a training config) or \"scripted\"");
     if (has_scripted) {
-      v.scripted = vv["scripted"].StringOneOf({"random", "greedy", "greedy+intervention"});
+      v.scripted = vv["scripted"].StringOneOf({"random", "greedy", "greedy+intervention", "greedy+intervention+safety"});
       if (f.Has("overrides")) vv["overrides"].Fail("a scripted variant takes no config overrides");
     } else {
       v.config = vv["config"].String();

@@ -116,8 +116,11 @@ bool RunCell(const ExperimentPlan& plan, const std::string& out_dir, const PlanC
     team = EvalTeam::FromRun(run_dir, v.name);
     intervention = team->default_intervention();
   } else {
-    const bool with = v.scripted == "greedy+intervention";
-    team = EvalTeam::Scripted(with ? "greedy" : v.scripted);
+    // "greedy+intervention[+safety]": the greedy policy with the override (and the safety filter).
+    const bool with = v.scripted.rfind("greedy+intervention", 0) == 0;
+    TaskConfig task;
+    task.safety.enabled = v.scripted == "greedy+intervention+safety";
+    team = EvalTeam::Scripted(with ? "greedy" : v.scripted, SimConfig{}, task);
     intervention = with;
     result.kind = "scripted";
     result.algorithm = v.scripted;

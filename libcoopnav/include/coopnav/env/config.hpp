@@ -58,6 +58,9 @@ namespace coopnav {
 // "terminate_on_collision":..,"max_steps":..,"start_jitter":..}); missing fields keep their defaults, unknown keys and
 // out-of-range values throw naming `source` and the JSON pointer.
 SimConfig ParseSimConfig(const std::string& json_text, const std::string& source);
+// The same fields read over `base`: what the text leaves out keeps `base`'s value (e.g. an
+// evaluation protocol's noise settings over a trained team's simulator config).
+SimConfig PatchSimConfig(SimConfig base, const std::string& json_text, const std::string& source);
 std::string SimConfigToJson(const SimConfig& config);
 
 }  // namespace coopnav

@@ -37,7 +37,7 @@ struct PlanVariant {
   std::string paper;     // a PaperRowKeys() entry, or "" (no paper values)
   std::string config;    // training config path as written in the plan ("" if scripted)
   std::string config_path;  // resolved against the plan's directory
-  std::string scripted;  // "random" | "greedy" | "greedy+intervention" ("" if trained)
+  std::string scripted;  // "random" | "greedy" | "greedy+intervention" | "greedy+intervention+safety" ("" if trained)
   std::string overrides_json = "{}";  // the variant's own merge patch
   std::string algorithm;    // "masac" | "mappo" ("" if scripted)
   std::string config_json;  // the merged training config of every cell except its seed ("" if scripted)

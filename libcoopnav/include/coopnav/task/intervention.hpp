@@ -39,7 +39,7 @@ struct InterventionConfig {
   // would touch it; set it to the UAV radius, 0.3 m). Without this, a UAV grazing a wall reads ~0 m
   // clearance along and away from the wall (the wall beside it is inside every such corridor at
   // along-track ~0) but 0.3 m straight into it, so in a corner the escape flew into the wall and
-  // stayed there (docs/results.md, "Full curriculum", item 14). 0 = off: half_width for every hit
+  // stayed there (docs/notebook.md, "Full curriculum", item 14). 0 = off: half_width for every hit
   // (the rule of every run before that item; the default, so earlier results reproduce).
   double contact_half_width = 0.0;  // m; values above half_width act as half_width
   double w_novelty = 1.0;          // w_nu

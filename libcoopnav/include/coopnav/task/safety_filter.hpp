@@ -20,7 +20,9 @@
 // - Other UAVs: the pairwise barrier |x_i - x_j| - 2r - margin, linearised along the line of
 //   centres; each UAV takes half of it (multi-robot safety barrier certificates), all of it when
 //   the other one has arrived and hovers.
-// The vertical component is solved first (an interval), then the horizontal QP
+// The vertical component is solved first, as an interval from floor and ceiling narrowed so that
+// the full horizontal command away from each other UAV still meets its barrier (two UAVs on a
+// vertical line have no horizontal lever), then the horizontal QP
 //   min ||u - u_nom||^2  s.t.  G u <= b,  u in [-1, 1]^2
 // exactly, as the nearest feasible candidate among u_nom, its projections onto each constraint
 // line and the vertices of each pair (the optimum lies on at most two active constraints in 2-D).

@@ -28,7 +28,7 @@ struct TrainLoopConfig {
   bool trace_params = false;         // append "update,fnv1a" of every learner tensor to param_trace.csv after each update
   // Training episodes (and pre-fill) end at the first collision, a terminal transition in the
   // replay; evaluations keep sim.terminate_on_collision (S2: false). A deviation from S2 for
-  // training only, off by default (docs/results.md).
+  // training only, off by default (docs/notebook.md).
   bool terminate_on_collision = false;
   // Training (and pre-fill) episodes are truncated after this many steps (0 = the scenario's
   // horizon, or sim.max_steps); evaluations keep the full horizon. A budget setting

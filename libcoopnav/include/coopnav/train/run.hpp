@@ -80,6 +80,8 @@ class EvalTeam {
   // on for scripted teams (part of the deployed system, S8).
   bool default_intervention() const { return default_intervention_; }
   const SimConfig& sim() const { return sim_; }
+  // Replaces the simulator config the team is evaluated in (e.g. an evaluation noise protocol).
+  void set_sim(const SimConfig& sim) { sim_ = sim; }
   const TaskConfig& task() const { return task_; }
 
   // `episodes` episodes on `scenario` (built-in name or path), pair variants round-robin, with
