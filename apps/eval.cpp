@@ -1,6 +1,6 @@
 // coopnav-eval (--run RUN_DIR | --checkpoint FILE | --policy builtin|greedy|random)
 //              --scenario NAME_OR_FILE --episodes N --seed N [--json OUT.json] [--svg OUT.svg]
-//              [--intervention on|off] [--safety on|off] [--sim FILE]
+//              [--intervention on|off] [--safety on|off] [--sim FILE] [--task FILE]
 // Evaluates a team over the scenario's pair variants (round-robin) with the metrics of S12.
 #include <CLI/CLI.hpp>
 #include <filesystem>
@@ -36,7 +36,7 @@ std::string BuiltinPolicyDir() {
 
 int main(int argc, char** argv) {
   CLI::App app{"coopnav-eval: evaluate a trained or scripted team"};
-  std::string run, checkpoint, policy_name, scenario, json_path, svg_path, intervention, safety, sim_patch;
+  std::string run, checkpoint, policy_name, scenario, json_path, svg_path, intervention, safety, sim_patch, task_patch;
   int episodes = 20;
   std::uint64_t seed = 0;
   auto* g = app.add_option_group("policy");
@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   app.add_option("--safety", safety, "execution-level safety filter on|off (default: the run's safety.enabled; off for scripted policies)")
       ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--sim", sim_patch, "simulator fields to change, as a JSON object over the team's own \"sim\" section (e.g. data/configs/eval/noise_on.json, noise_off.json)");
+  app.add_option("--task", task_patch, "intervention/safety/reward fields to change, as a JSON object over the team's own task sections ({\"intervention\": {...}, \"safety\": {...}}); --intervention and --safety still apply");
   CLI11_PARSE(app, argc, argv);
   try {
     std::unique_ptr<coopnav::EvalTeam> team =
@@ -62,6 +63,14 @@ int main(int argc, char** argv) {
         : policy_name == "builtin" ? coopnav::EvalTeam::FromRun(BuiltinPolicyDir(), "builtin")
                                    : coopnav::EvalTeam::Scripted(policy_name);
     if (!sim_patch.empty()) team->set_sim(coopnav::PatchSimConfig(team->sim(), coopnav::ReadFile(sim_patch), sim_patch));
+    if (!task_patch.empty()) {
+      const coopnav::TaskConfig task = coopnav::PatchTaskConfig(team->task(), coopnav::ReadFile(task_patch), task_patch);
+      coopnav::TaskConfig same_obs = task;
+      same_obs.obs = team->task().obs;
+      COOPNAV_THROW_UNLESS(coopnav::TaskConfigToJson(same_obs) == coopnav::TaskConfigToJson(task),
+                           task_patch << ": /obs: the observation is the one the policy was trained on and cannot change");
+      team->set_task(task);
+    }
     const bool with_intervention = intervention.empty() ? team->default_intervention() : intervention == "on";
     std::optional<bool> with_safety;
     if (!safety.empty()) with_safety = safety == "on";

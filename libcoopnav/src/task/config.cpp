@@ -156,6 +156,11 @@ TaskConfig ParseTaskConfig(const std::string& text, const std::string& source) {
   return ParseSection<TaskConfig>(text, source, detail::ReadTaskConfig);
 }
 TaskConfig LoadTaskConfig(const std::string& path) { return ParseTaskConfig(ReadFile(path), path); }
+TaskConfig PatchTaskConfig(TaskConfig base, const std::string& text, const std::string& source) {
+  const detail::Json json = detail::ParseJsonStrict(text, source);
+  detail::ReadTaskConfig(detail::JsonView(json, source), &base);
+  return base;
+}
 ObsConfig ParseObsConfig(const std::string& text, const std::string& source) {
   return ParseSection<ObsConfig>(text, source, detail::ReadObsConfig);
 }

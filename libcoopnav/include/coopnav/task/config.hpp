@@ -25,6 +25,9 @@ struct TaskConfig {
 // sections and fields keep their defaults. `source` names the text in error messages.
 TaskConfig ParseTaskConfig(const std::string& json_text, const std::string& source);
 TaskConfig LoadTaskConfig(const std::string& path);
+// The same sections read over `base`: what the text leaves out keeps `base`'s value (e.g. an
+// evaluation's intervention or safety settings over a trained team's task config).
+TaskConfig PatchTaskConfig(TaskConfig base, const std::string& json_text, const std::string& source);
 // One section on its own (the object that would sit under its key).
 ObsConfig ParseObsConfig(const std::string& json_text, const std::string& source);
 RewardConfig ParseRewardConfig(const std::string& json_text, const std::string& source);

@@ -82,6 +82,9 @@ class EvalTeam {
   const SimConfig& sim() const { return sim_; }
   // Replaces the simulator config the team is evaluated in (e.g. an evaluation noise protocol).
   void set_sim(const SimConfig& sim) { sim_ = sim; }
+  // Replaces the task config (observation, reward, intervention, safety) it is evaluated with;
+  // the observation must stay the one the policy was trained on.
+  void set_task(const TaskConfig& task) { task_ = task; }
   const TaskConfig& task() const { return task_; }
 
   // `episodes` episodes on `scenario` (built-in name or path), pair variants round-robin, with
