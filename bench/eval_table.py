@@ -2,10 +2,10 @@
 """Evaluates one team on every built-in maze under the evaluation protocols of docs/results.md and
 prints a markdown table beside the paper's values (paper Table "Evaluation results").
 
-  bench/eval_table.py BUILD_APPS_DIR TEAM... [--protocols off,on] [--safety default|on|off]
+  bench/eval_table.py BUILD_APPS_DIR --team=TEAM [--protocols off,on] [--safety default|on|off]
                       [--episodes 20] [--seed 100] [--scenarios maze_01,...] [--json OUT.json]
 
-TEAM is what coopnav-eval takes after its policy flag: "--policy builtin", "--run runs/S-s1",
+TEAM is what coopnav-eval takes as its policy flag: "--policy builtin", "--run runs/S-s1",
 "--checkpoint runs/S-s1/passes/maze_07-episode-N.safetensors", or "greedy+intervention" and
 "greedy+intervention+safety" for the scripted baselines. Protocol "off" evaluates with
 data/configs/eval/noise_off.json (no start jitter, command or LiDAR noise: deterministic on the
@@ -38,7 +38,7 @@ def team_args(team):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("apps")
-    ap.add_argument("team", nargs="+")
+    ap.add_argument("--team", required=True, help='e.g. --team="--run runs/S-s1"')
     ap.add_argument("--protocols", default="off,on")
     ap.add_argument("--safety", default="default", choices=["default", "on", "off"])
     ap.add_argument("--episodes", type=int, default=20)
@@ -46,7 +46,7 @@ def main():
     ap.add_argument("--scenarios", default=",".join(PAPER))
     ap.add_argument("--json")
     a = ap.parse_args()
-    team = " ".join(a.team)
+    team = a.team
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         for protocol in a.protocols.split(","):
