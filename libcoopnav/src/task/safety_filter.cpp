@@ -205,6 +205,10 @@ void SafetyFilter::BuildLidarRows(const WorldModel& model, const WorldState& sta
   for (int j = 0; j < n; ++j) {
     const double dj = d[j];
     if (dj >= bind) continue;
+    // The first step of the test below, for the immediate neighbours, without the modulo: most
+    // rays of a wall fail it.
+    const double left = d[j > 0 ? j - 1 : n - 1], right = d[j + 1 < n ? j + 1 : 0];
+    if ((left <= dj && dj - left <= c.jump) || (right < dj && dj - right <= c.jump)) continue;
     // A local minimum within +-neighbourhood rays of its continuous stretch (ties go to the
     // first ray of a plateau).
     bool minimum = true;
