@@ -53,6 +53,38 @@ double WorstViolation(const std::vector<Eigen::Vector3d>& rows, const Eigen::Vec
   return worst;
 }
 
+// The lines g^T u = b a solution can lie on: the rows, then the four sides of the command box.
+// Read in place (no copy: the filter runs inside NavEnv::Step).
+class CandidateLines {
+ public:
+  explicit CandidateLines(const std::vector<Eigen::Vector3d>& rows) : rows_(rows) {}
+  std::size_t size() const { return rows_.size() + 4; }
+  Eigen::Vector3d operator[](std::size_t k) const {
+    static const Eigen::Vector3d kBox[4] = {{1.0, 0.0, 1.0}, {-1.0, 0.0, 1.0}, {0.0, 1.0, 1.0}, {0.0, -1.0, 1.0}};
+    return k < rows_.size() ? rows_[k] : kBox[k - rows_.size()];
+  }
+  // The projection of u_nom onto line k; false for a degenerate line.
+  bool Projection(std::size_t k, const Eigen::Vector2d& u_nom, Eigen::Vector2d* c) const {
+    const Eigen::Vector3d line = (*this)[k];
+    const Eigen::Vector2d g = line.head<2>();
+    const double gg = g.squaredNorm();
+    if (gg < 1e-24) return false;
+    *c = u_nom - (g.dot(u_nom) - line.z()) / gg * g;
+    return true;
+  }
+  // The intersection of lines k and l; false when they are parallel.
+  bool Vertex(std::size_t k, std::size_t l, Eigen::Vector2d* c) const {
+    const Eigen::Vector3d p = (*this)[k], q = (*this)[l];
+    const double det = p.x() * q.y() - p.y() * q.x();
+    if (std::abs(det) < 1e-12) return false;
+    *c = Eigen::Vector2d((p.z() * q.y() - p.y() * q.z()) / det, (p.x() * q.z() - p.z() * q.x()) / det);
+    return true;
+  }
+
+ private:
+  const std::vector<Eigen::Vector3d>& rows_;
+};
+
 }  // namespace
 
 bool SolveSafetyQp(const std::vector<Eigen::Vector3d>& rows, const Eigen::Vector2d& u_nom, Eigen::Vector2d* u) {
@@ -60,61 +92,42 @@ bool SolveSafetyQp(const std::vector<Eigen::Vector3d>& rows, const Eigen::Vector
     *u = u_nom;
     return true;
   }
-  // The rows and the four sides of the command box, as lines g^T u = b.
-  std::vector<Eigen::Vector3d> lines = rows;
-  lines.emplace_back(1.0, 0.0, 1.0);
-  lines.emplace_back(-1.0, 0.0, 1.0);
-  lines.emplace_back(0.0, 1.0, 1.0);
-  lines.emplace_back(0.0, -1.0, 1.0);
+  const CandidateLines lines(rows);
+  const std::size_t m = lines.size();
+  Eigen::Vector2d c;
   double best = std::numeric_limits<double>::infinity();
-  auto consider = [&](const Eigen::Vector2d& c) {
-    const double d = (c - u_nom).squaredNorm();
-    if (d < best && Feasible(rows, c)) {
+  auto consider = [&](const Eigen::Vector2d& x) {
+    const double d = (x - u_nom).squaredNorm();
+    if (d < best && Feasible(rows, x)) {
       best = d;
-      *u = c;
+      *u = x;
     }
   };
-  const std::size_t m = lines.size();
-  for (std::size_t k = 0; k < m; ++k) {
-    const Eigen::Vector2d g = lines[k].head<2>();
-    const double gg = g.squaredNorm();
-    if (gg < 1e-24) continue;
-    consider(u_nom - (g.dot(u_nom) - lines[k].z()) / gg * g);
-  }
-  for (std::size_t k = 0; k < m; ++k) {
-    for (std::size_t l = k + 1; l < m; ++l) {
-      const double det = lines[k].x() * lines[l].y() - lines[k].y() * lines[l].x();
-      if (std::abs(det) < 1e-12) continue;
-      consider(Eigen::Vector2d((lines[k].z() * lines[l].y() - lines[k].y() * lines[l].z()) / det,
-                               (lines[k].x() * lines[l].z() - lines[k].z() * lines[l].x()) / det));
-    }
-  }
+  for (std::size_t k = 0; k < m; ++k)
+    if (lines.Projection(k, u_nom, &c)) consider(c);
+  for (std::size_t k = 0; k < m; ++k)
+    for (std::size_t l = k + 1; l < m; ++l)
+      if (lines.Vertex(k, l, &c)) consider(c);
   if (best < std::numeric_limits<double>::infinity()) return true;
 
   // No command meets every row: the one with the smallest worst violation among the same
   // candidates (clipped into the box), the stop command and the eight box directions.
   double least = std::numeric_limits<double>::infinity();
-  auto fallback = [&](Eigen::Vector2d c) {
-    c = c.cwiseMax(-1.0).cwiseMin(1.0);
-    const double v = WorstViolation(rows, c);
-    if (v < least - 1e-12 || (v < least + 1e-12 && (c - u_nom).squaredNorm() < (*u - u_nom).squaredNorm())) {
+  auto fallback = [&](Eigen::Vector2d x) {
+    x = x.cwiseMax(-1.0).cwiseMin(1.0);
+    const double v = WorstViolation(rows, x);
+    if (v < least - 1e-12 || (v < least + 1e-12 && (x - u_nom).squaredNorm() < (*u - u_nom).squaredNorm())) {
       least = v;
-      *u = c;
+      *u = x;
     }
   };
   fallback(Eigen::Vector2d::Zero());
   for (int x = -1; x <= 1; ++x)
     for (int y = -1; y <= 1; ++y) fallback(Eigen::Vector2d(x, y));
   for (std::size_t k = 0; k < m; ++k) {
-    const Eigen::Vector2d g = lines[k].head<2>();
-    const double gg = g.squaredNorm();
-    if (gg >= 1e-24) fallback(u_nom - (g.dot(u_nom) - lines[k].z()) / gg * g);
-    for (std::size_t l = k + 1; l < m; ++l) {
-      const double det = lines[k].x() * lines[l].y() - lines[k].y() * lines[l].x();
-      if (std::abs(det) < 1e-12) continue;
-      fallback(Eigen::Vector2d((lines[k].z() * lines[l].y() - lines[k].y() * lines[l].z()) / det,
-                               (lines[k].x() * lines[l].z() - lines[k].z() * lines[l].x()) / det));
-    }
+    if (lines.Projection(k, u_nom, &c)) fallback(c);
+    for (std::size_t l = k + 1; l < m; ++l)
+      if (lines.Vertex(k, l, &c)) fallback(c);
   }
   return false;
 }
