@@ -1,0 +1,36 @@
+// Procedural scenarios of the built-in families (basic, local_optima, dynamic, test): fresh mazes
+// for training variety and for measuring generalisation on layouts no policy has seen. Not the
+// paper's (docs/scenario-format.md, "Generated scenarios"). The same (type, seed, options) gives
+// the same scenario on every machine (the project's own Rng, no <random> distributions).
+//
+//   const Scenario s = GenerateScenario(ScenarioType::kLocalOptima, /*seed=*/7);
+//   LoadScenario("generated:local_optima:7");  // the same scenario, by name
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+
+#include "coopnav/env/scenario.hpp"
+
+namespace coopnav {
+
+struct GeneratorOptions {
+  Eigen::Vector2d size = Eigen::Vector2d(30.0, 30.0);  // arena (x, y) extent, metres; 10..200
+  int agents = 2;                                       // UAVs per pair, 1..8
+  int pairs = 2;                                        // base start-goal pairs, 1..16
+  double uav_radius = 0.3;                              // metres, for the validity checks
+};
+
+// A valid scenario of `type` (it passes ParseScenario: every pair A*-checked, starts and goals
+// free). Throws coopnav::Error for options out of range, or when no valid layout was found within
+// the attempt budget (names type, seed and options).
+Scenario GenerateScenario(ScenarioType type, std::uint64_t seed, const GeneratorOptions& options = {});
+
+// The same scenario as scenario JSON (docs/scenario-format.md), for `coopnav-inspect generate`.
+std::string GenerateScenarioJson(ScenarioType type, std::uint64_t seed, const GeneratorOptions& options = {});
+
+// "basic" | "local_optima" | "dynamic" | "test" (the JSON "type" values); throws otherwise.
+ScenarioType ParseScenarioType(const std::string& text);
+
+}  // namespace coopnav
