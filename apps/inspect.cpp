@@ -3,18 +3,41 @@
 //   coopnav-inspect render SCENARIO -o OUT.svg [--variant N]
 //   coopnav-inspect lidar SCENARIO [--pos X,Y,Z] [--json]
 //   coopnav-inspect rollout SCENARIO --policy greedy|random [--intervention on|off] ...
+//   coopnav-inspect generate --type basic|local_optima|dynamic|test --seed N [--size X,Y]
+//                            [--agents N] [--pairs N] [-o FILE.json]
 #include <CLI/CLI.hpp>
+#include <cctype>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
+#include "coopnav/env/generator.hpp"
 #include "coopnav/env/render.hpp"
 #include "coopnav/env/world.hpp"
 #include "coopnav/obs/omega.hpp"
 #include "rollout_cli.hpp"
 
 namespace {
+
+// "1.5,2,3" -> {1.5, 2, 3}; `flag` and `form` ("X,Y,Z") name the option in the error.
+std::vector<double> ParseNumbers(const std::string& text, const std::string& flag, const std::string& form,
+                                 std::size_t count) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      std::size_t used = 0;
+      v.push_back(std::stod(item, &used));
+      COOPNAV_THROW_UNLESS(used == item.size(), "");
+    } catch (...) {
+      COOPNAV_THROW(flag << ": expected " << form << " numbers, got \"" << text << "\"");
+    }
+  }
+  COOPNAV_THROW_UNLESS(v.size() == count, flag << ": expected " << form << " (" << count << " numbers), got \"" << text << "\"");
+  return v;
+}
 
 int Validate(const std::vector<std::string>& scenarios) {
   int failures = 0;
@@ -39,19 +62,7 @@ int Lidar(const std::string& name, const std::string& pos_text, bool json) {
   model.Reset(0, 0, &state);
   Eigen::Vector3d pos = state.position[0];
   if (!pos_text.empty()) {
-    std::vector<double> v;
-    std::stringstream ss(pos_text);
-    std::string item;
-    while (std::getline(ss, item, ',')) {
-      try {
-        std::size_t used = 0;
-        v.push_back(std::stod(item, &used));
-        COOPNAV_THROW_UNLESS(used == item.size(), "");
-      } catch (...) {
-        COOPNAV_THROW("--pos: expected X,Y,Z numbers, got \"" << pos_text << "\"");
-      }
-    }
-    COOPNAV_THROW_UNLESS(v.size() == 3, "--pos: expected X,Y,Z (3 numbers), got \"" << pos_text << "\"");
+    const std::vector<double> v = ParseNumbers(pos_text, "--pos", "X,Y,Z", 3);
     pos = Eigen::Vector3d(v[0], v[1], v[2]);
   }
   // Only agent 0 is placed; the others are parked where they do not touch the probe point.
@@ -69,6 +80,38 @@ int Lidar(const std::string& name, const std::string& pos_text, bool json) {
     std::cout << "position " << pos.transpose() << "\nsectors " << sectors.transpose() << "\nomega dead " << omega[0]
               << " wall " << omega[1] << " narrow " << omega[2] << " open " << omega[3] << "\n";
   }
+  return 0;
+}
+
+struct GenerateArgs {
+  std::string type;
+  std::string seed;  // text, so that "-1" is an error rather than 2^64 - 1
+  std::string size;  // "X,Y" metres; empty = the library default
+  int agents = coopnav::GeneratorOptions{}.agents;
+  int pairs = coopnav::GeneratorOptions{}.pairs;
+  std::string out;  // empty = stdout
+};
+
+int Generate(const GenerateArgs& args) {
+  coopnav::GeneratorOptions options;
+  if (!args.size.empty()) {
+    const std::vector<double> v = ParseNumbers(args.size, "--size", "X,Y", 2);
+    options.size = Eigen::Vector2d(v[0], v[1]);
+  }
+  std::uint64_t seed = 0;
+  try {
+    std::size_t used = 0;
+    COOPNAV_THROW_UNLESS(!args.seed.empty() && std::isdigit(static_cast<unsigned char>(args.seed[0])), "");
+    seed = std::stoull(args.seed, &used);
+    COOPNAV_THROW_UNLESS(used == args.seed.size(), "");
+  } catch (...) {
+    COOPNAV_THROW("--seed: expected a non-negative integer below 2^64, got \"" << args.seed << "\"");
+  }
+  options.agents = args.agents;
+  options.pairs = args.pairs;
+  const std::string json = coopnav::GenerateScenarioJson(coopnav::ParseScenarioType(args.type), seed, options);
+  if (args.out.empty()) std::cout << json;
+  else coopnav::WriteFileAtomic(args.out, json);
   return 0;
 }
 
@@ -95,6 +138,15 @@ int main(int argc, char** argv) {
   lidar->add_option("--pos", lidar_pos, "X,Y,Z in metres (default: first start of the first pair)");
   lidar->add_flag("--json", lidar_json, "print one JSON object");
 
+  GenerateArgs gen;
+  auto* generate = app.add_subcommand("generate", "write a procedural scenario of a built-in family (same seed, same file)");
+  generate->add_option("--type", gen.type, "basic | local_optima | dynamic | test")->required();
+  generate->add_option("--seed", gen.seed, "non-negative integer")->required();
+  generate->add_option("--size", gen.size, "arena X,Y in metres, each 10..200 (default 30,30)");
+  generate->add_option("--agents", gen.agents, "UAVs per pair, 1..8");
+  generate->add_option("--pairs", gen.pairs, "base start-goal pairs, 1..16");
+  generate->add_option("-o,--output", gen.out, "output JSON file (default: stdout)");
+
   coopnav_apps::AddRolloutCommand(app);
 
   CLI11_PARSE(app, argc, argv);
@@ -109,6 +161,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*lidar) return Lidar(lidar_name, lidar_pos, lidar_json);
+    if (*generate) return Generate(gen);
   } catch (const std::exception& e) {
     std::cerr << "coopnav-inspect: " << e.what() << "\n";
     return 1;

@@ -60,6 +60,16 @@ for f in "$src"/test/data/bad_configs/*.json; do
   one_line_error "train-bad-config-$(basename "$f")" "$bin/coopnav-train" --config "$f" --out "$tmp/badcfg"
 done
 one_line_error train-missing-config "$bin/coopnav-train" --config "$tmp/no_such.json" --out "$tmp/badcfg"
+# Scenario generator: a valid file, the same bytes on stdout and with -o, one-line errors.
+check generate 0 "$bin/coopnav-inspect" generate --type local_optima --seed 7 -o "$tmp/gen.json"
+check generate-validate 0 "$bin/coopnav-inspect" validate "$tmp/gen.json"
+"$bin/coopnav-inspect" generate --type local_optima --seed 7 | cmp -s - "$tmp/gen.json" \
+  || { echo "FAIL generate: stdout differs from the -o file"; fail=1; }
+check generate-options 0 "$bin/coopnav-inspect" generate --type dynamic --seed 3 --size 40,24 --agents 3 --pairs 1 -o "$tmp/gen2.json"
+one_line_error generate-bad-type "$bin/coopnav-inspect" generate --type maze --seed 1
+one_line_error generate-too-small "$bin/coopnav-inspect" generate --type test --seed 1 --size 12,12
+one_line_error generate-bad-size "$bin/coopnav-inspect" generate --type basic --seed 1 --size 30
+one_line_error generate-bad-seed "$bin/coopnav-inspect" generate --type basic --seed -1
 # A config referring to a scenario that does not exist (reference out of range).
 printf '{"curriculum": {"stages": ["maze_01", "maze_99"]}}' >"$tmp/unknown_stage.json"
 one_line_error train-unknown-stage "$bin/coopnav-train" --config "$tmp/unknown_stage.json" --out "$tmp/badstage"

@@ -6,6 +6,7 @@
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
 #include "coopnav/env/config.hpp"
+#include "coopnav/env/generator.hpp"
 #include "coopnav/env/planning.hpp"
 #include "core/json.hpp"
 #include "env/builtin_scenarios.hpp"
@@ -17,12 +18,9 @@ using detail::JsonView;
 
 constexpr double kPi = 3.14159265358979323846;
 
+// StringOneOf gives the message with the file and JSON pointer; ParseScenarioType maps the name.
 ScenarioType ParseType(const JsonView& v) {
-  const std::string s = v.StringOneOf({"basic", "local_optima", "dynamic", "test"});
-  if (s == "basic") return ScenarioType::kBasic;
-  if (s == "local_optima") return ScenarioType::kLocalOptima;
-  if (s == "dynamic") return ScenarioType::kDynamic;
-  return ScenarioType::kTest;
+  return ParseScenarioType(v.StringOneOf({"basic", "local_optima", "dynamic", "test"}));
 }
 
 Eigen::Vector3d PositiveVector3(const JsonView& v) {

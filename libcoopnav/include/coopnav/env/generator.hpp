@@ -15,6 +15,9 @@
 
 namespace coopnav {
 
+// Out of range is a coopnav::Error naming the option. Besides the ranges below, each family needs
+// a shortest side of at least 10 (basic), 12 (local_optima, dynamic) or 16 m (test), and the
+// shorter side must fit `agents` 1.5 m apart with 2.5 m to the side edges.
 struct GeneratorOptions {
   Eigen::Vector2d size = Eigen::Vector2d(30.0, 30.0);  // arena (x, y) extent, metres; 10..200
   int agents = 2;                                       // UAVs per pair, 1..8
