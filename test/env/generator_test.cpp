@@ -150,7 +150,8 @@ TEST_CASE("Every generated maze of every type validates, round-trips and looks l
       const Scenario& s = corpus[seed].scenario;
       CHECK(s.type == t);
       CHECK(s.name == "gen_" + std::string(ToString(t)) + "_" + std::to_string(seed));
-      CHECK(s.bounds_max == Eigen::Vector3d(30, 30, 3));
+      CHECK(s.bounds_max.head<2>() == FamilySize(t));
+      CHECK(s.bounds_max.z() == 3.0);
       CHECK(s.num_agents() == 2);
       CHECK(s.pairs.size() == 2);
       CHECK(s.Variants().size() == 8);
@@ -165,7 +166,7 @@ TEST_CASE("Every generated maze of every type validates, round-trips and looks l
           break;
         case ScenarioType::kLocalOptima:
           CHECK(s.moving.empty());
-          CHECK(statics >= 4);  // at least two pockets of two or three walls
+          CHECK(statics >= 2);  // at least one pocket of two or three walls (20 x 20 m fits 1-4)
           CHECK(s.tau_eta == 0.75);
           CHECK(s.tau_xi == 0.40);
           break;
@@ -236,16 +237,25 @@ TEST_CASE("Generator options: size, agents and pairs are honoured", "[env][gener
   }
 }
 
-TEST_CASE("local_optima: on every base pair some agent's straight route runs into a pocket", "[env][generator]") {
+// In the built-in 20 x 20 m arena a second pair's route is sometimes blocked by the back of the
+// first pair's pocket instead of a pocket of its own (the generator accepts any blocked route;
+// test/task/generator_greedy_test.cpp checks that greedy flight fails on every variant).
+TEST_CASE("local_optima: in every maze some agent's straight route runs into a pocket", "[env][generator]") {
+  int pairs = 0, in_pocket = 0;
   for (int seed = 0; seed < kSeeds; ++seed) {
     const Scenario& s = Corpus(ScenarioType::kLocalOptima)[seed].scenario;
+    int here = 0;
     for (const auto& pair : s.pairs) {
-      INFO("seed " << seed << " pair " << pair.id);
       bool trapped = false;
       for (std::size_t i = 0; i < pair.starts.size(); ++i) trapped = trapped || StraightRouteEndsInPocket(s, pair.starts[i], pair.goals[i]);
-      CHECK(trapped);
+      here += trapped;
     }
+    INFO("seed " << seed);
+    CHECK(here >= 1);
+    pairs += static_cast<int>(s.pairs.size());
+    in_pocket += here;
   }
+  CHECK(in_pocket >= 0.75 * pairs);
 }
 
 TEST_CASE("dynamic: every moving box sweeps across an A* path, clear of the bounds, starts and goals", "[env][generator]") {

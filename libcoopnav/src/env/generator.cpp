@@ -145,6 +145,7 @@ struct Wall {
 
 struct Layout {
   Vec2 size = Vec2(30, 30);
+  Vec2 reference = Vec2(30, 30);  // FamilySize of the type: the area the counts are drawn for
   double uav_radius = 0.3;
   std::vector<Wall> walls;
   std::vector<BoxObstacle> boxes;
@@ -169,10 +170,11 @@ struct Layout {
   }
   double Area() const { return size.x() * size.y(); }
   double MinSide() const { return size.minCoeff(); }
-  // Dimension scale for arenas smaller than the 30 m reference: 0.5 at 15 m and below.
-  double Scale() const { return std::clamp(MinSide() / 30.0, 0.5, 1.0); }
-  // Count scale: obstacle counts grow with the area relative to 30 x 30 m.
-  double CountScale() const { return std::max(0.4, Area() / 900.0); }
+  // Dimension scale for arenas smaller than 25 m: 0.8 at the built-in 20 m of the basic and
+  // local-optima mazes (U pockets 2.4-4.8 m wide, maze_04's are 4 m), 0.5 at 12.5 m and below.
+  double Scale() const { return std::clamp(MinSide() / 25.0, 0.5, 1.0); }
+  // Count scale: obstacle counts grow with the area relative to the family's built-in arena.
+  double CountScale() const { return std::max(0.4, Area() / (reference.x() * reference.y())); }
 };
 
 int ScaledCount(double base, const Layout& l, int at_least) {
@@ -574,7 +576,7 @@ void LocalOptimaLayout(Rng& rng, Layout* l) {
 // bands (maze_07); a little static clutter.
 void DynamicStaticLayout(Rng& rng, Layout* l, int axis) {
   const double length = l->size[axis], width = l->size[1 - axis];
-  const int count = std::clamp(static_cast<int>(std::lround(UniformIntIn(rng, 1, 3) * length / 30.0)), 1, 6);
+  const int count = std::clamp(static_cast<int>(std::lround(UniformIntIn(rng, 1, 3) * length / l->reference[axis])), 1, 6);
   int placed = 0;
   for (int w = 0; w < count; ++w) {
     for (int tries = 0; tries < 10; ++tries) {
@@ -757,13 +759,11 @@ std::string OptionsText(const GeneratorOptions& o) {
   return s.str();
 }
 
-bool DefaultSize(const GeneratorOptions& o) { return o.size == GeneratorOptions{}.size; }
-
 std::string ScenarioName(ScenarioType type, std::uint64_t seed, const GeneratorOptions& o) {
   std::ostringstream s;
   s << "gen_" << ToString(type) << "_" << seed;
   // Non-default options are part of the name, so differently-sized mazes of one seed differ.
-  if (!DefaultSize(o)) s << "_" << o.size.x() << "x" << o.size.y();
+  if (o.size != FamilySize(type)) s << "_" << o.size.x() << "x" << o.size.y();
   if (o.agents != GeneratorOptions{}.agents) s << "_a" << o.agents;
   if (o.pairs != GeneratorOptions{}.pairs) s << "_p" << o.pairs;
   return s.str();
@@ -867,12 +867,14 @@ std::optional<std::pair<std::string, Scenario>> Attempt(ScenarioType type, std::
   Rng pair_rng = rng.Fork(1), static_rng = rng.Fork(2), moving_rng = rng.Fork(3);
   Layout l;
   l.size = o.size;
+  l.reference = FamilySize(type);
   l.uav_radius = o.uav_radius;
   // Long arenas get longer horizons: twice the diagonal at full horizontal speed, in hundreds.
   const SimConfig sim;
   const double steps = 2.0 * o.size.norm() / (sim.uav.v_max_xy * sim.dt);
   const int base_steps = type == ScenarioType::kDynamic ? 700 : type == ScenarioType::kTest ? 600 : 500;
-  l.max_steps = std::max(base_steps, 100 * static_cast<int>(std::ceil(steps / 100.0)));
+  // The family's own arena keeps the built-in horizon (maze_07: 700 steps at 60 x 40 m).
+  l.max_steps = o.size == FamilySize(type) ? base_steps : std::max(base_steps, 100 * static_cast<int>(std::ceil(steps / 100.0)));
   try {
     const int main_axis = type == ScenarioType::kDynamic ? static_cast<int>(pair_rng.UniformInt(2)) : -1;
     MakePairs(pair_rng, &l, o.pairs, o.agents, main_axis);
@@ -907,7 +909,8 @@ std::optional<std::pair<std::string, Scenario>> Attempt(ScenarioType type, std::
   }
 }
 
-std::pair<std::string, Scenario> Generate(ScenarioType type, std::uint64_t seed, const GeneratorOptions& options) {
+std::pair<std::string, Scenario> Generate(ScenarioType type, std::uint64_t seed, GeneratorOptions options) {
+  if (options.size == Eigen::Vector2d::Zero()) options.size = FamilySize(type);
   CheckOptions(type, options);
   // One stream per type, one child per attempt: attempt k is the same wherever it runs.
   Rng attempts = Rng(seed).Fork(static_cast<std::uint64_t>(type) + 1);
@@ -928,6 +931,16 @@ Scenario GenerateScenario(ScenarioType type, std::uint64_t seed, const Generator
 
 std::string GenerateScenarioJson(ScenarioType type, std::uint64_t seed, const GeneratorOptions& options) {
   return Generate(type, seed, options).first;
+}
+
+Eigen::Vector2d FamilySize(ScenarioType type) {
+  switch (type) {
+    case ScenarioType::kBasic:
+    case ScenarioType::kLocalOptima: return Eigen::Vector2d(20.0, 20.0);
+    case ScenarioType::kDynamic: return Eigen::Vector2d(60.0, 40.0);
+    case ScenarioType::kTest: return Eigen::Vector2d(30.0, 30.0);
+  }
+  return Eigen::Vector2d(30.0, 30.0);
 }
 
 ScenarioType ParseScenarioType(const std::string& text) {

@@ -19,7 +19,8 @@ namespace coopnav {
 // a shortest side of at least 10 (basic), 12 (local_optima, dynamic) or 16 m (test), and the
 // shorter side must fit `agents` 1.5 m apart with 2.5 m to the side edges.
 struct GeneratorOptions {
-  Eigen::Vector2d size = Eigen::Vector2d(30.0, 30.0);  // arena (x, y) extent, metres; 10..200
+  // Arena (x, y) extent, metres, each side 10..200; zero = the family's built-in size (FamilySize).
+  Eigen::Vector2d size = Eigen::Vector2d::Zero();
   int agents = 2;                                       // UAVs per pair, 1..8
   int pairs = 2;                                        // base start-goal pairs, 1..16
   double uav_radius = 0.3;                              // metres, for the validity checks
@@ -32,6 +33,11 @@ Scenario GenerateScenario(ScenarioType type, std::uint64_t seed, const Generator
 
 // The same scenario as scenario JSON (docs/scenario-format.md), for `coopnav-inspect generate`.
 std::string GenerateScenarioJson(ScenarioType type, std::uint64_t seed, const GeneratorOptions& options = {});
+
+// The arena of the built-in mazes of `type`: basic and local_optima 20 x 20 m (maze_01..06),
+// dynamic 60 x 40 m (maze_07), test 30 x 30 m (maze_mix). Obstacle counts are drawn for this
+// area and grow or shrink with the area of a different `size`.
+Eigen::Vector2d FamilySize(ScenarioType type);
 
 // "basic" | "local_optima" | "dynamic" | "test" (the JSON "type" values); throws otherwise.
 ScenarioType ParseScenarioType(const std::string& text);
