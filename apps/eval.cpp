@@ -44,7 +44,7 @@ int main(int argc, char** argv) {
   g->add_option("--checkpoint", checkpoint, "a learner/policy .safetensors file (config.json beside it)");
   g->add_option("--policy", policy_name, "builtin | greedy | random")->check(CLI::IsMember({"builtin", "greedy", "random"}));
   g->require_option(1);
-  app.add_option("--scenario", scenario, "built-in name or JSON path")->required();
+  app.add_option("--scenario", scenario, "built-in name, JSON path, generated:<type>:<seed> or a pool generated:<type>:<a>-<b>")->required();
   app.add_option("--episodes", episodes, "episodes (pair variants round-robin)")->check(CLI::Range(1, 1000000));
   app.add_option("--seed", seed, "base seed");
   app.add_option("--json", json_path, "write the metrics as one JSON object");
@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
       const auto& ep = r.records.front();
       const std::string title = r.scenario + " " + ep.record.variant + " " + r.policy +
                                 (ep.record.AllArrived() ? " (all arrived)" : " (not all arrived)");
-      coopnav::WriteFileAtomic(svg_path, coopnav::RolloutTrajectorySvg(coopnav::LoadScenario(scenario, team->sim().uav.radius), ep, title));
+      coopnav::WriteFileAtomic(svg_path, coopnav::RolloutTrajectorySvg(coopnav::LoadScenario(coopnav::ExpandScenarioPool(scenario).front(), team->sim().uav.radius), ep, title));
     }
   } catch (const std::exception& e) {
     std::cerr << "coopnav-eval: " << e.what() << "\n";

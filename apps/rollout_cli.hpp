@@ -54,7 +54,7 @@ inline void RunRolloutCommand(const RolloutArgs& a) {
               << r.summary.safety_correction << "\n";
   if (!a.json.empty()) coopnav::WriteFileAtomic(a.json, coopnav::RolloutReportJson(r));
   if (!a.svg.empty()) {
-    const coopnav::Scenario s = coopnav::LoadScenario(a.scenario);
+    const coopnav::Scenario s = coopnav::LoadScenario(coopnav::ExpandScenarioPool(a.scenario).front());
     const auto& ep = r.records.front();
     const coopnav::EpisodeRecord& rec = ep.record;
     const std::string title = s.name + " " + rec.variant + " " + r.policy + (r.intervention ? " + intervention" : "") +
@@ -67,7 +67,7 @@ inline void RunRolloutCommand(const RolloutArgs& a) {
 inline CLI::App* AddRolloutCommand(CLI::App& app) {
   auto args = std::make_shared<RolloutArgs>();
   CLI::App* cmd = app.add_subcommand("rollout", "run a scripted policy over the pair variants and report metrics");
-  cmd->add_option("scenario", args->scenario, "built-in name or JSON path")->required();
+  cmd->add_option("scenario", args->scenario, "built-in name, JSON path, generated:<type>:<seed> or a pool generated:<type>:<a>-<b>")->required();
   cmd->add_option("--policy", args->policy, "greedy or random")->check(CLI::IsMember({"greedy", "random"}));
   cmd->add_option("--intervention", args->intervention, "local-optima intervention on|off")
       ->check(CLI::IsMember({"on", "off"}));

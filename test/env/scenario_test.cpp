@@ -155,3 +155,22 @@ TEST_CASE("maze_mix contains dead ends, single walls, narrow entrances, open are
   CHECK(best_narrow >= 0.6);
   CHECK(best_open == 1.0);
 }
+
+TEST_CASE("Scenario pools expand generated:<type>:<a>-<b>, and a generated name loads by name", "[env][scenario][generator]") {
+  CHECK(ExpandScenarioPool("maze_05") == std::vector<std::string>{"maze_05"});
+  CHECK(ExpandScenarioPool("some/file.json") == std::vector<std::string>{"some/file.json"});
+  CHECK(ExpandScenarioPool("generated:basic:007") == std::vector<std::string>{"generated:basic:7"});
+  CHECK(ExpandScenarioPool("generated:dynamic:3-5") ==
+        std::vector<std::string>{"generated:dynamic:3", "generated:dynamic:4", "generated:dynamic:5"});
+  for (const char* bad : {"generated:", "generated:basic", "generated:maze:1", "generated:basic:x", "generated:basic:-1",
+                          "generated:basic:5-3", "generated:basic:1-20000", "generated:basic:1-2-3"}) {
+    INFO(bad);
+    CHECK_THROWS_AS(ExpandScenarioPool(bad), Error);
+  }
+  const Scenario s = LoadScenario("generated:local_optima:4");
+  CHECK(s.name == "generated:local_optima:4");
+  CHECK(s.source == s.name);
+  CHECK(s.type == ScenarioType::kLocalOptima);
+  CHECK(LoadScenario("generated:local_optima:4").boxes.size() == s.boxes.size());
+  CHECK_THROWS_WITH(LoadScenario("generated:local_optima:1-3"), Catch::Contains("pool"));
+}

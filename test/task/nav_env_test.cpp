@@ -307,3 +307,28 @@ TEST_CASE("goal_z_by_height divides observation index 2 by the volume's height, 
     }
   }
 }
+
+TEST_CASE("RunRollouts over a pool spreads episodes over its members; a pool of one is the single-scenario call", "[task][rollout]") {
+  NavEnv env;
+  const int a = env.ScenarioIndex("maze_01");
+  const int b = env.ScenarioIndex("maze_03");
+  auto greedy = MakeScriptedPolicy("greedy", env.GoalZScale(a));
+  const RolloutReport single = RunRollouts(&env, a, greedy.get(), 3, 5);
+  const RolloutReport one = RunRollouts(&env, std::vector<int>{a}, greedy.get(), 3, 5);
+  REQUIRE(one.records.size() == 3);
+  for (std::size_t e = 0; e < 3; ++e) {
+    CHECK(one.records[e].record.variant == single.records[e].record.variant);
+    CHECK(one.records[e].record.steps == single.records[e].record.steps);
+    CHECK(one.records[e].record.terminal_distance == single.records[e].record.terminal_distance);
+  }
+  const RolloutReport pool = RunRollouts(&env, std::vector<int>{a, b}, greedy.get(), 4, 5);
+  REQUIRE(pool.records.size() == 4);
+  CHECK(pool.records[0].record.scenario == "maze_01");
+  CHECK(pool.records[1].record.scenario == "maze_03");
+  CHECK(pool.records[2].record.scenario == "maze_01");
+  CHECK(pool.records[0].record.variant == "p1/fwd");
+  CHECK(pool.records[2].record.variant == "p1/rev");  // member 0's second variant
+  CHECK(pool.records[3].record.variant == "p1/rev");
+  CHECK(pool.records[1].record.shortest_path.front() > 0.0);
+  CHECK(env.ScenarioPool("maze_03") == std::vector<int>{b});
+}

@@ -210,7 +210,8 @@ TEST_CASE("A non-finite network is never checkpointed", "[train][trainer][checkp
 
 TEST_CASE("Training configs parse strictly and the shipped ones load", "[train][config]") {
   std::vector<std::string> shipped = {"quick.json", "paper.json", "curriculum.json", "variants/standard_masac.json",
-                                      "variants/wo_intervention.json", "variants/wo_demo.json", "variants/wo_moe.json"};
+                                      "variants/wo_intervention.json", "variants/wo_demo.json", "variants/wo_moe.json",
+                                      "safety.json", "variety.json"};
   for (const auto& e : fs::directory_iterator(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/trials"))
     shipped.push_back("trials/" + e.path().filename().string());
   CHECK(shipped.size() >= 11);
@@ -227,6 +228,11 @@ TEST_CASE("Training configs parse strictly and the shipped ones load", "[train][
   REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"rl":{"hidden":-3}})", "t.json"), Catch::Contains("t.json: /rl"));
   REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"curriculum":{"p_hist":2}})", "t.json"), Catch::Contains("/curriculum/p_hist"));
   REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"bogus":1})", "t.json"), Catch::Contains("/bogus: unknown key"));
+  REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"curriculum":{"variety":["maze_01","generated:basic:3-1"]}})", "t.json"),
+                      Catch::Contains("t.json: /curriculum/variety/1"));
+  const TrainConfig variety = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/variety.json");
+  CHECK(variety.curriculum.variety_share > 0.0);
+  CHECK(variety.task.safety.enabled);
   REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"rl":{"window":8}})", "t.json"), Catch::Contains("must equal obs.history"));
   const TrainConfig round = ParseTrainConfig(TrainConfigToJson(TrainConfig{}), "round.json");
   CHECK(round.rl.hidden == 128);
@@ -425,4 +431,64 @@ TEST_CASE("A pass prefills K_prefill episodes of every mastered stage into the r
   };
   CHECK(replay_size(rows[3]) == 60);
   CHECK(replay_size(rows[4]) == 120);
+}
+
+// (stage, scenario) columns of every training episode.
+std::vector<std::pair<std::string, std::string>> ReadStageScenario(const std::string& run) {
+  std::ifstream csv(run + "/episodes.csv");
+  std::string line;
+  std::getline(csv, line);
+  std::vector<std::pair<std::string, std::string>> rows;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    rows.emplace_back(f.at(1), f.at(2));
+  }
+  return rows;
+}
+
+TEST_CASE("curriculum.variety flies generated mazes of the reached stage types only, and off changes nothing", "[train][trainer][variety]") {
+  const std::string dir = TempDir("variety");
+  TrainConfig c = TinyConfig(dir);  // one stage, type basic
+  c.episodes = 10;
+  c.train.max_episode_steps = 8;
+  c.curriculum.variety = {"generated:basic:1-2", "generated:local_optima:1"};
+  c.curriculum.variety_share = 0.6;
+  Trainer trainer(c, dir + "/on");
+  trainer.Run();
+  int variety = 0;
+  for (const auto& [stage, scenario] : ReadStageScenario(dir + "/on")) {
+    CHECK(stage == c.curriculum.stages.front());  // the stage being learned
+    CHECK(scenario.find("local_optima") == std::string::npos);  // no local_optima stage reached
+    if (scenario != "tiny") {
+      CHECK((scenario == "generated:basic:1" || scenario == "generated:basic:2"));
+      ++variety;
+    }
+  }
+  CHECK(variety > 0);
+  CHECK(variety < 10);
+  CHECK(LoadTrainConfig(dir + "/on/config.json").curriculum.variety == c.curriculum.variety);
+
+  // Off (share 0, or no pools): no draw, the same run as without the fields.
+  TrainConfig plain = TinyConfig(dir);
+  plain.episodes = 4;
+  Trainer a(plain, dir + "/plain");
+  a.Run();
+  plain.curriculum.variety = {"generated:basic:1"};
+  plain.curriculum.variety_share = 0.0;
+  Trainer b(plain, dir + "/share0");
+  b.Run();
+  CHECK(a.ParameterHash() == b.ParameterHash());
+  CHECK(ReadStageScenario(dir + "/plain") == ReadStageScenario(dir + "/share0"));
+
+  // A malformed pool is refused when the trainer is built, naming it.
+  TrainConfig bad = TinyConfig(dir);
+  bad.curriculum.variety = {"generated:basic:9-1"};
+  try {
+    Trainer t(bad, dir + "/bad");
+    FAIL("expected an error");
+  } catch (const Error& e) {
+    CHECK(std::string(e.what()).find("generated:basic:9-1") != std::string::npos);
+  }
 }

@@ -1,5 +1,6 @@
 #include "coopnav/env/scenario.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -255,7 +256,62 @@ std::string BuiltinScenarioJson(const std::string& name) {
   COOPNAV_THROW("unknown built-in scenario \"" << name << "\"");
 }
 
+namespace {
+
+constexpr const char* kGeneratedPrefix = "generated:";
+
+// "generated:<type>:<rest>" -> (type, rest); false for any other name.
+bool SplitGeneratedName(const std::string& name, ScenarioType* type, std::string* rest) {
+  const std::string prefix = kGeneratedPrefix;
+  if (name.compare(0, prefix.size(), prefix) != 0) return false;
+  const std::size_t colon = name.find(':', prefix.size());
+  COOPNAV_THROW_UNLESS(colon != std::string::npos,
+                       "scenario \"" << name << "\": expected generated:<type>:<seed> or generated:<type>:<a>-<b>");
+  *type = ParseScenarioType(name.substr(prefix.size(), colon - prefix.size()));
+  *rest = name.substr(colon + 1);
+  return true;
+}
+
+// A decimal seed: digits only, < 2^63.
+std::uint64_t ParseSeed(const std::string& text, const std::string& name) {
+  const bool digits = !text.empty() && text.size() <= 18 &&
+                      std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
+  COOPNAV_THROW_UNLESS(digits, "scenario \"" << name << "\": seed \"" << text
+                                              << "\" is not a non-negative integer below 10^18");
+  return std::stoull(text);
+}
+
+}  // namespace
+
+std::vector<std::string> ExpandScenarioPool(const std::string& name) {
+  ScenarioType type;
+  std::string rest;
+  if (!SplitGeneratedName(name, &type, &rest)) return {name};
+  const std::size_t dash = rest.find('-');
+  if (dash == std::string::npos) return {std::string(kGeneratedPrefix) + ToString(type) + ":" + std::to_string(ParseSeed(rest, name))};
+  const std::uint64_t a = ParseSeed(rest.substr(0, dash), name);
+  const std::uint64_t b = ParseSeed(rest.substr(dash + 1), name);
+  COOPNAV_THROW_UNLESS(a <= b && b - a < static_cast<std::uint64_t>(kMaxScenarioPool),
+                       "scenario pool \"" << name << "\": expected a <= b and at most " << kMaxScenarioPool
+                                           << " seeds, got " << a << "-" << b);
+  std::vector<std::string> out;
+  for (std::uint64_t k = a; k <= b; ++k) out.push_back(std::string(kGeneratedPrefix) + ToString(type) + ":" + std::to_string(k));
+  return out;
+}
+
 Scenario LoadScenario(const std::string& name_or_path, double uav_radius) {
+  ScenarioType type;
+  std::string rest;
+  if (SplitGeneratedName(name_or_path, &type, &rest)) {
+    COOPNAV_THROW_UNLESS(rest.find('-') == std::string::npos,
+                         "scenario \"" << name_or_path << "\" is a pool of several scenarios; expected generated:<type>:<seed>");
+    GeneratorOptions options;
+    options.uav_radius = uav_radius;
+    const std::uint64_t seed = ParseSeed(rest, name_or_path);
+    Scenario s = GenerateScenario(type, seed, options);
+    s.name = s.source = std::string(kGeneratedPrefix) + ToString(type) + ":" + std::to_string(seed);
+    return s;
+  }
   if (IsBuiltinScenario(name_or_path)) {
     return ParseScenario(BuiltinScenarioJson(name_or_path), name_or_path + ".json (built-in)", uav_radius);
   }

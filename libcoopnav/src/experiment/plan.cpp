@@ -31,10 +31,11 @@ std::vector<std::string> ReadNames(const JsonView& v) {
   return out;
 }
 
-// A scenario name must load (built-in or a path); the scenario's own error follows the plan's location.
+// A scenario name must load (built-in, generated, or a path; of a pool, its first member); the
+// scenario's own error follows the plan's location.
 void CheckScenario(const JsonView& v, const std::string& name) {
   try {
-    LoadScenario(name);
+    LoadScenario(ExpandScenarioPool(name).front());
   } catch (const Error& e) {
     v.Fail("scenario '" + name + "' does not load: " + e.what());
   }

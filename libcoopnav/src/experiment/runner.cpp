@@ -133,7 +133,7 @@ bool RunCell(const ExperimentPlan& plan, const std::string& out_dir, const PlanC
     const std::string title = v.label + " seed " + std::to_string(cell.seed) + ": " + r.scenario + " " + ep.record.variant +
                               (ep.record.AllArrived() ? " (all arrived)" : " (not all arrived)");
     WriteFileAtomic(dir + "/" + fs::path(scenario).stem().string() + ".svg",
-                    RolloutTrajectorySvg(LoadScenario(scenario, team->sim().uav.radius), ep, title));
+                    RolloutTrajectorySvg(LoadScenario(ExpandScenarioPool(scenario).front(), team->sim().uav.radius), ep, title));
     std::ostringstream line;
     line << v.name << " seed " << cell.seed << ": " << scenario << " eta " << r.summary.eta << " xi " << r.summary.xi
          << " terminal_distance " << r.summary.terminal_distance;

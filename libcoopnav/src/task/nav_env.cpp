@@ -69,6 +69,12 @@ int NavEnv::ScenarioIndex(const std::string& name_or_path) {
   return AddScenario(LoadScenario(name_or_path, sim_.uav.radius));
 }
 
+std::vector<int> NavEnv::ScenarioPool(const std::string& name_or_pool) {
+  std::vector<int> indices;
+  for (const std::string& name : ExpandScenarioPool(name_or_pool)) indices.push_back(ScenarioIndex(name));
+  return indices;
+}
+
 const WorldModel& NavEnv::model(int scenario) const {
   COOPNAV_THROW_UNLESS(scenario >= 0 && scenario < num_scenarios(),
                        "NavEnv: scenario index " << scenario << " out of range [0, " << num_scenarios() << ")");

@@ -12,25 +12,38 @@ namespace coopnav {
 
 RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episodes, std::uint64_t seed,
                           int record_episode) {
+  return RunRollouts(env, std::vector<int>{scenario}, policy, episodes, seed, record_episode);
+}
+
+RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy* policy, int episodes,
+                          std::uint64_t seed, int record_episode) {
   COOPNAV_THROW_UNLESS(episodes >= 1, "rollout: episodes must be >= 1, got " << episodes);
-  const WorldModel& model = env->model(scenario);
-  const int num_variants = static_cast<int>(model.variants().size());
+  COOPNAV_THROW_UNLESS(!scenarios.empty(), "rollout: expected at least one scenario");
+  const int num_scenarios = static_cast<int>(scenarios.size());
   RolloutReport report;
-  report.scenario = model.scenario().name;
+  report.scenario = env->model(scenarios.front()).scenario().name;
+  if (num_scenarios > 1) report.scenario += " .. " + env->model(scenarios.back()).scenario().name;
   report.policy = policy->name();
   report.intervention = env->task_config().intervention.enabled;
   report.safety = env->task_config().safety.enabled;
   report.episodes = episodes;
-  // A* lengths for SPL, once per variant (obstacles inflated by the UAV radius, S5).
-  const OccupancyGrid grid(model.scenario(), env->sim_config().uav.takeoff_z, env->sim_config().uav.radius);
-  std::vector<std::vector<double>> shortest(static_cast<std::size_t>(num_variants));
-  for (int v = 0; v < num_variants; ++v) {
-    const PairVariant& pv = model.variants()[v];
-    for (std::size_t i = 0; i < pv.starts.size(); ++i) {
-      const auto path = grid.ShortestPath(pv.starts[i], pv.goals[i]);
-      shortest[v].push_back(path ? path->length : 0.0);
+  // A* lengths for SPL, once per (scenario, variant) flown (obstacles inflated by the UAV radius, S5).
+  std::vector<std::vector<std::vector<double>>> shortest(static_cast<std::size_t>(num_scenarios));
+  auto shortest_of = [&](int k) -> const std::vector<std::vector<double>>& {
+    auto& lengths = shortest[static_cast<std::size_t>(k)];
+    if (!lengths.empty()) return lengths;
+    const WorldModel& model = env->model(scenarios[static_cast<std::size_t>(k)]);
+    const OccupancyGrid grid(model.scenario(), env->sim_config().uav.takeoff_z, env->sim_config().uav.radius);
+    lengths.resize(model.variants().size());
+    for (std::size_t v = 0; v < model.variants().size(); ++v) {
+      const PairVariant& pv = model.variants()[v];
+      for (std::size_t i = 0; i < pv.starts.size(); ++i) {
+        const auto path = grid.ShortestPath(pv.starts[i], pv.goals[i]);
+        lengths[v].push_back(path ? path->length : 0.0);
+      }
     }
-  }
+    return lengths;
+  };
   std::uint64_t seed_stream = seed;
   Eigen::MatrixX3d actions;
   std::vector<EpisodeRecord> records;
@@ -38,7 +51,12 @@ RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episode
     RolloutEpisode ep;
     EpisodeRecord& rec = ep.record;
     ep.seed = SplitMix64(seed_stream);
-    const int variant = e % num_variants;
+    // Members round-robin; within a member, its variants round-robin (a pool of one: variant e mod V).
+    const int k = e % num_scenarios;
+    const int scenario = scenarios[static_cast<std::size_t>(k)];
+    const WorldModel& model = env->model(scenario);
+    const int variant = (e / num_scenarios) % static_cast<int>(model.variants().size());
+    const std::vector<std::vector<double>>& lengths = shortest_of(k);
     rec.scenario = model.scenario().name;
     rec.variant = model.variants()[variant].id;
     Rng rng(ep.seed ^ 0x9e3779b97f4a7c15ull);  // the policy's own stream, apart from the world's
@@ -75,7 +93,7 @@ RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episode
     }
     RecordEpisodeEnd(env->state(), &rec);
     rec.shortest_path.assign(n, 0.0);
-    for (int i = 0; i < n && i < static_cast<int>(shortest[variant].size()); ++i) rec.shortest_path[i] = shortest[variant][i];
+    for (int i = 0; i < n && i < static_cast<int>(lengths[variant].size()); ++i) rec.shortest_path[i] = lengths[variant][i];
     records.push_back(rec);
     report.records.push_back(std::move(ep));
   }
@@ -121,9 +139,11 @@ RolloutReport RunRollouts(const RolloutOptions& options) {
   TaskConfig task = options.task;
   task.intervention.enabled = options.intervention;
   NavEnv env(options.sim, task);
-  const int scenario = env.ScenarioIndex(options.scenario);
-  const auto policy = MakeScriptedPolicy(options.policy, env.GoalZScale(scenario));
-  return RunRollouts(&env, scenario, policy.get(), options.episodes, options.seed, options.record_episode);
+  const std::vector<int> scenarios = env.ScenarioPool(options.scenario);
+  const auto policy = MakeScriptedPolicy(options.policy, env.GoalZScale(scenarios.front()));
+  RolloutReport report = RunRollouts(&env, scenarios, policy.get(), options.episodes, options.seed, options.record_episode);
+  report.scenario = options.scenario;
+  return report;
 }
 
 std::string RolloutReportJson(const RolloutReport& r) {

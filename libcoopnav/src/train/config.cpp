@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
+#include "coopnav/env/scenario.hpp"
 #include "core/json.hpp"
 #include "env/config_json.hpp"
 #include "rl/config_json.hpp"
@@ -41,6 +43,18 @@ void ReadCurriculum(const JsonView& v, CurriculumConfig* c) {
   }
   r.Number("lr_decay", &c->lr_decay, 1e-6, 1.0);
   r.Number("lr_min_scale", &c->lr_min_scale, 1e-6, 1.0);
+  if (r.Has("variety")) {
+    c->variety = ReadStrings(v["variety"]);
+    // The pool syntax now (the mazes themselves are generated or loaded when the trainer starts).
+    for (std::size_t i = 0; i < c->variety.size(); ++i) {
+      try {
+        ExpandScenarioPool(c->variety[i]);
+      } catch (const Error& e) {
+        v["variety"][i].Fail(e.what());
+      }
+    }
+  }
+  r.Number("variety_share", &c->variety_share, 0.0, 1.0);
   r.Finish();
 }
 
@@ -154,7 +168,9 @@ std::string TrainConfigToJson(const TrainConfig& c) {
                      {"retrospective", c.curriculum.retrospective},
                      {"reinstate", c.curriculum.reinstate == CurriculumConfig::Reinstate::kEnd ? "end" : "in_order"},
                      {"lr_decay", c.curriculum.lr_decay},
-                     {"lr_min_scale", c.curriculum.lr_min_scale}};
+                     {"lr_min_scale", c.curriculum.lr_min_scale},
+                     {"variety", c.curriculum.variety},
+                     {"variety_share", c.curriculum.variety_share}};
   j["eval"] = {{"intervention", c.eval.intervention}, {"deterministic", c.eval.deterministic}};
   j["train"] = {{"checkpoint_interval", c.train.checkpoint_interval},
                 {"log_window", c.train.log_window},

@@ -210,8 +210,7 @@ void MappoTrainer::LogEvent(const std::string& json_line) {
 
 MetricSummary MappoTrainer::Evaluate(const std::string& scenario, int episodes, std::uint64_t seed) {
   NavEnv& env = impl_->eval_env;
-  const int index = env.ScenarioIndex(scenario);
-  return RunRollouts(&env, index, &impl_->evaluating, episodes, seed).summary;
+  return RunRollouts(&env, env.ScenarioPool(scenario), &impl_->evaluating, episodes, seed).summary;
 }
 
 MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* stop,

@@ -126,16 +126,17 @@ RolloutReport EvalTeam::Evaluate(const std::string& scenario, int episodes, std:
   task.intervention.enabled = intervention;
   if (safety) task.safety.enabled = *safety;
   NavEnv env(sim_, task);
-  const int index = env.ScenarioIndex(scenario);
+  const std::vector<int> pool = env.ScenarioPool(scenario);
   std::unique_ptr<Policy> policy;
   if (masac_) {
     policy = std::make_unique<LearnedPolicy>(masac_.get(), /*deterministic=*/true, name_);
   } else if (mappo_) {
     policy = std::make_unique<MappoPolicy>(mappo_.get(), /*deterministic=*/true);
   } else {
-    policy = MakeScriptedPolicy(name_, env.GoalZScale(index));
+    policy = MakeScriptedPolicy(name_, env.GoalZScale(pool.front()));
   }
-  RolloutReport r = RunRollouts(&env, index, policy.get(), episodes, seed, record_episode);
+  RolloutReport r = RunRollouts(&env, pool, policy.get(), episodes, seed, record_episode);
+  r.scenario = scenario;
   return r;
 }
 

@@ -182,6 +182,8 @@ struct Trainer::Impl {
   ReplayBatch batch;
   BcBatch bc;
   std::deque<std::pair<bool, bool>> recent;  // (all arrived, any collision) of recent episodes
+  std::vector<ScenarioType> stage_types;                    // (stages) the type of each stage
+  std::vector<std::pair<ScenarioType, int>> variety;        // curriculum.variety members: (type, train_env index)
   int nonfinite_in_a_row = 0;
   std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
 };
@@ -231,6 +233,17 @@ Trainer::Trainer(const TrainConfig& config, std::string run_dir)
   for (const auto& name : config_.curriculum.stages) {
     impl_->train_env.ScenarioIndex(name);
     impl_->eval_env.ScenarioIndex(name);
+    impl_->stage_types.push_back(impl_->train_env.model(impl_->train_env.num_scenarios() - 1).scenario().type);
+  }
+  // Training variety after the stages, so stage s stays train_env scenario s.
+  for (const auto& pool : config_.curriculum.variety) {
+    for (const int index : impl_->train_env.ScenarioPool(pool)) {
+      const Scenario& s = impl_->train_env.model(index).scenario();
+      COOPNAV_THROW_UNLESS(s.num_agents() == impl_->learner.num_agents(),
+                           "curriculum.variety: " << s.name << " has " << s.num_agents() << " agents, the stages "
+                                                  << impl_->learner.num_agents());
+      impl_->variety.emplace_back(s.type, index);
+    }
   }
   WriteFileAtomic(run_dir_ + "/config.json", TrainConfigToJson(config_));
   if (!fs::exists(run_dir_ + "/episodes.csv")) WriteFileAtomic(run_dir_ + "/episodes.csv", std::string(kEpisodeCsvHeader) + "\n");
@@ -272,14 +285,29 @@ void Trainer::AppendEpisodeRow(const EpisodeLog& l) {
       << l.safety_rate << "," << l.safety_correction << "," << l.seconds << "\n";
 }
 
-Trainer::EpisodeResult Trainer::RunEpisode(int stage, bool training, const std::atomic<bool>* stop) {
+int Trainer::VarietyScenario() {
+  Impl& m = *impl_;
+  const CurriculumConfig& c = config_.curriculum;
+  if (m.variety.empty() || c.variety_share <= 0.0) return -1;
+  if (m.episode_rng.Uniform() >= c.variety_share) return -1;
+  std::vector<char> reached(4, 0);
+  for (const int s : curriculum_.mastered()) reached[static_cast<std::size_t>(m.stage_types[s])] = 1;
+  if (curriculum_.current_stage() >= 0) reached[static_cast<std::size_t>(m.stage_types[curriculum_.current_stage()])] = 1;
+  std::vector<int> eligible;
+  for (const auto& [type, index] : m.variety)
+    if (reached[static_cast<std::size_t>(type)]) eligible.push_back(index);
+  if (eligible.empty()) return -1;
+  return eligible[m.episode_rng.UniformInt(eligible.size())];
+}
+
+Trainer::EpisodeResult Trainer::RunEpisode(int stage, int scenario, bool training, const std::atomic<bool>* stop) {
   Impl& m = *impl_;
   NavEnv& env = m.train_env;
-  const WorldModel& model = env.model(stage);
+  const WorldModel& model = env.model(scenario);
   const int num_variants = static_cast<int>(model.variants().size());
   const int variant = static_cast<int>(m.episode_rng.UniformInt(static_cast<std::uint64_t>(num_variants)));
   const std::uint64_t seed = m.episode_rng.NextU64();
-  const MultiAgentObs* obs = &env.Reset(seed, stage, variant);
+  const MultiAgentObs* obs = &env.Reset(seed, scenario, variant);
   const int n = env.num_agents();
   EpisodeResult result;
   EpisodeRecord& rec = result.record;
@@ -412,15 +440,14 @@ StageEvaluation Trainer::EvaluateStage(int stage) {
 
 MetricSummary Trainer::Evaluate(const std::string& scenario, int episodes, std::uint64_t seed) {
   NavEnv& env = impl_->eval_env;
-  const int index = env.ScenarioIndex(scenario);
-  return RunRollouts(&env, index, &impl_->evaluating, episodes, seed).summary;
+  return RunRollouts(&env, env.ScenarioPool(scenario), &impl_->evaluating, episodes, seed).summary;
 }
 
 void Trainer::Prefill(const std::vector<int>& stages, const std::atomic<bool>* stop) {
   for (int s : stages) {
     for (int k = 0; k < config_.curriculum.prefill_episodes; ++k) {
       if (stop && stop->load()) return;
-      RunEpisode(s, /*training=*/false, stop);
+      RunEpisode(s, s, /*training=*/false, stop);
     }
     LogEvent(Json({{"event", "prefill"}, {"episode", episode_}, {"stage", config_.curriculum.stages[s]},
                    {"episodes", config_.curriculum.prefill_episodes}, {"replay_size", impl_->replay.size()}})
@@ -468,8 +495,13 @@ TrainSummary Trainer::Run(int max_episodes, const std::atomic<bool>* stop, const
   TrainSummary summary;
   while (episode_ < budget && !curriculum_.finished()) {
     if (stop && stop->load()) break;
-    const int stage = curriculum_.NextEpisodeStage(m.episode_rng);
-    EpisodeResult r = RunEpisode(stage, /*training=*/true, stop);
+    int stage = curriculum_.NextEpisodeStage(m.episode_rng);
+    int scenario = stage;
+    if (const int v = VarietyScenario(); v >= 0) {
+      stage = curriculum_.num_stages();  // the replay and demo tag of variety episodes
+      scenario = v;
+    }
+    EpisodeResult r = RunEpisode(stage, scenario, /*training=*/true, stop);
     if (r.interrupted) break;
     ++episode_;
     EpisodeLog log;

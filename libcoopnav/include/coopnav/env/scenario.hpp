@@ -89,8 +89,16 @@ struct ScenarioLimits {
 Scenario ParseScenario(const std::string& json_text, const std::string& source, double uav_radius = 0.3,
                        const ScenarioLimits& limits = {});
 
-// A built-in name (maze_01 ... maze_07, maze_mix) or a path to a JSON file.
+// A built-in name (maze_01 ... maze_07, maze_mix), a generated one ("generated:<type>:<seed>",
+// env/generator.hpp; the scenario's name and source are then that string), or a path to a JSON file.
 Scenario LoadScenario(const std::string& name_or_path, double uav_radius = 0.3);
+
+// A scenario pool: "generated:<type>:<a>-<b>" is the generated scenarios of seeds a..b (at most
+// kMaxScenarioPool of them), in seed order; any other name is a pool of one, itself. Evaluations
+// of a pool spread their episodes over its members (task/rollout.hpp); a training config may
+// name pools (curriculum.variety). Throws for a malformed generated name.
+inline constexpr int kMaxScenarioPool = 10000;
+std::vector<std::string> ExpandScenarioPool(const std::string& name);
 
 std::vector<std::string> BuiltinScenarioNames();
 bool IsBuiltinScenario(const std::string& name);

@@ -67,6 +67,8 @@ class NavEnv {
   int AddScenario(Scenario scenario);
   // Index of a registered scenario by name, loading `name_or_path` (built-in or file) if new.
   int ScenarioIndex(const std::string& name_or_path);
+  // The indices of a scenario pool's members (ExpandScenarioPool), each loaded if new.
+  std::vector<int> ScenarioPool(const std::string& name_or_pool);
   int num_scenarios() const { return static_cast<int>(models_.size()); }
   const WorldModel& model(int scenario) const;
   // Metres per unit of observation index 2 (goal_z - z) in `scenario`: d_max (S6), or the

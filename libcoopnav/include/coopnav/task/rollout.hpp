@@ -51,6 +51,10 @@ void RecordSafetyStep(const StepInfo& info, EpisodeRecord* record);
 
 RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episodes, std::uint64_t seed,
                           int record_episode = -1);
+// The same over a pool of scenarios (NavEnv::ScenarioPool): episode e flies member e mod S on
+// that member's variant (e / S) mod V, so a pool of one is the call above.
+RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy* policy, int episodes,
+                          std::uint64_t seed, int record_episode = -1);
 
 struct RolloutOptions {
   std::string scenario = "maze_01";  // built-in name or path

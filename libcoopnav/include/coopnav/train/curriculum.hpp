@@ -33,6 +33,14 @@ struct CurriculumConfig {
   // passed stages between evaluations (docs/notebook.md, "Full curriculum").
   double lr_decay = 1.0;
   double lr_min_scale = 0.1;
+  // Training variety (ours, not the paper's; docs/training.md, "Training variety"): with
+  // probability variety_share a training episode flies a scenario drawn uniformly from the
+  // members of the `variety` pools (ExpandScenarioPool, e.g. "generated:local_optima:1-200")
+  // whose type is the type of a stage already reached (mastered or current), instead of the
+  // stage NextEpisodeStage chose. The curriculum never evaluates them. Empty or 0 = off, and then
+  // no random draw is made (runs without it are unchanged).
+  std::vector<std::string> variety = {};
+  double variety_share = 0.0;
 };
 
 struct StageThresholds {

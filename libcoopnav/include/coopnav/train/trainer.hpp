@@ -104,7 +104,11 @@ class Trainer {
  private:
   struct Impl;
   struct EpisodeResult;
-  EpisodeResult RunEpisode(int stage, bool training, const std::atomic<bool>* stop);
+  // One episode of train_env scenario `scenario`; `stage` tags its replay and demo entries
+  // (the curriculum stage, or num_stages() for a variety episode).
+  EpisodeResult RunEpisode(int stage, int scenario, bool training, const std::atomic<bool>* stop);
+  // curriculum.variety: the train_env scenario of this episode's variety draw, or -1.
+  int VarietyScenario();
   StageEvaluation EvaluateStage(int stage);
   void Prefill(const std::vector<int>& stages, const std::atomic<bool>* stop);
   void HandleEvaluation(const std::atomic<bool>* stop);
