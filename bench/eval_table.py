@@ -11,6 +11,9 @@ TEAM is what coopnav-eval takes as its policy flag: "--policy builtin", "--run r
 data/configs/eval/noise_off.json (no start jitter, command or LiDAR noise: deterministic on the
 static mazes, comparable with every earlier measurement), "on" with noise_on.json (20 distinct
 flights per maze). "--safety off" reports a filter-trained team's own xi without the filter.
+--scenarios takes any coopnav-eval scenario, pools included (--heldout adds the four held-out
+generated pools generated:<type>:1001-1020, never used by a training config: 20 episodes = 20
+different mazes).
 """
 import argparse
 import json
@@ -44,8 +47,11 @@ def main():
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--seed", type=int, default=100)
     ap.add_argument("--scenarios", default=",".join(PAPER))
+    ap.add_argument("--heldout", action="store_true", help="also the held-out pools generated:<type>:1001-1020")
     ap.add_argument("--json")
     a = ap.parse_args()
+    if a.heldout:
+        a.scenarios += "," + ",".join(f"generated:{t}:1001-1020" for t in ("basic", "local_optima", "dynamic", "test"))
     team = a.team
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -70,8 +76,8 @@ def main():
         for p in protocols:
             d = out[f"{p}/{m}"]
             cells.append(f"{d['eta']:.2f} / {d['xi']:.2f} ({d['spl']:.2f})")
-        pe, px = PAPER.get(m, (float("nan"), float("nan")))
-        print(f"| {m} | {pe:.2f} / {px:.2f} | " + " | ".join(cells) + " |")
+        paper = f"{PAPER[m][0]:.2f} / {PAPER[m][1]:.2f}" if m in PAPER else "-"
+        print(f"| {m} | {paper} | " + " | ".join(cells) + " |")
     if a.json:
         json.dump({"team": team, "safety": a.safety, "episodes": a.episodes, "seed": a.seed, "results": out},
                   open(a.json, "w"), indent=1)

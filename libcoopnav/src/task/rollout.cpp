@@ -181,6 +181,7 @@ std::string RolloutReportJson(const RolloutReport& r) {
   for (const auto& ep : r.records) {
     const EpisodeRecord& e = ep.record;
     Json x = Json::object();
+    x["scenario"] = e.scenario;  // the member flown, for a pool
     x["variant"] = e.variant;
     x["seed"] = ep.seed;
     x["steps"] = e.steps;
