@@ -46,6 +46,7 @@ RunResult Run(const std::vector<Sample>& traj, const Eigen::Vector2d& goal, cons
     r.seen.repeat |= f.repeat;
     r.seen.block |= f.block;
     r.seen.wander |= f.wander;
+    r.seen.stall |= f.stall;
     if (trig) {
       if (r.first_trigger < 0) r.first_trigger = static_cast<int>(t);
       ++r.triggers;
@@ -120,6 +121,28 @@ TEST_CASE("C_wander triggers on large-scale circling far from the goal", "[task]
   CHECK_FALSE(r.seen.repeat);
   CHECK_FALSE(r.seen.block);
   CHECK(r.triggers >= 1);
+}
+
+TEST_CASE("C_stall (off by default) sees a small circle 4-8 m from the goal that S8's conditions miss", "[task][intervention]") {
+  // A circle of radius 0.75 m (span 1.5 m > hover_span) centred 7 m from the goal (beyond
+  // block_distance, short of wander_distance), 0.25 m/step: three or four 1 m cells entered in
+  // turn, so rho = unique / entries stays >= 0.35 once the window holds a few laps.
+  std::vector<Sample> t;
+  const Eigen::Vector2d c(10.5, 10.5), goal(17.5, 10.5);
+  for (int i = 0; i < 120; ++i) {
+    const double a = 0.25 * i / 0.75;
+    t.push_back({c + 0.75 * Eigen::Vector2d(std::cos(a), std::sin(a)), 0.5});
+  }
+  const RunResult off = Run(t, goal);
+  CHECK_FALSE(off.seen.Any());
+  CHECK(off.triggers == 0);
+  InterventionConfig config;
+  config.stall = true;
+  const RunResult on = Run(t, goal, config);
+  CHECK(on.seen.stall);
+  CHECK(on.first_trigger == 29);  // mean progress over the first full window is ~0
+  // A straight flight to the goal makes progress: C_stall stays off.
+  CHECK_FALSE(Run(Straight(), {19.5, 10.0}, config).seen.Any());
 }
 
 TEST_CASE("No trigger inside the goal neighbourhood", "[task][intervention]") {

@@ -34,6 +34,7 @@ LocalOptimaFlags DiagnoseLocalOptima(const WindowSummary& w, const InterventionC
   f.repeat = w.unique_ratio < rho_target;
   f.block = w.distance < c.block_distance && w.mean_progress < c.min_progress && w.mean_goal_reading < c.block_reading;
   f.wander = w.distance > c.wander_distance && w.mean_progress < c.min_progress && w.span > c.wander_span;
+  f.stall = c.stall && w.mean_progress < c.min_progress;
   return f;
 }
 

@@ -20,6 +20,12 @@ struct InterventionConfig {
   double block_reading = 0.25;     // C_block: mean normalised reading towards the goal below this
   double wander_distance = 8.0;    // m, C_wander: goal farther than this
   double wander_span = 4.0;        // m, C_wander: span above this
+  // C_stall (ours, not S8; off by default): mean progress below min_progress at any goal distance
+  // and span. S8 leaves a gap: a UAV circling 1-2 m across (above hover_span) 4-8 m from its goal
+  // (beyond C_block, short of C_wander) through few cells (C_repeat counts cell entries, so
+  // two or three cells flown in turn keep rho >= 0.35) is seen by no condition and can circle
+  // behind a wall for the whole episode (docs/task.md, docs/notebook.md "Training variety").
+  bool stall = false;
   double goal_margin = 0.5;        // m, trigger only when d > r_goal + goal_margin (d_min)
   int duration = 15;               // steps the override lasts
   int cooldown = 10;               // steps after an override before the next trigger
@@ -90,7 +96,8 @@ struct LocalOptimaFlags {
   bool repeat = false;
   bool block = false;
   bool wander = false;
-  bool Any() const { return hover || repeat || block || wander; }
+  bool stall = false;  // InterventionConfig::stall
+  bool Any() const { return hover || repeat || block || wander || stall; }
 };
 
 // What the diagnosis sees of the last W steps.
