@@ -1,6 +1,5 @@
 #include <catch2/catch.hpp>
 
-#include <chrono>
 #include <cmath>
 #include <map>
 #include <string>
@@ -298,12 +297,18 @@ TEST_CASE("dynamic: every moving box sweeps across an A* path, clear of the boun
   }
 }
 
-TEST_CASE("GenerateScenario does not retry without bound (time per 30 x 30 maze)", "[env][generator]") {
+TEST_CASE("GenerateScenario does not retry without bound: few attempts per maze", "[env][generator]") {
+  // The attempt that succeeded is in the file's description ("attempt K"); a recipe that keeps failing
+  // its own checks shows here, without timing anything (speed belongs to benchmarks).
   for (ScenarioType t : kTypes) {
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int seed = 100; seed < 105; ++seed) GenerateScenario(t, seed);
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / 5;
-    INFO(ToString(t) << ": " << ms << " ms per maze");
-    CHECK(ms < 1000.0);  // catches runaway retries, not a benchmark (shared machines, Debug builds)
+    int total = 0;
+    for (int seed = 100; seed < 120; ++seed) {
+      const std::string d = GenerateScenarioJson(t, seed);
+      const std::size_t at = d.find("attempt ");
+      REQUIRE(at != std::string::npos);
+      total += std::stoi(d.substr(at + 8));
+    }
+    INFO(ToString(t) << ": " << total << " failed attempts over 20 seeds");
+    CHECK(total < 20 * 10);
   }
 }
