@@ -7,6 +7,7 @@
 #include <iomanip>
 #include <iostream>
 #include <optional>
+#include <sstream>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
@@ -77,10 +78,14 @@ int main(int argc, char** argv) {
     const coopnav::RolloutReport r =
         team->Evaluate(scenario, episodes, seed, with_intervention, svg_path.empty() ? -1 : 0, with_safety);
     const coopnav::MetricSummary& s = r.summary;
+    // As the JSON's null: no episode had every agent arrive, so there is no gap to report.
+    std::ostringstream gap;
+    gap << std::fixed << std::setprecision(3);
+    if (s.arrival_gap_episodes > 0) gap << s.arrival_gap << " steps"; else gap << "none (no episode all arrived)";
     std::cout << std::fixed << std::setprecision(3) << r.scenario << " policy=" << r.policy << " episodes=" << s.episodes
               << "\n  eta " << s.eta << " [" << s.eta_ci.lo << ", " << s.eta_ci.hi << "]  xi " << s.xi << " [" << s.xi_ci.lo
-              << ", " << s.xi_ci.hi << "]  terminal_distance " << s.terminal_distance << " m  arrival_gap " << s.arrival_gap
-              << " steps  spl " << s.spl << "  intervention_rate " << s.intervention_rate << "\n  collision episodes by type: static "
+              << ", " << s.xi_ci.hi << "]  terminal_distance " << s.terminal_distance << " m  arrival_gap " << gap.str()
+              << "  spl " << s.spl << "  intervention_rate " << s.intervention_rate << "\n  collision episodes by type: static "
               << s.xi_by_type[0] << "  agent " << s.xi_by_type[1] << "  dynamic " << s.xi_by_type[2]
               << "  (events while overridden: " << s.overridden_collision_share << ")\n";
     if (r.safety)

@@ -7,6 +7,8 @@
 // the callback runs the rollouts; an error prints one line and exits 1 through CLI11.
 #pragma once
 
+#include <cmath>
+
 #include <CLI/CLI.hpp>
 #include <cstdint>
 #include <iomanip>
@@ -48,7 +50,10 @@ inline void RunRolloutCommand(const RolloutArgs& a) {
             << " intervention=" << (r.intervention ? "on" : "off") << " safety=" << (r.safety ? "on" : "off")
             << " episodes=" << r.episodes << "\n"
             << "  eta " << r.eta << "  xi " << r.xi << "  terminal_distance " << r.terminal_distance << " m"
-            << "  arrival_gap " << r.arrival_gap << " steps  intervention_rate " << r.intervention_rate << "\n";
+            << "  arrival_gap ";
+  // As the JSON's null: NaN when no episode had every agent arrive.
+  if (std::isnan(r.arrival_gap)) std::cout << "none (no episode all arrived)"; else std::cout << r.arrival_gap << " steps";
+  std::cout << "  intervention_rate " << r.intervention_rate << "\n";
   if (r.safety)
     std::cout << "  safety filter: corrected " << r.summary.safety_rate << " of agent-steps, mean correction "
               << r.summary.safety_correction << "\n";

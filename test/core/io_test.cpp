@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 
 #include "coopnav/core/error.hpp"
@@ -14,6 +15,9 @@ TEST_CASE("WriteFileAtomic replaces a file and ReadFile reads it back", "[core][
   coopnav::WriteFileAtomic(path, "second");
   REQUIRE(coopnav::ReadFile(path) == "second");
   REQUIRE_THROWS_WITH(coopnav::ReadFile(path, 3), Catch::Contains("larger than the limit"));
+  const std::string dir = path + ".d";
+  std::filesystem::create_directories(dir);
+  REQUIRE_THROWS_WITH(coopnav::ReadFile(dir), Catch::Contains(dir + ": is a directory"));
   std::remove(path.c_str());
   REQUIRE_THROWS_WITH(coopnav::ReadFile(path), Catch::Contains("cannot open file"));
 }

@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 
 #include "coopnav/core/error.hpp"
@@ -13,6 +14,9 @@
 namespace coopnav {
 
 std::string ReadFile(const std::string& path, std::size_t max_bytes) {
+  // A directory opens as a stream on Linux and reports a size of 2^63 - 1.
+  std::error_code ec;
+  COOPNAV_THROW_UNLESS(!std::filesystem::is_directory(path, ec), path << ": is a directory, not a file");
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   COOPNAV_THROW_UNLESS(in, path << ": cannot open file (" << std::strerror(errno) << ")");
   const std::streamoff size = in.tellg();
