@@ -863,7 +863,7 @@ void CheckOptions(ScenarioType type, const GeneratorOptions& o) {
 // One attempt: a layout from `rng`, its JSON, validated. nullopt (with `why`) if it fails a check.
 std::optional<std::pair<std::string, Scenario>> Attempt(ScenarioType type, std::uint64_t seed, const GeneratorOptions& o,
                                                         int attempt, Rng rng, std::string* why) {
-  const std::string source = "generated:" + std::string(ToString(type)) + ":" + std::to_string(seed);
+  const std::string source = GeneratedScenarioName(type, seed);
   Rng pair_rng = rng.Fork(1), static_rng = rng.Fork(2), moving_rng = rng.Fork(3);
   Layout l;
   l.size = o.size;

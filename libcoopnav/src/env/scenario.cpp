@@ -283,19 +283,23 @@ std::uint64_t ParseSeed(const std::string& text, const std::string& name) {
 
 }  // namespace
 
+std::string GeneratedScenarioName(ScenarioType type, std::uint64_t seed) {
+  return std::string(kGeneratedPrefix) + ToString(type) + ":" + std::to_string(seed);
+}
+
 std::vector<std::string> ExpandScenarioPool(const std::string& name) {
   ScenarioType type;
   std::string rest;
   if (!SplitGeneratedName(name, &type, &rest)) return {name};
   const std::size_t dash = rest.find('-');
-  if (dash == std::string::npos) return {std::string(kGeneratedPrefix) + ToString(type) + ":" + std::to_string(ParseSeed(rest, name))};
+  if (dash == std::string::npos) return {GeneratedScenarioName(type, ParseSeed(rest, name))};
   const std::uint64_t a = ParseSeed(rest.substr(0, dash), name);
   const std::uint64_t b = ParseSeed(rest.substr(dash + 1), name);
   COOPNAV_THROW_UNLESS(a <= b && b - a < static_cast<std::uint64_t>(kMaxScenarioPool),
                        "scenario pool \"" << name << "\": expected a <= b and at most " << kMaxScenarioPool
                                            << " seeds, got " << a << "-" << b);
   std::vector<std::string> out;
-  for (std::uint64_t k = a; k <= b; ++k) out.push_back(std::string(kGeneratedPrefix) + ToString(type) + ":" + std::to_string(k));
+  for (std::uint64_t k = a; k <= b; ++k) out.push_back(GeneratedScenarioName(type, k));
   return out;
 }
 
@@ -309,7 +313,7 @@ Scenario LoadScenario(const std::string& name_or_path, double uav_radius) {
     options.uav_radius = uav_radius;
     const std::uint64_t seed = ParseSeed(rest, name_or_path);
     Scenario s = GenerateScenario(type, seed, options);
-    s.name = s.source = std::string(kGeneratedPrefix) + ToString(type) + ":" + std::to_string(seed);
+    s.name = s.source = GeneratedScenarioName(type, seed);
     return s;
   }
   if (IsBuiltinScenario(name_or_path)) {

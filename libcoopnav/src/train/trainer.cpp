@@ -1,6 +1,7 @@
 #include "coopnav/train/trainer.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <deque>
@@ -231,9 +232,9 @@ Trainer::Trainer(const TrainConfig& config, std::string run_dir)
   impl_->warmup_rng = root.Fork(3);
   impl_->sample_rng = root.Fork(4);
   for (const auto& name : config_.curriculum.stages) {
-    impl_->train_env.ScenarioIndex(name);
+    const int index = impl_->train_env.ScenarioIndex(name);
     impl_->eval_env.ScenarioIndex(name);
-    impl_->stage_types.push_back(impl_->train_env.model(impl_->train_env.num_scenarios() - 1).scenario().type);
+    impl_->stage_types.push_back(impl_->train_env.model(index).scenario().type);
   }
   // Training variety after the stages, so stage s stays train_env scenario s.
   for (const auto& pool : config_.curriculum.variety) {
@@ -290,9 +291,9 @@ int Trainer::VarietyScenario() {
   const CurriculumConfig& c = config_.curriculum;
   if (m.variety.empty() || c.variety_share <= 0.0) return -1;
   if (m.episode_rng.Uniform() >= c.variety_share) return -1;
-  std::vector<char> reached(4, 0);
-  for (const int s : curriculum_.mastered()) reached[static_cast<std::size_t>(m.stage_types[s])] = 1;
-  if (curriculum_.current_stage() >= 0) reached[static_cast<std::size_t>(m.stage_types[curriculum_.current_stage()])] = 1;
+  std::array<bool, 4> reached{};  // by ScenarioType
+  for (const int s : curriculum_.mastered()) reached[static_cast<std::size_t>(m.stage_types[s])] = true;
+  if (curriculum_.current_stage() >= 0) reached[static_cast<std::size_t>(m.stage_types[curriculum_.current_stage()])] = true;
   std::vector<int> eligible;
   for (const auto& [type, index] : m.variety)
     if (reached[static_cast<std::size_t>(type)]) eligible.push_back(index);

@@ -99,6 +99,8 @@ Scenario LoadScenario(const std::string& name_or_path, double uav_radius = 0.3);
 // name pools (curriculum.variety). Throws for a malformed generated name.
 inline constexpr int kMaxScenarioPool = 10000;
 std::vector<std::string> ExpandScenarioPool(const std::string& name);
+// "generated:<type>:<seed>", the name (and source) of a generated scenario loaded by name.
+std::string GeneratedScenarioName(ScenarioType type, std::uint64_t seed);
 
 std::vector<std::string> BuiltinScenarioNames();
 bool IsBuiltinScenario(const std::string& name);
