@@ -4,7 +4,9 @@
 // run config's eval.intervention) on one
 // pair variant and prints a CSV row per agent and step: position, whether the action was
 // overridden, whether the diagnosis triggered, contacts by type (static, agent, dynamic), the
-// policy's and the executed horizontal action.
+// policy's and the executed horizontal action, the goal distance and the free length of the body
+// corridor towards the goal (the intervention's line-of-sight test compares it with the goal
+// distance, capped at the LiDAR range).
 // A summary per agent (overridden steps, longest override, arrival step) goes to stderr.
 // docs/notebook.md ("Full curriculum", item 14) quotes it for maze_02.
 #include <algorithm>
@@ -13,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "coopnav/task/intervention.hpp"
 #include "coopnav/task/nav_env.hpp"
 #include "coopnav/train/learned_policy.hpp"
 #include "coopnav/train/trainer.hpp"
@@ -25,8 +28,10 @@ int main(int argc, char** argv) {
   try {
     const auto number = [](const char* text, const char* what) {
       std::size_t used = 0;
-      const long long v = std::stoll(text, &used);
-      if (used != std::string(text).size() || v < 0) throw std::invalid_argument(std::string(what) + ": expected a non-negative integer, got '" + text + "'");
+      const std::string s(text);
+      const bool digits = !s.empty() && s.find_first_not_of("0123456789") == std::string::npos;
+      const unsigned long long v = digits ? std::stoull(s, &used) : 0;  // the full seed range of coopnav-eval's records
+      if (!digits || used != s.size()) throw std::invalid_argument(std::string(what) + ": expected a non-negative integer, got '" + text + "'");
       return v;
     };
     coopnav::TrainConfig config;
@@ -36,8 +41,8 @@ int main(int argc, char** argv) {
     coopnav::NavEnv env(config.sim, config.task);
     const int sc = env.ScenarioIndex(argv[2]);
     const int variants = static_cast<int>(env.model(sc).variants().size());
-    const long long variant = number(argv[3], "VARIANT");
-    if (variant >= variants) throw std::invalid_argument("VARIANT: " + std::string(argv[3]) + " >= the scenario's " + std::to_string(variants) + " pair variants");
+    const unsigned long long variant = number(argv[3], "VARIANT");
+    if (variant >= static_cast<unsigned long long>(variants)) throw std::invalid_argument("VARIANT: " + std::string(argv[3]) + " >= the scenario's " + std::to_string(variants) + " pair variants");
     const std::uint64_t seed = argc > 4 ? static_cast<std::uint64_t>(number(argv[4], "SEED")) : 100;
     const coopnav::MultiAgentObs* obs = &env.Reset(seed, sc, static_cast<int>(variant));
     const int n = env.num_agents();
@@ -45,7 +50,7 @@ int main(int argc, char** argv) {
     coopnav::Rng rng(1);
     Eigen::MatrixX3d actions;
     std::vector<int> overridden(n, 0), run(n, 0), longest(n, 0), arrived_at(n, -1);
-    std::cout << "step,agent,x,y,z,overridden,triggered,dead_end,arrived,static,agent_contact,dynamic,policy_vx,policy_vy,executed_vx,executed_vy\n";
+    std::cout << "step,agent,x,y,z,overridden,triggered,dead_end,arrived,static,agent_contact,dynamic,policy_vx,policy_vy,executed_vx,executed_vy,goal_distance,goal_clearance\n";
     for (int t = 0; !env.done(); ++t) {
       policy.Act(*obs, rng, &actions);
       const coopnav::StepResult& r = env.Step(actions);
@@ -62,7 +67,11 @@ int main(int argc, char** argv) {
                   << int(r.info.arrived[i]) << ",";
         for (int c = 0; c < coopnav::kNumCollisionTypes; ++c) std::cout << int(r.info.collisions[i][c]) << ",";
         std::cout << actions(i, 0) << "," << actions(i, 1) << ","
-                  << r.info.executed_actions(i, 0) << "," << r.info.executed_actions(i, 1) << "\n";
+                  << r.info.executed_actions(i, 0) << "," << r.info.executed_actions(i, 1) << ",";
+        const Eigen::Vector3d to_goal = env.state().goal[i] - p;
+        const double clearance = coopnav::DirectionalClearance(env.state().lidar_ranges.row(i).data(), config.sim.lidar.num_rays,
+                                                               std::atan2(to_goal.y(), to_goal.x()), config.task.intervention);
+        std::cout << to_goal.norm() << "," << clearance << "\n";
       }
     }
     for (int i = 0; i < n; ++i) {
