@@ -244,6 +244,103 @@ TEST_CASE("DirectionalClearance is the free length of the body corridor, wrappin
   CHECK(DirectionalClearance(ranges.data(), 500, 2 * kPi - 0.01, 0.5, 0.5) == Approx(std::cos(2 * kPi * 5 / 500 - 0.01)));
 }
 
+TEST_CASE("GoalInSight: a goal beyond the LiDAR range is in sight only with sight_beyond_range", "[task][intervention]") {
+  std::vector<float> ranges(500, 12.0f);  // nothing within 12 m
+  const double angle = 0.37;               // between rays 29 (0.3644) and 30 (0.3770)
+  const Eigen::Vector2d far = 20.0 * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+  const Eigen::Vector2d near = 5.0 * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+  InterventionConfig c;
+  REQUIRE_FALSE(c.sight_beyond_range);  // the rule of every run before the field existed
+  // The free corridor reads 12 cos(delta) of its outermost ray (|sin delta| < 0.5 / 12): < 12.
+  CHECK(DirectionalClearance(ranges.data(), 500, angle, c) < 12.0);
+  CHECK(DirectionalClearance(ranges.data(), 500, angle, c) >= 12.0 * std::cos(std::asin(0.5 / 12.0)));
+  CHECK_FALSE(GoalInSight(ranges.data(), 500, 12.0, far, c));  // never, for a goal beyond the range
+  CHECK(GoalInSight(ranges.data(), 500, 12.0, near, c));
+  c.sight_beyond_range = true;
+  CHECK(DirectionalClearance(ranges.data(), 500, angle, c.half_width, c.contact_half_width, 12.0) == 12.0);
+  CHECK(GoalInSight(ranges.data(), 500, 12.0, far, c));
+  CHECK(GoalInSight(ranges.data(), 500, 12.0, near, c));
+  // A return inside the corridor hides both goals beyond it, with or without the switch.
+  ranges[30] = 4.0f;
+  for (const bool beyond : {false, true}) {
+    c.sight_beyond_range = beyond;
+    CHECK_FALSE(GoalInSight(ranges.data(), 500, 12.0, far, c));
+    CHECK_FALSE(GoalInSight(ranges.data(), 500, 12.0, near, c));
+    CHECK(GoalInSight(ranges.data(), 500, 12.0, 0.5 * near, c));  // 2.5 m, short of the return
+  }
+  // A noisy return just short of the range is a return: it still blocks a goal beyond it.
+  ranges[30] = 11.98f;
+  CHECK_FALSE(GoalInSight(ranges.data(), 500, 12.0, far, c));
+}
+
+namespace {
+// Exact ranges of 500 rays from the origin to a wall x = 2 (y in [-8, 8]) with a door at
+// y in [door_low, door_high], everything else free within 12 m.
+std::vector<float> DoorRanges(double door_low, double door_high) {
+  std::vector<float> r(500, 12.0f);
+  for (int i = 0; i < 500; ++i) {
+    const double a = 2 * kPi * i / 500;
+    if (std::cos(a) <= 1e-9) continue;
+    const double d = 2.0 / std::cos(a), y = d * std::sin(a);
+    if (d < 12.0 && std::abs(y) <= 8.0 && (y < door_low || y > door_high)) r[i] = static_cast<float>(d);
+  }
+  return r;
+}
+}  // namespace
+
+TEST_CASE("OpeningDirections: the middle of a door, none all round or for a gap narrower than the body", "[task][intervention]") {
+  // A 1.4 m door 2 m east, y in [0.5, 1.9]: its middle (2, 1.2), 30.96 degrees, up to the
+  // ray spacing (0.72 degrees) at its edges.
+  const std::vector<float> door = DoorRanges(0.5, 1.9);
+  const std::vector<double> angles = OpeningDirections(door.data(), 500, 6.0, 1.0);
+  // Two runs of deep rays: the door, and the open west half bounded by the wall's ends.
+  REQUIRE(angles.size() == 2);
+  CHECK(angles[0] == Approx(std::atan2(1.2, 2.0)).margin(0.02));
+  // The wall ends' chord middle (2, 0) lies behind that run: its angular middle instead, west.
+  CHECK(std::abs(std::remainder(angles[1] - kPi, 2 * kPi)) < 0.02);
+  // A 0.8 m gap is narrower than a 1.0 m body corridor: only the west half is left.
+  const std::vector<float> slit = DoorRanges(0.5, 1.3);
+  CHECK(OpeningDirections(slit.data(), 500, 6.0, 1.0).size() == 1);
+  // Nothing nearer than the depth: open all round, no opening.
+  const std::vector<float> open(500, 12.0f);
+  CHECK(OpeningDirections(open.data(), 500, 6.0, 1.0).empty());
+  // A run across ray 0 is one opening, not two.
+  std::vector<float> wrap(500, 3.0f);
+  for (int i = 490; i < 500; ++i) wrap[i] = 12.0f;
+  for (int i = 0; i < 10; ++i) wrap[i] = 12.0f;
+  const std::vector<double> across = OpeningDirections(wrap.data(), 500, 6.0, 0.5);
+  REQUIRE(across.size() == 1);
+  CHECK(std::abs(std::remainder(across[0], 2 * kPi)) < 0.01);  // rays 489 and 10 bound it: half a ray off 0
+}
+
+TEST_CASE("openings: the escape flies through a door no uniform direction passes", "[task][intervention]") {
+  const std::vector<float> door = DoorRanges(0.5, 1.9);
+  MemoryConfig mc;
+  VisitMemory memory({-10.0, -10.0}, {10.0, 10.0}, mc);
+  memory.Reset(Eigen::Vector3d(0, 0, 1.8));
+  InterventionConfig c;
+  REQUIRE_FALSE(c.openings);
+  const Eigen::Vector2d goal(10.0, 1.2);  // beyond the wall
+  EscapeChoice off, on;
+  ChooseEscapeDirection(Eigen::Vector2d::Zero(), memory, door.data(), 500, 12.0, Eigen::Vector2d::Zero(), c, &off, goal);
+  REQUIRE(off.candidates.size() == 16);
+  for (int k = 0; k <= 2; ++k) CHECK(off.candidates[k].clearance < 3.0);  // 0, 22.5, 45 degrees end at the wall
+  c.openings = true;
+  ChooseEscapeDirection(Eigen::Vector2d::Zero(), memory, door.data(), 500, 12.0, Eigen::Vector2d::Zero(), c, &on, goal);
+  REQUIRE(on.candidates.size() == 18);
+  // The uniform candidates and the dead-end test are unchanged; the door's direction wins.
+  for (int k = 0; k < 16; ++k) {
+    CHECK(on.candidates[k].angle == off.candidates[k].angle);
+    CHECK(on.candidates[k].score == off.candidates[k].score);
+  }
+  CHECK(on.num_blocked == off.num_blocked);
+  CHECK(on.candidates[16].angle == Approx(std::atan2(1.2, 2.0)).margin(0.02));
+  CHECK(on.candidates[16].clearance > 10.0);
+  // It outscores every uniform direction towards the wall (in a fresh memory, clear novel ways
+  // along the wall score as high: the clearance horizon caps them all at 4 m).
+  for (int k = 0; k <= 2; ++k) CHECK(on.candidates[16].score > off.candidates[k].score + 0.5);
+}
+
 namespace {
 // Exact ranges of 500 rays from the origin to the walls y = north (if > 0) and x = -west (if > 0),
 // capped at 12 m.

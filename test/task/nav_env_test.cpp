@@ -179,10 +179,9 @@ TEST_CASE("NavEnv: an override ends only with the goal in line of sight (or at m
       if (was_active[i] && !active && !s.arrived[i]) {
         ++ends;
         const Eigen::Vector3d to_goal = s.goal[i] - s.position[i];
-        const double los = DirectionalClearance(s.lidar_ranges.row(i).data(), env.sim_config().lidar.num_rays,
-                                                std::atan2(to_goal.y(), to_goal.x()), ic);
         INFO("agent " << i << " step " << s.step);
-        CHECK((los >= std::min(to_goal.head<2>().norm(), env.sim_config().lidar.range) ||
+        CHECK((GoalInSight(s.lidar_ranges.row(i).data(), env.sim_config().lidar.num_rays,
+                           env.sim_config().lidar.range, to_goal.head<2>(), ic) ||
                env.monitor(i).overridden_steps() >= ic.max_override));
       }
       was_active[i] = active;

@@ -43,7 +43,7 @@ bool TriggerAllowed(double distance, double r_goal, const InterventionConfig& c)
 }
 
 double DirectionalClearance(const float* ranges, int num_rays, double angle, double half_width,
-                            double contact_half_width) {
+                            double contact_half_width, double no_return) {
   const double contact = contact_half_width > 0.0 ? std::min(contact_half_width, half_width) : half_width;
   const double margin = half_width - contact;
   double m = std::numeric_limits<double>::infinity();
@@ -54,13 +54,55 @@ double DirectionalClearance(const float* ranges, int num_rays, double angle, dou
     // A hit counts inside the full corridor only if passing it would bring the UAV more than the
     // margin (half_width - contact_half_width) closer than it is now; the body's own width always.
     const double width = std::min(half_width, std::max(contact, r - margin));
-    if (r * std::abs(std::sin(delta)) < width) m = std::min(m, r * std::cos(delta));
+    if (r * std::abs(std::sin(delta)) < width) m = std::min(m, r >= no_return ? no_return : r * std::cos(delta));
   }
   return std::isfinite(m) ? m : 0.0;
 }
 
+bool GoalInSight(const float* ranges, int num_rays, double lidar_range, const Eigen::Vector2d& to_goal,
+                 const InterventionConfig& c) {
+  const double no_return = c.sight_beyond_range ? lidar_range : std::numeric_limits<double>::infinity();
+  return DirectionalClearance(ranges, num_rays, std::atan2(to_goal.y(), to_goal.x()), c.half_width,
+                              c.contact_half_width, no_return) >= std::min(to_goal.norm(), lidar_range);
+}
+
 double DirectionalClearance(const float* ranges, int num_rays, double angle, const InterventionConfig& c) {
   return DirectionalClearance(ranges, num_rays, angle, c.half_width, c.contact_half_width);
+}
+
+std::vector<double> OpeningDirections(const float* ranges, int num_rays, double depth, double min_width) {
+  std::vector<double> angles;
+  int start = -1;  // a ray with a return nearer than depth: runs of deep rays begin after it
+  for (int i = 0; i < num_rays && start < 0; ++i)
+    if (ranges[i] < depth) start = i;
+  if (start < 0) return angles;  // open all round
+  const auto hit = [&](int ray) {
+    const double a = kTwoPi * ray / num_rays;
+    return Eigen::Vector2d(ranges[ray] * std::cos(a), ranges[ray] * std::sin(a));
+  };
+  for (int i = 1; i < num_rays;) {
+    if (ranges[(start + i) % num_rays] < depth) {
+      ++i;
+      continue;
+    }
+    int length = 0;
+    while (i + length < num_rays && ranges[(start + i + length) % num_rays] >= depth) ++length;
+    const int first = (start + i) % num_rays;
+    const Eigen::Vector2d a = hit((start + i - 1) % num_rays), b = hit((start + i + length) % num_rays);
+    if ((a - b).norm() >= min_width) {
+      const Eigen::Vector2d middle = 0.5 * (a + b);
+      double angle = std::atan2(middle.y(), middle.x());
+      if (angle < 0.0) angle += kTwoPi;
+      // A run wider than half a turn (open space beside a wall) has its chord behind the UAV:
+      // fly the middle of the run instead.
+      const double into_run = std::remainder(angle - kTwoPi * first / num_rays, kTwoPi);
+      if (into_run < 0.0 || into_run > kTwoPi * (length - 1) / num_rays)
+        angle = std::fmod(kTwoPi * (first + 0.5 * (length - 1)) / num_rays, kTwoPi);
+      angles.push_back(angle);
+    }
+    i += length;
+  }
+  return angles;
 }
 
 void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& memory, const float* ranges,
@@ -70,13 +112,10 @@ void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& m
   choice->candidates.resize(c.num_candidates);
   const double motion_norm = recent_motion.norm();
   const double goal_norm = goal_direction.norm();
-  int blocked = 0;
-  for (int k = 0; k < c.num_candidates; ++k) {
-    EscapeCandidate& e = choice->candidates[k];
-    e.angle = kTwoPi * k / c.num_candidates;
+  // Clearance, novelty and penalty of the candidate flying `e.angle`.
+  const auto assess = [&](EscapeCandidate& e) {
     const Eigen::Vector2d dir(std::cos(e.angle), std::sin(e.angle));
     e.clearance = DirectionalClearance(ranges, num_rays, e.angle, c);
-    blocked += e.clearance < c.dead_end_clearance ? 1 : 0;
     // Novelty of the cells ahead. A cell behind the first obstacle cannot be reached along this
     // direction, so it counts as nothing new rather than as an unexplored promise.
     double novelty = 0.0;
@@ -96,15 +135,30 @@ void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& m
     const double backtrack = motion_norm > kMinMotion ? std::max(0.0, -dir.dot(recent_motion) / motion_norm) : 0.0;
     const double regress = goal_norm > kMinMotion ? std::max(0.0, -dir.dot(goal_direction) / goal_norm) : 0.0;
     e.penalty = backtrack + (probes > 0 ? static_cast<double>(revisits) / probes : 0.0) + c.goal_regress * regress;
+  };
+  int blocked = 0;
+  for (int k = 0; k < c.num_candidates; ++k) {
+    EscapeCandidate& e = choice->candidates[k];
+    e.angle = kTwoPi * k / c.num_candidates;
+    assess(e);
+    blocked += e.clearance < c.dead_end_clearance ? 1 : 0;
   }
+  // The dead-end test counts the uniform candidates only, with or without openings.
   choice->num_blocked = blocked;
   choice->dead_end = blocked >= c.dead_end_count;
+  if (c.openings) {
+    for (const double angle : OpeningDirections(ranges, num_rays, std::min(c.opening_depth, lidar_range), 2.0 * c.half_width)) {
+      choice->candidates.emplace_back();
+      choice->candidates.back().angle = angle;
+      assess(choice->candidates.back());
+    }
+  }
   const double w_nu = choice->dead_end ? c.dead_w_novelty : c.w_novelty;
   const double w_cl = choice->dead_end ? c.dead_w_clearance : c.w_clearance;
   const double w_r = choice->dead_end ? c.dead_w_penalty : c.w_penalty;
   const double horizon = std::min(c.clearance_horizon, lidar_range);
   choice->best = 0;
-  for (int k = 0; k < c.num_candidates; ++k) {
+  for (int k = 0; k < static_cast<int>(choice->candidates.size()); ++k) {
     EscapeCandidate& e = choice->candidates[k];
     // Eq. (escape_score): f = w_nu nu + w_cl cl - w_r pen, clearance normalised to [0, 1].
     e.score = w_nu * e.novelty + w_cl * std::min(1.0, e.clearance / horizon) - w_r * e.penalty;

@@ -238,8 +238,10 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
         const double gap = std::abs(std::remainder(escape_.candidates[k].angle - current, 2.0 * M_PI));
         if (gap < best_gap) best_gap = gap, k_current = k;
       }
+      // Keep the way flown; an opening's direction turns as the UAV nears it, so with openings the
+      // kept way is the candidate nearest to it (uniform directions stay where they are).
       if (escape_.candidates[escape_.best].score < escape_.candidates[k_current].score + ic.switch_margin)
-        monitors_[i].set_escape_angle(current);
+        monitors_[i].set_escape_angle(ic.openings ? escape_.candidates[k_current].angle : current);
     }
     command_.row(i) =
         OverrideAction(monitors_[i].escape_angle(), state_.position[i].z(), sim_.uav.takeoff_z, ic).transpose();
@@ -272,12 +274,9 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
       const int k = SectorOfDirection(to_goal.x(), to_goal.y());
       // Line of sight to the goal: the body corridor towards it is free up to the goal (or the
       // LiDAR range). Only needed while an override runs.
-      const double goal_distance_xy = to_goal.head<2>().norm();
-      const bool goal_visible =
-          monitors_[i].active() &&
-          DirectionalClearance(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
-                               std::atan2(to_goal.y(), to_goal.x()), ic) >=
-              std::min(goal_distance_xy, sim_.lidar.range);
+      const bool goal_visible = monitors_[i].active() && GoalInSight(state_.lidar_ranges.row(i).data(),
+                                                                     sim_.lidar.num_rays, sim_.lidar.range,
+                                                                     to_goal.head<2>(), ic);
       const bool hold = ic.hold_until_goal_visible && monitors_[i].active() && !goal_visible;
       triggered = monitors_[i].Update(d, state_.lidar_sectors(i, k), memory_[i], sim_.uav.r_goal, hold);
       if (triggered && ic.enabled) ChooseEscape(i);

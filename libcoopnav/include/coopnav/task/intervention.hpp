@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <vector>
 
 #include "coopnav/obs/memory.hpp"
@@ -74,6 +75,21 @@ struct InterventionConfig {
   // the goal comes into line of sight, for at most max_override steps in all.
   bool hold_until_goal_visible = true;
   int max_override = 150;          // steps
+  // Line of sight to a goal beyond the LiDAR range (ours; off by default so every earlier run
+  // reproduces). Off: the corridor's clearance must reach the LiDAR range, which it never does
+  // for a free corridor (a ray delta off its axis that hits nothing adds range * cos(delta) <
+  // range), so a goal farther than the range was never in sight and every override of a UAV far
+  // from its goal was held to max_override. On: a ray without a return counts as free to the full
+  // range (docs/task.md, "Release and hold").
+  bool sight_beyond_range = false;
+  // Opening candidates (ours; off by default): besides the num_candidates uniform directions, the
+  // escape scores one direction per opening of the LiDAR scan, the middle of the chord between
+  // the returns that bound a run of rays reaching opening_depth or farther, when the chord is wide
+  // enough for the body corridor (2 half_width). With 16 directions 22.5 degrees apart a 1.4 m door
+  // 3 m away lies in no candidate's corridor, and the 4 m clearance horizon scores the wall beside
+  // it as open as the door, so the escape flew along walls past their doors (docs/task.md).
+  bool openings = false;
+  double opening_depth = 6.0;      // m, capped at the LiDAR range
   // Re-score the candidates at every overridden step; switch when another direction beats the
   // current one by switch_margin (hysteresis against dithering).
   bool rescore_each_step = true;
@@ -126,8 +142,9 @@ struct EscapeCandidate {
 struct EscapeChoice {
   int best = 0;            // index into candidates
   bool dead_end = false;
-  int num_blocked = 0;     // candidates with clearance < dead_end_clearance
-  std::vector<EscapeCandidate> candidates;  // (num_candidates)
+  int num_blocked = 0;     // uniform candidates with clearance < dead_end_clearance
+  // (num_candidates) uniform directions, then one per opening when InterventionConfig::openings.
+  std::vector<EscapeCandidate> candidates;
   double angle() const { return candidates.empty() ? 0.0 : candidates[best].angle; }
 };
 
@@ -137,11 +154,27 @@ struct EscapeChoice {
 // if it also lies less than max(contact_half_width, r - (half_width - contact_half_width)) to the
 // side: passing a wall the UAV already grazes does not block, flying into it does. A contact width
 // <= 0 or >= half_width gives one rule for all hits (the rule before contact_half_width existed). `ranges` holds num_rays rays, ray i at 2 pi i / num_rays (S4); a ray without hit
-// reads the LiDAR range, so the result is at most that range.
+// reads the LiDAR range, so the result is at most that range. A ray reading at least `no_return`
+// (the LiDAR range, when given) is a ray without a return: it adds no_return itself instead of
+// r cos(delta), so a free corridor reads exactly the range.
 double DirectionalClearance(const float* ranges, int num_rays, double angle, double half_width,
-                            double contact_half_width);
+                            double contact_half_width,
+                            double no_return = std::numeric_limits<double>::infinity());
 // The same with the corridor widths of an intervention config.
 double DirectionalClearance(const float* ranges, int num_rays, double angle, const InterventionConfig& config);
+
+// Whether the goal (horizontal offset `to_goal`) is in line of sight for the release and the
+// hold: the body corridor towards it is free up to min(|to_goal|, lidar_range), by
+// DirectionalClearance with the config's widths (and, with sight_beyond_range, rays without a
+// return free to the full range).
+bool GoalInSight(const float* ranges, int num_rays, double lidar_range, const Eigen::Vector2d& to_goal,
+                 const InterventionConfig& config);
+
+// The openings of a scan (InterventionConfig::openings): for each maximal run of rays reading
+// `depth` or more, bounded on both sides by returns nearer than depth, the direction (in [0, 2 pi))
+// of the middle of the chord between those two returns, when the chord is at least min_width
+// long. No ray nearer than depth = open all round = no openings.
+std::vector<double> OpeningDirections(const float* ranges, int num_rays, double depth, double min_width);
 
 // Scores the candidates of eq. (escape_score) and picks the best. `recent_motion` is the mean
 // horizontal motion (backtracking = moving against it).
