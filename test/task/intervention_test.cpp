@@ -327,7 +327,7 @@ TEST_CASE("openings: the escape flies through a door no uniform direction passes
   for (int k = 0; k <= 2; ++k) CHECK(off.candidates[k].clearance < 3.0);  // 0, 22.5, 45 degrees end at the wall
   c.openings = true;
   ChooseEscapeDirection(Eigen::Vector2d::Zero(), memory, door.data(), 500, 12.0, Eigen::Vector2d::Zero(), c, &on, goal);
-  REQUIRE(on.candidates.size() == 18);
+  REQUIRE(on.candidates.size() == 17);  // the door; the open west half lies away from the goal
   // The uniform candidates and the dead-end test are unchanged; the door's direction wins.
   for (int k = 0; k < 16; ++k) {
     CHECK(on.candidates[k].angle == off.candidates[k].angle);

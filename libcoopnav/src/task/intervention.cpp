@@ -148,6 +148,8 @@ void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& m
   choice->dead_end = blocked >= c.dead_end_count;
   if (c.openings) {
     for (const double angle : OpeningDirections(ranges, num_rays, std::min(c.opening_depth, lidar_range), 2.0 * c.half_width)) {
+      // Only openings on the goal's side: the uniform directions already cover the way back.
+      if (goal_norm > kMinMotion && goal_direction.dot(Eigen::Vector2d(std::cos(angle), std::sin(angle))) < 0.0) continue;
       choice->candidates.emplace_back();
       choice->candidates.back().angle = angle;
       assess(choice->candidates.back());

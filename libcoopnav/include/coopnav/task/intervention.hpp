@@ -85,7 +85,7 @@ struct InterventionConfig {
   // Opening candidates (ours; off by default): besides the num_candidates uniform directions, the
   // escape scores one direction per opening of the LiDAR scan, the middle of the chord between
   // the returns that bound a run of rays reaching opening_depth or farther, when the chord is wide
-  // enough for the body corridor (2 half_width). With 16 directions 22.5 degrees apart a 1.4 m door
+  // enough for the body corridor (2 half_width) and the opening lies on the goal's side. With 16 directions 22.5 degrees apart a 1.4 m door
   // 3 m away lies in no candidate's corridor, and the 4 m clearance horizon scores the wall beside
   // it as open as the door, so the escape flew along walls past their doors (docs/task.md).
   bool openings = false;
