@@ -211,7 +211,7 @@ TEST_CASE("A non-finite network is never checkpointed", "[train][trainer][checkp
 TEST_CASE("Training configs parse strictly and the shipped ones load", "[train][config]") {
   std::vector<std::string> shipped = {"quick.json", "paper.json", "curriculum.json", "variants/standard_masac.json",
                                       "variants/wo_intervention.json", "variants/wo_demo.json", "variants/wo_moe.json",
-                                      "safety.json", "variety.json", "stall.json"};
+                                      "safety.json", "variety.json", "stall.json", "escape.json"};
   for (const auto& e : fs::directory_iterator(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/trials"))
     shipped.push_back("trials/" + e.path().filename().string());
   CHECK(shipped.size() >= 11);
@@ -235,6 +235,9 @@ TEST_CASE("Training configs parse strictly and the shipped ones load", "[train][
   CHECK(variety.task.safety.enabled);
   CHECK(LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/stall.json").task.intervention.stall);
   CHECK_FALSE(LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/safety.json").task.intervention.stall);
+  const TrainConfig escape = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/escape.json");
+  CHECK((escape.task.intervention.stall && escape.task.intervention.openings && escape.task.intervention.sight_beyond_range &&
+         escape.task.safety.enabled));
   REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"rl":{"window":8}})", "t.json"), Catch::Contains("must equal obs.history"));
   const TrainConfig round = ParseTrainConfig(TrainConfigToJson(TrainConfig{}), "round.json");
   CHECK(round.rl.hidden == 128);
