@@ -2,12 +2,17 @@
 // parsed values are used to allocate or to build the world, with a message naming the field.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
+#include "coopnav/core/rng.hpp"
+#include "coopnav/env/planning.hpp"
 #include "coopnav/env/scenario.hpp"
+#include "coopnav/env/world.hpp"
+#include "core/json.hpp"
 
 using namespace coopnav;
 namespace fs = std::filesystem;
@@ -40,7 +45,9 @@ TEST_CASE("Scenario limits on agents, obstacles and pairs are enforced", "[env][
   REQUIRE_THROWS_WITH(ParseScenario(Scene("", "", many_agents), "many.json"),
                       Catch::Contains("many.json: /pairs/0/starts: more than 64 agents"));
   REQUIRE_THROWS_WITH(ParseScenario(Scene("", "", kPair, "[1e6,12,3]"), "wide.json"),
-                      Catch::Contains("wide.json: /bounds/max: extent larger than the limit"));
+                      Catch::Contains("wide.json: /bounds/max/0: expected a coordinate in [-1000, 1000] m"));
+  const std::string wide = R"({"name":"w","type":"basic","bounds":{"min":[-600,0,0],"max":[600,12,3]},"pairs":[)" + kPair + "]}";
+  REQUIRE_THROWS_WITH(ParseScenario(wide, "wide.json"), Catch::Contains("wide.json: /bounds/max: extent larger than the limit"));
 }
 
 TEST_CASE("A scenario nested 10^5 deep or larger than the file limit is refused", "[env][scenario][malformed]") {
@@ -53,4 +60,77 @@ TEST_CASE("A scenario nested 10^5 deep or larger than the file limit is refused"
   fs::resize_file(path, kMaxTextFileBytes + 1);
   REQUIRE_THROWS_WITH(LoadScenario(path), Catch::Contains("oversized.json") && Catch::Contains("larger than the limit"));
   fs::remove(path);
+}
+
+namespace {
+// Every numeric leaf of `j` (JSON pointers), in document order.
+void NumberPointers(const detail::Json& j, const std::string& at, std::vector<std::string>* out) {
+  if (j.is_number()) out->push_back(at);
+  if (j.is_object())
+    for (const auto& item : j.items()) NumberPointers(item.value(), at + "/" + item.key(), out);
+  if (j.is_array())
+    for (std::size_t i = 0; i < j.size(); ++i) NumberPointers(j[i], at + "/" + std::to_string(i), out);
+}
+}  // namespace
+
+TEST_CASE("No finite number in any field of a valid scenario crashes the loader, the world, the LiDAR or A*",
+          "[env][scenario][malformed][property]") {
+  // A small valid scene with every kind of obstacle and every optional field set.
+  const std::string valid = R"({"name":"p","type":"dynamic","bounds":{"min":[0,0,0],"max":[12,12,3]},"max_steps":50,
+    "curriculum":{"tau_eta":0.5,"tau_xi":0.5},
+    "obstacles":[{"box":{"center":[6,6,1.5],"size":[1,1,3],"yaw":0.3}},
+                 {"wall":{"from":[4,1],"to":[4,3],"thickness":0.2,"height":2.5}},
+                 {"cylinder":{"center":[8,10],"radius":0.5,"height":2}}],
+    "moving_obstacles":[{"size":[0.5,0.5,1],"from":[9,4,1.5],"to":[9,8,1.5],"speed":1}],
+    "pairs":[{"starts":[[1,6],[1,9]],"goals":[[11,6],[11,9]]}]})";
+  REQUIRE_NOTHROW(ParseScenario(valid, "valid.json"));
+  const detail::Json base = detail::Json::parse(valid);
+  std::vector<std::string> pointers;
+  NumberPointers(base, "", &pointers);
+  REQUIRE(pointers.size() == 44);
+
+  // Extremes, values just beyond the limit, tiny magnitudes, then random magnitudes 10^[-320, 308].
+  std::vector<double> values = {1.7976931348623157e308, -1.7976931348623157e308, 1e308, -1e308, 1e200, -1e200,
+                                1e15, -1e15, 1000.5, -1000.5, 1000, -1000, 999, 1e-300, -1e-300, 4.9e-324, 0.0};
+  Rng rng(2113);
+  for (int k = 0; k < 8; ++k) values.push_back((rng.Uniform() < 0.5 ? -1 : 1) * std::pow(10.0, rng.Uniform(-320, 308)));
+
+  int refused = 0, accepted = 0;
+  for (const std::string& pointer : pointers) {
+    for (const double value : values) {
+      detail::Json j = base;
+      j[detail::Json::json_pointer(pointer)] = value;
+      const std::string text = j.dump();
+      INFO(pointer << " = " << value);
+      try {
+        const WorldModel model(ParseScenario(text, "huge.json"), SimConfig{});
+        ++accepted;
+        WorldState state = model.MakeState();
+        for (int variant = 0; variant < 4; ++variant) {
+          model.Reset(/*seed=*/3, variant, &state);
+          Eigen::MatrixX3d toward_goal(model.num_agents(), 3);
+          for (int step = 0; step < 3 && !state.done; ++step) {
+            for (int i = 0; i < model.num_agents(); ++i) {
+              const Eigen::Vector3d d = state.goal[i] - state.position[i];
+              toward_goal.row(i) = d.norm() > 1e-9 ? Eigen::RowVector3d(d.normalized().transpose()) : Eigen::RowVector3d::Zero();
+            }
+            model.Step(toward_goal, &state);
+          }
+          REQUIRE(state.lidar_ranges.allFinite());
+        }
+        const OccupancyGrid grid(model.scenario(), 1.8, 0.3);
+        const PairVariant& v = model.variants().front();
+        REQUIRE(grid.ShortestPath(v.starts[0], v.goals[0]));
+      } catch (const InternalError& e) {
+        FAIL("internal error: " << e.what());
+      } catch (const Error& e) {
+        ++refused;
+        const std::string message = e.what();
+        CHECK_THAT(message, Catch::StartsWith("huge.json: /"));
+        CHECK(message.find('\n') == std::string::npos);
+      }
+    }
+  }
+  CHECK(refused > 0);
+  CHECK(accepted > 0);
 }

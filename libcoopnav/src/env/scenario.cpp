@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
@@ -24,34 +25,78 @@ ScenarioType ParseType(const JsonView& v) {
   return ParseScenarioType(v.StringOneOf({"basic", "local_optima", "dynamic", "test"}));
 }
 
-Eigen::Vector3d PositiveVector3(const JsonView& v) {
-  const Eigen::Vector3d x = v.Vector3();
-  if (!(x.array() > 0).all()) v.Fail("expected 3 positive numbers");
-  return x;
-}
+// The extent limit holds for every number of a scenario, not only for the bounds: coordinates
+// (bounds corners, obstacle centres and ends, moving-obstacle ends, starts and goals) within
+// [-L, L] and sizes (edges, thickness, height, radius) within (0, L], L = max_extent_m. A finite
+// but huge value (a box centred at 1e308, a wall whose length overflows to infinity, a 1e200 m
+// tall wall) would otherwise reach FCL, the ray caster and the occupancy grid (issue 21).
+class ExtentReader {
+ public:
+  explicit ExtentReader(double limit) : limit_(limit) {}
 
-BoxObstacle ParseBox(const JsonView& v) {
+  double Coordinate(const JsonView& v) const {
+    const double x = v.Number();
+    if (!(std::abs(x) <= limit_)) v.Fail("expected a coordinate in [-" + Text(limit_) + ", " + Text(limit_) +
+                                         "] m (the extent limit), got " + v.json().dump());
+    return x;
+  }
+  Eigen::Vector2d Point2(const JsonView& v) const {
+    v.Vector2();  // the shape ("expected 2 numbers") before the values
+    return {Coordinate(v[0]), Coordinate(v[1])};
+  }
+  Eigen::Vector3d Point3(const JsonView& v) const {
+    v.Vector3();
+    return {Coordinate(v[0]), Coordinate(v[1]), Coordinate(v[2])};
+  }
+  // A positive length of at most the limit.
+  double Length(const JsonView& v) const {
+    const double x = v.PositiveNumber();
+    if (!(x <= limit_)) TooLong(v);
+    return x;
+  }
+  // Three positive lengths (a box's full edges) of at most the limit.
+  Eigen::Vector3d Size3(const JsonView& v) const {
+    const Eigen::Vector3d x = v.Vector3();
+    if (!(x.array() > 0).all()) v.Fail("expected 3 positive numbers");
+    for (int k = 0; k < 3; ++k)
+      if (!(x[k] <= limit_)) TooLong(v[static_cast<std::size_t>(k)]);
+    return x;
+  }
+
+ private:
+  static std::string Text(double x) {
+    std::ostringstream s;
+    s << x;
+    return s.str();
+  }
+  [[noreturn]] void TooLong(const JsonView& v) const {
+    v.Fail("expected a length in (0, " + Text(limit_) + "] m (the extent limit), got " + v.json().dump());
+  }
+  double limit_;
+};
+
+BoxObstacle ParseBox(const JsonView& v, const ExtentReader& e) {
   v.ExpectOnlyKeys({"center", "size", "yaw"});
   BoxObstacle b;
-  b.center = v["center"].Vector3();
-  b.size = PositiveVector3(v["size"]);
+  b.center = e.Point3(v["center"]);
+  b.size = e.Size3(v["size"]);
   if (v.Has("yaw")) b.yaw = v["yaw"].NumberIn(-2 * kPi, 2 * kPi);
   return b;
 }
 
 // A wall is a box from (x0, y0) to (x1, y1) standing on the floor; by default it reaches the
 // ceiling (S3), so its height is the bounds' z extent.
-BoxObstacle ParseWall(const JsonView& v, const Scenario& s) {
+BoxObstacle ParseWall(const JsonView& v, const Scenario& s, const ExtentReader& e) {
   v.ExpectOnlyKeys({"from", "to", "thickness", "height"});
-  const Eigen::Vector2d a = v["from"].Vector2();
-  const Eigen::Vector2d b = v["to"].Vector2();
+  const Eigen::Vector2d a = e.Point2(v["from"]);
+  const Eigen::Vector2d b = e.Point2(v["to"]);
   const double length = (b - a).norm();
   if (!(length > 1e-6)) v.Fail("wall endpoints \"from\" and \"to\" coincide");
   double thickness = 0.2;
-  if (v.Has("thickness")) thickness = v["thickness"].PositiveNumber();
+  if (v.Has("thickness")) thickness = e.Length(v["thickness"]);
   const double floor = s.bounds_min.z(), ceiling = s.bounds_max.z();
   double height = ceiling - floor;
-  if (v.Has("height")) height = v["height"].PositiveNumber();
+  if (v.Has("height")) height = e.Length(v["height"]);
   BoxObstacle box;
   const Eigen::Vector2d mid = 0.5 * (a + b);
   box.center = Eigen::Vector3d(mid.x(), mid.y(), floor + 0.5 * height);
@@ -61,33 +106,33 @@ BoxObstacle ParseWall(const JsonView& v, const Scenario& s) {
   return box;
 }
 
-CylinderObstacle ParseCylinder(const JsonView& v) {
+CylinderObstacle ParseCylinder(const JsonView& v, const ExtentReader& e) {
   v.ExpectOnlyKeys({"center", "radius", "height"});
   CylinderObstacle c;
-  c.center = v["center"].Vector2();
-  c.radius = v["radius"].PositiveNumber();
-  if (v.Has("height")) c.height = v["height"].PositiveNumber();
+  c.center = e.Point2(v["center"]);
+  c.radius = e.Length(v["radius"]);
+  if (v.Has("height")) c.height = e.Length(v["height"]);
   return c;
 }
 
-MovingObstacle ParseMoving(const JsonView& v) {
+MovingObstacle ParseMoving(const JsonView& v, const ExtentReader& e) {
   v.ExpectOnlyKeys({"size", "from", "to", "speed"});
   MovingObstacle m;
-  m.size = PositiveVector3(v["size"]);
-  m.from = v["from"].Vector3();
-  m.to = v["to"].Vector3();
+  m.size = e.Size3(v["size"]);
+  m.from = e.Point3(v["from"]);
+  m.to = e.Point3(v["to"]);
   if (v.Has("speed")) m.speed = v["speed"].NumberIn(1e-3, 100.0);
   if (!((m.to - m.from).norm() > 1e-6)) v["to"].Fail("moving obstacle segment has zero length");
   return m;
 }
 
-std::vector<Eigen::Vector2d> ParsePoints(const JsonView& v, int expected_count) {
+std::vector<Eigen::Vector2d> ParsePoints(const JsonView& v, int expected_count, const ExtentReader& e) {
   v.ExpectArray();
   if (expected_count >= 0 && static_cast<int>(v.Size()) != expected_count) {
     v.Fail("expected " + std::to_string(expected_count) + " points (one per agent), got " + std::to_string(v.Size()));
   }
   std::vector<Eigen::Vector2d> out;
-  for (std::size_t i = 0; i < v.Size(); ++i) out.push_back(v[i].Vector2());
+  for (std::size_t i = 0; i < v.Size(); ++i) out.push_back(e.Point2(v[i]));
   return out;
 }
 
@@ -149,8 +194,9 @@ Scenario ParseScenario(const std::string& json_text, const std::string& source, 
 
   const JsonView bounds = root["bounds"];
   bounds.ExpectOnlyKeys({"min", "max"});
-  s.bounds_min = bounds["min"].Vector3();
-  s.bounds_max = bounds["max"].Vector3();
+  const ExtentReader extent_reader(limits.max_extent_m);
+  s.bounds_min = extent_reader.Point3(bounds["min"]);
+  s.bounds_max = extent_reader.Point3(bounds["max"]);
   const Eigen::Vector3d extent = s.bounds_max - s.bounds_min;
   if (!(extent.array() > 0).all()) bounds["max"].Fail("expected max > min in every axis");
   if (extent.maxCoeff() > limits.max_extent_m) {
@@ -179,9 +225,9 @@ Scenario ParseScenario(const std::string& json_text, const std::string& source, 
       const JsonView o = obs[i];
       o.ExpectObject();
       if (o.json().size() != 1) o.Fail("expected exactly one of \"box\", \"wall\", \"cylinder\"");
-      if (o.Has("box")) s.boxes.push_back(ParseBox(o["box"]));
-      else if (o.Has("wall")) s.boxes.push_back(ParseWall(o["wall"], s));
-      else if (o.Has("cylinder")) s.cylinders.push_back(ParseCylinder(o["cylinder"]));
+      if (o.Has("box")) s.boxes.push_back(ParseBox(o["box"], extent_reader));
+      else if (o.Has("wall")) s.boxes.push_back(ParseWall(o["wall"], s, extent_reader));
+      else if (o.Has("cylinder")) s.cylinders.push_back(ParseCylinder(o["cylinder"], extent_reader));
       else o.ExpectOnlyKeys({"box", "wall", "cylinder"});
     }
   }
@@ -191,7 +237,7 @@ Scenario ParseScenario(const std::string& json_text, const std::string& source, 
     if (static_cast<int>(mov.Size()) > limits.max_obstacles) {
       mov.Fail("more than " + std::to_string(limits.max_obstacles) + " moving obstacles");
     }
-    for (std::size_t i = 0; i < mov.Size(); ++i) s.moving.push_back(ParseMoving(mov[i]));
+    for (std::size_t i = 0; i < mov.Size(); ++i) s.moving.push_back(ParseMoving(mov[i], extent_reader));
   }
 
   const JsonView pairs = root["pairs"];
@@ -214,8 +260,8 @@ Scenario ParseScenario(const std::string& json_text, const std::string& source, 
       if (static_cast<int>(st.Size()) > limits.max_agents) st.Fail("more than " + std::to_string(limits.max_agents) + " agents");
       num_agents = static_cast<int>(st.Size());
     }
-    pair.starts = ParsePoints(p["starts"], num_agents);
-    pair.goals = ParsePoints(p["goals"], num_agents);
+    pair.starts = ParsePoints(p["starts"], num_agents, extent_reader);
+    pair.goals = ParsePoints(p["goals"], num_agents, extent_reader);
     s.pairs.push_back(std::move(pair));
   }
 
