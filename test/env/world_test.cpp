@@ -191,10 +191,12 @@ TEST_CASE("Moving obstacles reverse at the ends of their segment", "[env][world]
 }
 
 TEST_CASE("A moving obstacle that sweeps into a hovering UAV pushes it out", "[env][world][moving]") {
-  // The box sweeps along x through the UAV's position.
-  const WorldModel model(
-      Arena("", R"({"starts":[[10,10]],"goals":[[18,18]]})", R"({"size":[1,1,3],"from":[6,10,1.5],"to":[14,10,1.5],"speed":1.5})"),
-      SimConfig{});
+  // The box sweeps along x through the UAV's position. The loader refuses a start inside a sweep
+  // (issue 21), so the start is moved there after loading from one beside it.
+  Scenario arena =
+      Arena("", R"({"starts":[[10,12]],"goals":[[18,18]]})", R"({"size":[1,1,3],"from":[6,10,1.5],"to":[14,10,1.5],"speed":1.5})");
+  arena.pairs[0].starts[0] = Eigen::Vector2d(10, 10);
+  const WorldModel model(std::move(arena), SimConfig{});
   WorldState s = model.MakeState();
   bool hit = false;
   for (std::uint64_t seed = 0; seed < 4 && !hit; ++seed) {

@@ -1,5 +1,6 @@
 #include "coopnav/env/planning.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <queue>
@@ -23,6 +24,41 @@ double StaticDistance2D(const Scenario& scenario, const Eigen::Vector2d& p, doub
   d = std::min({d, p.x() - scenario.bounds_min.x(), scenario.bounds_max.x() - p.x(), p.y() - scenario.bounds_min.y(),
                 scenario.bounds_max.y() - p.y()});
   return d;
+}
+
+double SweptDistance(const MovingObstacle& m, const Eigen::Vector3d& p) {
+  // p - centre(t) = a + b t for t in [0, 1]; the box's half edges h.
+  const Eigen::Vector3d a = p - m.from, b = m.from - m.to, h = 0.5 * m.size;
+  auto squared = [&](double t) {
+    return ((a + b * t).cwiseAbs() - h).cwiseMax(0.0).squaredNorm();
+  };
+  // The pieces end where some |a_k + b_k t| crosses h_k.
+  std::vector<double> knots = {0.0, 1.0};
+  for (int k = 0; k < 3; ++k) {
+    if (b[k] == 0) continue;
+    for (const double side : {-h[k], h[k]}) {
+      const double t = (side - a[k]) / b[k];
+      if (t > 0 && t < 1) knots.push_back(t);
+    }
+  }
+  std::sort(knots.begin(), knots.end());
+  double best = std::numeric_limits<double>::infinity();
+  for (const double t : knots) best = std::min(best, squared(t));
+  for (std::size_t i = 0; i + 1 < knots.size(); ++i) {
+    // Within a piece the outside axes and their signs are fixed, so the minimum of
+    // sum_k (s_k (a_k + b_k t) - h_k)^2 is where its derivative vanishes.
+    const double mid = 0.5 * (knots[i] + knots[i + 1]);
+    double num = 0, den = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double x = a[k] + b[k] * mid;
+      if (std::abs(x) <= h[k]) continue;
+      const double sign = x > 0 ? 1.0 : -1.0;
+      num += sign * b[k] * (sign * a[k] - h[k]);
+      den += b[k] * b[k];
+    }
+    if (den > 0) best = std::min(best, squared(std::clamp(-num / den, knots[i], knots[i + 1])));
+  }
+  return std::sqrt(best);
 }
 
 OccupancyGrid::OccupancyGrid(const Scenario& scenario, double z, double inflate, double cell)

@@ -25,6 +25,15 @@ ScenarioType ParseType(const JsonView& v) {
   return ParseScenarioType(v.StringOneOf({"basic", "local_optima", "dynamic", "test"}));
 }
 
+// A number as a message shows it: shortest of the usual forms ("0.6", "1e+308").
+std::string Text(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
+
+std::string Text(const Eigen::Vector3d& p) { return "(" + Text(p.x()) + ", " + Text(p.y()) + ", " + Text(p.z()) + ")"; }
+
 // The extent limit holds for every number of a scenario, not only for the bounds: coordinates
 // (bounds corners, obstacle centres and ends, moving-obstacle ends, starts and goals) within
 // [-L, L] and sizes (edges, thickness, height, radius) within (0, L], L = max_extent_m. A finite
@@ -64,11 +73,6 @@ class ExtentReader {
   }
 
  private:
-  static std::string Text(double x) {
-    std::ostringstream s;
-    s << x;
-    return s.str();
-  }
   [[noreturn]] void TooLong(const JsonView& v) const {
     v.Fail("expected a length in (0, " + Text(limit_) + "] m (the extent limit), got " + v.json().dump());
   }
@@ -115,7 +119,7 @@ CylinderObstacle ParseCylinder(const JsonView& v, const ExtentReader& e) {
   return c;
 }
 
-MovingObstacle ParseMoving(const JsonView& v, const ExtentReader& e) {
+MovingObstacle ParseMoving(const JsonView& v, const Scenario& s, const ExtentReader& e) {
   v.ExpectOnlyKeys({"size", "from", "to", "speed"});
   MovingObstacle m;
   m.size = e.Size3(v["size"]);
@@ -123,6 +127,14 @@ MovingObstacle ParseMoving(const JsonView& v, const ExtentReader& e) {
   m.to = e.Point3(v["to"]);
   if (v.Has("speed")) m.speed = v["speed"].NumberIn(1e-3, 100.0);
   if (!((m.to - m.from).norm() > 1e-6)) v["to"].Fail("moving obstacle segment has zero length");
+  // The centre's segment stays in the flight volume (the bounds are convex: both ends suffice).
+  for (const char* end : {"from", "to"}) {
+    const Eigen::Vector3d& c = end[0] == 'f' ? m.from : m.to;
+    if ((c.array() < s.bounds_min.array()).any() || (c.array() > s.bounds_max.array()).any()) {
+      v[end].Fail("moving obstacle centre " + Text(c) + " is outside the bounds " + Text(s.bounds_min) + " - " +
+                  Text(s.bounds_max));
+    }
+  }
   return m;
 }
 
@@ -140,6 +152,57 @@ void CheckInside(const Scenario& s, const Eigen::Vector2d& p, double margin, con
   if (p.x() - margin < s.bounds_min.x() || p.x() + margin > s.bounds_max.x() || p.y() - margin < s.bounds_min.y() ||
       p.y() + margin > s.bounds_max.y()) {
     where.Fail("point (" + std::to_string(p.x()) + ", " + std::to_string(p.y()) + ") is outside the bounds");
+  }
+}
+
+// A moving obstacle with the box around its sweep grown by the UAV radius: points outside it are
+// clear, so SweptDistance runs only near the sweep.
+struct Sweep {
+  const MovingObstacle* m;
+  Eigen::Vector3d lo, hi;
+  static Sweep Of(const MovingObstacle& m, double radius) {
+    const Eigen::Vector3d grow = 0.5 * m.size + Eigen::Vector3d::Constant(radius);
+    return {&m, m.from.cwiseMin(m.to) - grow, m.from.cwiseMax(m.to) + grow};
+  }
+  bool Touches(const Eigen::Vector3d& p, double radius) const {
+    return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all() && SweptDistance(*m, p) <= radius;
+  }
+};
+
+// Starts an episode can make sense from (issue 21): agent a does not start within the arrival
+// radius of its goal (it would have arrived without flying), touching an earlier agent (two UAV
+// radii; the agent-agent collision test), or inside the volume a moving obstacle sweeps at
+// take-off altitude. The same for goals, where the reversed variants start.
+void CheckEpisodeStart(const Scenario& s, const StartGoalPair& pair, int a, const JsonView& start_view,
+                       const JsonView& goal_view, double uav_radius, const std::vector<Sweep>& sweeps) {
+  const UavConfig uav;
+  const double gap = (pair.starts[a] - pair.goals[a]).norm();
+  if (gap < uav.r_goal) {
+    start_view.Fail("start is " + Text(gap) + " m from its goal, within the arrival radius of " + Text(uav.r_goal) +
+                    " m: the agent would arrive without flying");
+  }
+  const double touch = 2.0 * uav_radius;
+  for (int b = 0; b < a; ++b) {
+    const double d = (pair.starts[a] - pair.starts[b]).norm();
+    if (d <= touch) {
+      start_view.Fail("start is " + Text(d) + " m from agent " + std::to_string(b) + "'s start: two UAVs of radius " +
+                      Text(uav_radius) + " m touch within " + Text(touch) + " m");
+    }
+    const double g = (pair.goals[a] - pair.goals[b]).norm();
+    if (g <= touch) {
+      goal_view.Fail("goal is " + Text(g) + " m from agent " + std::to_string(b) + "'s goal: two UAVs of radius " +
+                     Text(uav_radius) + " m touch within " + Text(touch) + " m (the reversed variants start there)");
+    }
+  }
+  const Eigen::Vector3d start(pair.starts[a].x(), pair.starts[a].y(), uav.takeoff_z);
+  const Eigen::Vector3d goal(pair.goals[a].x(), pair.goals[a].y(), uav.takeoff_z);
+  for (std::size_t m = 0; m < sweeps.size(); ++m) {
+    auto which = [&] {
+      return "moving obstacle " + std::to_string(m) + " (/moving_obstacles/" + std::to_string(m) + ", from " +
+             Text(sweeps[m].m->from) + " to " + Text(sweeps[m].m->to) + ")";
+    };
+    if (sweeps[m].Touches(start, uav_radius)) start_view.Fail("start is in the volume swept by " + which());
+    if (sweeps[m].Touches(goal, uav_radius)) goal_view.Fail("goal is in the volume swept by " + which());
   }
 }
 
@@ -237,7 +300,7 @@ Scenario ParseScenario(const std::string& json_text, const std::string& source, 
     if (static_cast<int>(mov.Size()) > limits.max_obstacles) {
       mov.Fail("more than " + std::to_string(limits.max_obstacles) + " moving obstacles");
     }
-    for (std::size_t i = 0; i < mov.Size(); ++i) s.moving.push_back(ParseMoving(mov[i], extent_reader));
+    for (std::size_t i = 0; i < mov.Size(); ++i) s.moving.push_back(ParseMoving(mov[i], s, extent_reader));
   }
 
   const JsonView pairs = root["pairs"];
@@ -268,6 +331,8 @@ Scenario ParseScenario(const std::string& json_text, const std::string& source, 
   // Geometry: every start and goal inside the bounds and collision-free at take-off altitude,
   // and an A* path for every agent of every pair (obstacles inflated by the UAV radius).
   const OccupancyGrid grid(s, uav.takeoff_z, uav_radius);
+  std::vector<Sweep> sweeps;
+  for (const MovingObstacle& m : s.moving) sweeps.push_back(Sweep::Of(m, uav_radius));
   for (std::size_t i = 0; i < s.pairs.size(); ++i) {
     const StartGoalPair& pair = s.pairs[i];
     for (int a = 0; a < num_agents; ++a) {
@@ -276,6 +341,7 @@ Scenario ParseScenario(const std::string& json_text, const std::string& source, 
       CheckInside(s, pair.goals[a], uav_radius, pg);
       if (StaticDistance2D(s, pair.starts[a], uav.takeoff_z) <= uav_radius) ps.Fail("start is inside or touching an obstacle");
       if (StaticDistance2D(s, pair.goals[a], uav.takeoff_z) <= uav_radius) pg.Fail("goal is inside or touching an obstacle");
+      CheckEpisodeStart(s, pair, a, ps, pg, uav_radius, sweeps);
       if (!grid.ShortestPath(pair.starts[a], pair.goals[a])) {
         pairs[i].Fail("no A* path from start to goal for agent " + std::to_string(a));
       }

@@ -42,4 +42,9 @@ class OccupancyGrid {
 // or boundary wall (negative inside). Used by the grid and by tests.
 double StaticDistance2D(const Scenario& scenario, const Eigen::Vector2d& p, double z);
 
+// Distance from p to the volume a moving obstacle's box sweeps between `from` and `to` (0 inside
+// it), exact: the squared distance to the box at phase t is a convex piecewise quadratic in t,
+// minimised on each of its pieces. Used by the validation (no start or goal in a sweep).
+double SweptDistance(const MovingObstacle& m, const Eigen::Vector3d& p);
+
 }  // namespace coopnav
