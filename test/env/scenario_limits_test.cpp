@@ -2,6 +2,7 @@
 // parsed values are used to allocate or to build the world, with a message naming the field.
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -133,4 +134,73 @@ TEST_CASE("No finite number in any field of a valid scenario crashes the loader,
   }
   CHECK(refused > 0);
   CHECK(accepted > 0);
+}
+
+namespace {
+std::string Number(double x) { return detail::Json(x).dump(); }
+std::string Point(double x, double y) { return "[" + Number(x) + "," + Number(y) + "]"; }
+
+// The largest scenario the limits allow, for the validation's cost: a 1000 m arena, 64 agents x
+// 256 pairs (starts in a strip along x = 5..251 m, goals along x = 749..995 m), 4096 static
+// obstacles (boxes at several yaws, walls, cylinders) and 4096 moving boxes in the middle.
+std::string LargestScenario() {
+  std::string pairs, obstacles, moving;
+  for (int p = 0; p < 256; ++p) {
+    std::string starts, goals;
+    for (int a = 0; a < 64; ++a) {
+      const double y = 5 + 15.5 * a + 3.5 * (p / 64);
+      starts += (a ? "," : "") + Point(5 + 3.9 * (p % 64), y);
+      goals += (a ? "," : "") + Point(995 - 3.9 * (p % 64), y + 0.5);
+    }
+    pairs += std::string(p ? "," : "") + "{\"starts\":[" + starts + "],\"goals\":[" + goals + "]}";
+  }
+  for (int k = 0; k < 4096; ++k) {
+    const double x = 300 + 6.25 * (k % 64), y = 5 + 15.5 * (k / 64);
+    std::string o;
+    if (k % 3 == 0) o = "{\"box\":{\"center\":[" + Number(x) + "," + Number(y) + ",1.5],\"size\":[2,1.5,3],\"yaw\":" + Number(0.1 * (k % 31)) + "}}";
+    else if (k % 3 == 1) o = "{\"wall\":{\"from\":" + Point(x - 2, y - 1) + ",\"to\":" + Point(x + 2, y + 1) + "}}";
+    else o = "{\"cylinder\":{\"center\":" + Point(x, y) + ",\"radius\":1.2}}";
+    obstacles += (k ? "," : "") + o;
+    moving += std::string(k ? "," : "") + "{\"size\":[1,1,3],\"from\":[" + Number(x + 3.1) + "," + Number(y + 5) +
+              ",1.5],\"to\":[" + Number(x + 3.1) + "," + Number(y + 10) + ",1.5]}";
+  }
+  return R"({"name":"largest","type":"dynamic","bounds":{"min":[0,0,0],"max":[1000,1000,3]},"obstacles":[)" + obstacles +
+         R"(],"moving_obstacles":[)" + moving + R"(],"pairs":[)" + pairs + "]}";
+}
+}  // namespace
+
+TEST_CASE("The largest scenario within the limits validates in seconds, not hours", "[env][scenario][limits]") {
+  // Before issue 21 the occupancy grid evaluated every obstacle at each of its 25e6 cells and A*
+  // ran once per agent and pair: hours for this file. Now the grid is filled obstacle by
+  // obstacle and one labelling of its free cells answers every path query.
+  const std::string text = LargestScenario();
+  const auto t0 = std::chrono::steady_clock::now();
+  const Scenario s = ParseScenario(text, "largest.json");
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  CHECK(s.num_agents() == 64);
+  CHECK(s.pairs.size() == 256);
+  CHECK(s.boxes.size() + s.cylinders.size() == 4096);
+  CHECK(s.moving.size() == 4096);
+  INFO("validation took " << seconds << " s");
+  CHECK(seconds < 30);  // about 1 s in Release on the development machine; generous for sanitizers
+}
+
+TEST_CASE("Starts and goals crowded at the edges of many sweeps are refused as too large to validate", "[env][scenario][limits]") {
+  // Every start and goal lies 0.36 m outside a slanted edge of the same diagonal sweep: inside the
+  // sweep of the box grown by the UAV radius, so each needs the exact distance to each sweep.
+  std::string starts, goals, moving;
+  for (int a = 0; a < 8; ++a) {
+    const double x = 150 + 10 * a;
+    starts += (a ? "," : "") + Point(x, x + 40.509);
+    goals += (a ? "," : "") + Point(x, x - 40.509);
+  }
+  for (int m = 0; m < 8; ++m) moving += std::string(m ? "," : "") + R"({"size":[40,40,3],"from":[100,100,1.5],"to":[900,900,1.5]})";
+  const std::string text = R"({"name":"edge","type":"dynamic","bounds":{"min":[0,0,0],"max":[1000,1000,3]},"moving_obstacles":[)" +
+                           moving + R"(],"pairs":[{"starts":[)" + starts + "],\"goals\":[" + goals + "]}]}";
+  REQUIRE_NOTHROW(ParseScenario(text, "edge.json"));  // 8 x 8 x 2 = 128 exact checks, within the default budget
+  ScenarioLimits limits;
+  limits.max_sweep_checks = 100;
+  REQUIRE_THROWS_WITH(ParseScenario(text, "edge.json", 0.3, limits),
+                      Catch::StartsWith("edge.json: /pairs/0/starts/") &&
+                          Catch::Contains("too large to validate: more than 100 exact distances"));
 }

@@ -51,6 +51,37 @@ inline Circle2 CircleOf(const CylinderObstacle& c, const Scenario& s) {
   return Circle2{c.center, c.radius, s.bounds_min.z(), top};
 }
 
+// The static scene at altitude z: the rectangles and circles that exist there, with the bounds.
+// Built once for many queries (the validation asks it for every start and goal, the occupancy
+// grid for every cell near an obstacle).
+struct CrossSection {
+  std::vector<Rect2> rects;
+  std::vector<Circle2> circles;
+  Eigen::Vector2d lo, hi;  // the bounds' corners
+
+  CrossSection(const Scenario& s, double z) : lo(s.bounds_min.head<2>()), hi(s.bounds_max.head<2>()) {
+    for (const auto& b : s.boxes) {
+      const Rect2 r = RectOf(b);
+      if (z >= r.z_lo && z <= r.z_hi) rects.push_back(r);
+    }
+    for (const auto& c : s.cylinders) {
+      const Circle2 circle = CircleOf(c, s);
+      if (z >= circle.z_lo && z <= circle.z_hi) circles.push_back(circle);
+    }
+  }
+  // Distance to the inside faces of the bounds.
+  double BoundaryDistance(const Eigen::Vector2d& p) const {
+    return std::min({p.x() - lo.x(), hi.x() - p.x(), p.y() - lo.y(), hi.y() - p.y()});
+  }
+  // Signed distance to the nearest obstacle or boundary face (StaticDistance2D).
+  double Distance(const Eigen::Vector2d& p) const {
+    double d = BoundaryDistance(p);
+    for (const Rect2& r : rects) d = std::min(d, SignedDistance(r, p));
+    for (const Circle2& c : circles) d = std::min(d, SignedDistance(c, p));
+    return d;
+  }
+};
+
 // The four implicit boundary walls (S1), `thickness` metres thick just outside the bounds.
 inline std::vector<BoxObstacle> BoundaryWalls(const Scenario& s, double thickness = 1.0) {
   const Eigen::Vector3d lo = s.bounds_min, hi = s.bounds_max, mid = 0.5 * (lo + hi), ext = hi - lo;

@@ -12,6 +12,7 @@
 #include "coopnav/env/planning.hpp"
 #include "core/json.hpp"
 #include "env/builtin_scenarios.hpp"
+#include "env/geometry2d.hpp"
 
 namespace coopnav {
 namespace {
@@ -155,18 +156,38 @@ void CheckInside(const Scenario& s, const Eigen::Vector2d& p, double margin, con
   }
 }
 
-// A moving obstacle with the box around its sweep grown by the UAV radius: points outside it are
-// clear, so SweptDistance runs only near the sweep.
-struct Sweep {
-  const MovingObstacle* m;
-  Eigen::Vector3d lo, hi;
-  static Sweep Of(const MovingObstacle& m, double radius) {
-    const Eigen::Vector3d grow = 0.5 * m.size + Eigen::Vector3d::Constant(radius);
-    return {&m, m.from.cwiseMin(m.to) - grow, m.from.cwiseMax(m.to) + grow};
+// Checks of points against a moving obstacle's sweep. The volume its box grown by the radius on
+// every side sweeps contains every point within the radius of the sweep; whether a point is in
+// it is whether the phases t in [0, 1] where it is inside the grown box, one interval per axis,
+// overlap: a few divisions. Only points in it, near the sweep's edges, need SweptDistance.
+class Sweep {
+ public:
+  Sweep(const MovingObstacle& m, double radius) : m_(&m), grown_(0.5 * m.size + Eigen::Vector3d::Constant(radius)) {}
+  const MovingObstacle& obstacle() const { return *m_; }
+
+  // `exact_checks` counts the SweptDistance calls (the validation's budget).
+  bool Touches(const Eigen::Vector3d& p, double radius, long* exact_checks) const {
+    // p - centre(t) = a + b t; inside the grown box where |a_k + b_k t| <= grown_k for every k.
+    const Eigen::Vector3d a = p - m_->from, b = m_->from - m_->to;
+    double lo = 0, hi = 1;
+    for (int k = 0; k < 3 && lo <= hi; ++k) {
+      if (b[k] == 0) {
+        if (std::abs(a[k]) > grown_[k]) return false;
+        continue;
+      }
+      double t0 = (-grown_[k] - a[k]) / b[k], t1 = (grown_[k] - a[k]) / b[k];
+      if (t0 > t1) std::swap(t0, t1);
+      lo = std::max(lo, t0);
+      hi = std::min(hi, t1);
+    }
+    if (lo > hi) return false;
+    ++*exact_checks;
+    return SweptDistance(*m_, p) <= radius;
   }
-  bool Touches(const Eigen::Vector3d& p, double radius) const {
-    return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all() && SweptDistance(*m, p) <= radius;
-  }
+
+ private:
+  const MovingObstacle* m_;
+  Eigen::Vector3d grown_;  // half edges + radius
 };
 
 // Starts an episode can make sense from (issue 21): agent a does not start within the arrival
@@ -174,7 +195,8 @@ struct Sweep {
 // radii; the agent-agent collision test), or inside the volume a moving obstacle sweeps at
 // take-off altitude. The same for goals, where the reversed variants start.
 void CheckEpisodeStart(const Scenario& s, const StartGoalPair& pair, int a, const JsonView& start_view,
-                       const JsonView& goal_view, double uav_radius, const std::vector<Sweep>& sweeps) {
+                       const JsonView& goal_view, double uav_radius, const std::vector<Sweep>& sweeps,
+                       long max_exact_checks, long* exact_checks) {
   const UavConfig uav;
   const double gap = (pair.starts[a] - pair.goals[a]).norm();
   if (gap < uav.r_goal) {
@@ -199,10 +221,15 @@ void CheckEpisodeStart(const Scenario& s, const StartGoalPair& pair, int a, cons
   for (std::size_t m = 0; m < sweeps.size(); ++m) {
     auto which = [&] {
       return "moving obstacle " + std::to_string(m) + " (/moving_obstacles/" + std::to_string(m) + ", from " +
-             Text(sweeps[m].m->from) + " to " + Text(sweeps[m].m->to) + ")";
+             Text(sweeps[m].obstacle().from) + " to " + Text(sweeps[m].obstacle().to) + ")";
     };
-    if (sweeps[m].Touches(start, uav_radius)) start_view.Fail("start is in the volume swept by " + which());
-    if (sweeps[m].Touches(goal, uav_radius)) goal_view.Fail("goal is in the volume swept by " + which());
+    if (sweeps[m].Touches(start, uav_radius, exact_checks)) start_view.Fail("start is in the volume swept by " + which());
+    if (sweeps[m].Touches(goal, uav_radius, exact_checks)) goal_view.Fail("goal is in the volume swept by " + which());
+  }
+  if (*exact_checks > max_exact_checks) {
+    start_view.Fail("too large to validate: more than " + std::to_string(max_exact_checks) +
+                    " exact distances between starts or goals and the sweeps of moving obstacles (points crowded at "
+                    "the edges of many sweeps)");
   }
 }
 
@@ -329,20 +356,29 @@ Scenario ParseScenario(const std::string& json_text, const std::string& source, 
   }
 
   // Geometry: every start and goal inside the bounds and collision-free at take-off altitude,
-  // and an A* path for every agent of every pair (obstacles inflated by the UAV radius).
-  const OccupancyGrid grid(s, uav.takeoff_z, uav_radius);
+  // and an A* path for every agent of every pair (obstacles inflated by the UAV radius). The
+  // points first: they cost (points x obstacles), the grid (cells + obstacle footprints) after.
+  const detail::CrossSection scene(s, uav.takeoff_z);
   std::vector<Sweep> sweeps;
-  for (const MovingObstacle& m : s.moving) sweeps.push_back(Sweep::Of(m, uav_radius));
+  for (const MovingObstacle& m : s.moving) sweeps.emplace_back(m, uav_radius);
+  long exact_sweep_checks = 0;
   for (std::size_t i = 0; i < s.pairs.size(); ++i) {
     const StartGoalPair& pair = s.pairs[i];
     for (int a = 0; a < num_agents; ++a) {
       const JsonView ps = pairs[i]["starts"][a], pg = pairs[i]["goals"][a];
       CheckInside(s, pair.starts[a], uav_radius, ps);
       CheckInside(s, pair.goals[a], uav_radius, pg);
-      if (StaticDistance2D(s, pair.starts[a], uav.takeoff_z) <= uav_radius) ps.Fail("start is inside or touching an obstacle");
-      if (StaticDistance2D(s, pair.goals[a], uav.takeoff_z) <= uav_radius) pg.Fail("goal is inside or touching an obstacle");
-      CheckEpisodeStart(s, pair, a, ps, pg, uav_radius, sweeps);
-      if (!grid.ShortestPath(pair.starts[a], pair.goals[a])) {
+      if (scene.Distance(pair.starts[a]) <= uav_radius) ps.Fail("start is inside or touching an obstacle");
+      if (scene.Distance(pair.goals[a]) <= uav_radius) pg.Fail("goal is inside or touching an obstacle");
+      CheckEpisodeStart(s, pair, a, ps, pg, uav_radius, sweeps, limits.max_sweep_checks, &exact_sweep_checks);
+    }
+  }
+  // Whether A* finds a path is whether start and goal share a component of the free grid cells.
+  const OccupancyGrid grid(s, uav.takeoff_z, uav_radius);
+  const FreeSpace free_space(grid);
+  for (std::size_t i = 0; i < s.pairs.size(); ++i) {
+    for (int a = 0; a < num_agents; ++a) {
+      if (!free_space.Connected(s.pairs[i].starts[a], s.pairs[i].goals[a])) {
         pairs[i].Fail("no A* path from start to goal for agent " + std::to_string(a));
       }
     }

@@ -38,6 +38,29 @@ class OccupancyGrid {
   std::vector<char> blocked_;
 };
 
+// The connected parts of an occupancy grid's free cells, to ask many times whether ShortestPath
+// would find a path (the scenario validation: one labelling of the grid instead of an A* search
+// per agent of every pair). ShortestPath moves diagonally only where both orthogonal neighbours
+// are free, so it reaches exactly the free cells 4-connected to its start. Free cells are kept as
+// runs along each row, joined by union-find. `grid` must outlive this object.
+class FreeSpace {
+ public:
+  explicit FreeSpace(const OccupancyGrid& grid);
+  // ShortestPath(a, b).has_value(): both cells free and in one component.
+  bool Connected(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const;
+  int num_components() const { return num_components_; }
+
+ private:
+  int Component(const Eigen::Vector2i& cell) const;  // -1 for a blocked cell
+
+  const OccupancyGrid& grid_;
+  std::vector<int> row_begin_;  // (ny + 1) first run of each row
+  std::vector<int> run_begin_;  // (runs) first free cell of the run
+  std::vector<int> run_end_;    // (runs) one past its last cell
+  std::vector<int> component_;  // (runs) component label in [0, num_components)
+  int num_components_ = 0;
+};
+
 // Signed distance in the horizontal plane at altitude z from p to the nearest static obstacle
 // or boundary wall (negative inside). Used by the grid and by tests.
 double StaticDistance2D(const Scenario& scenario, const Eigen::Vector2d& p, double z);

@@ -75,12 +75,17 @@ struct Scenario {
   std::vector<PairVariant> Variants() const;
 };
 
-// Limits enforced before any large allocation (issue 8).
+// Limits enforced before any large allocation (issue 8). The extent limit holds for every
+// coordinate and length of the file (issue 21).
 struct ScenarioLimits {
   int max_agents = 64;
   int max_obstacles = 4096;
   int max_pairs = 256;
   double max_extent_m = 1000.0;
+  // Validation work: exact distances between starts or goals and moving-obstacle sweeps (about
+  // 0.1 us each). Only points crowded at the edges of thousands of sweeps need that many; such a
+  // file is refused as too large to validate rather than checked for minutes.
+  long max_sweep_checks = 20000000;
 };
 
 // Parses and validates a scenario. `source` names it in error messages. Validation: every field
