@@ -58,6 +58,7 @@ one_line_error() {  # one_line_error NAME CMD...
 for f in "$src"/test/data/bad_configs/*.json; do
   case "$f" in *expected_errors.json) continue ;; esac
   one_line_error "train-bad-config-$(basename "$f")" "$bin/coopnav-train" --config "$f" --out "$tmp/badcfg"
+  [ ! -e "$tmp/badcfg" ] || { echo "FAIL train-bad-config-$(basename "$f"): --out was created"; fail=1; rm -rf "$tmp/badcfg"; }
 done
 one_line_error train-missing-config "$bin/coopnav-train" --config "$tmp/no_such.json" --out "$tmp/badcfg"
 # Scenario generator: a valid file, the same bytes on stdout and with -o, one-line errors.
@@ -70,11 +71,19 @@ one_line_error generate-bad-type "$bin/coopnav-inspect" generate --type maze --s
 one_line_error generate-too-small "$bin/coopnav-inspect" generate --type test --seed 1 --size 12,12
 one_line_error generate-bad-size "$bin/coopnav-inspect" generate --type basic --seed 1 --size 30
 one_line_error generate-bad-seed "$bin/coopnav-inspect" generate --type basic --seed -1
-# A config referring to a scenario that does not exist (reference out of range).
+# A config referring to a scenario that does not exist (reference out of range): refused when it
+# is loaded, naming the config and the pointer, before --out exists (issue 21: final_eval was
+# only resolved after the whole run, having written the run directory).
 printf '{"curriculum": {"stages": ["maze_01", "maze_99"]}}' >"$tmp/unknown_stage.json"
 one_line_error train-unknown-stage "$bin/coopnav-train" --config "$tmp/unknown_stage.json" --out "$tmp/badstage"
+grep -q "unknown_stage.json: /curriculum/stages/1: scenario 'maze_99' does not load" "$tmp/stderr" \
+  || { echo "FAIL train-unknown-stage: message: $(cat "$tmp/stderr")"; fail=1; }
+[ ! -e "$tmp/badstage" ] || { echo "FAIL train-unknown-stage: --out was created"; fail=1; }
 printf '{"train": {"final_eval": ["no_such_maze"]}, "episodes": 1}' >"$tmp/unknown_eval.json"
 one_line_error train-unknown-final-eval "$bin/coopnav-train" --config "$tmp/unknown_eval.json" --out "$tmp/badeval"
+grep -q "unknown_eval.json: /train/final_eval/0: scenario 'no_such_maze' does not load" "$tmp/stderr" \
+  || { echo "FAIL train-unknown-final-eval: message: $(cat "$tmp/stderr")"; fail=1; }
+[ ! -e "$tmp/badeval" ] || { echo "FAIL train-unknown-final-eval: --out was created"; fail=1; }
 # A run directory whose policy is a malformed safetensors file (test/data/bad_safetensors).
 for f in "$src"/test/data/bad_safetensors/*.safetensors; do
   rm -rf "$tmp/badpolicy" && cp -r "$tmp/run" "$tmp/badpolicy" && cp "$f" "$tmp/badpolicy/policy.safetensors"

@@ -55,6 +55,12 @@ configs = [
     ("34_history_zero.json", '{"obs": {"history": 0}, "rl": {"window": 0}}', "/obs/history: expected an integer in [1, 1024], got 0"),
     ("35_start_jitter_too_large.json", '{"sim": {"start_jitter": 6}}', "/sim/start_jitter: expected a number in [0, 5], got 6"),
     ("36_command_sigma_negative.json", '{"sim": {"uav": {"command_sigma": -0.1}}}', "/sim/uav/command_sigma: expected a number in [0, 1], got -0.1"),
+    # Scenarios are resolved when the config is loaded, not when the run first needs them (issue 21).
+    ("37_final_eval_unknown.json", '{"train": {"final_eval": ["maze_mix", "no_such_maze"]}}', "/train/final_eval/1: scenario 'no_such_maze' does not load: no_such_maze: no such file and not a built-in scenario"),
+    ("38_stage_unknown.json", '{"curriculum": {"stages": ["maze_01", "maze_99"]}}', "/curriculum/stages/1: scenario 'maze_99' does not load: maze_99: no such file and not a built-in scenario"),
+    ("39_stage_is_pool.json", '{"curriculum": {"stages": ["generated:basic:1-5"]}}', "/curriculum/stages/0: scenario 'generated:basic:1-5' does not load: generated:basic:1-5 is a pool of several scenarios"),
+    ("40_final_eval_bad_pool.json", '{"train": {"final_eval": ["generated:test:9-3"]}}', "/train/final_eval/0: scenario 'generated:test:9-3' does not load: scenario pool \"generated:test:9-3\": expected a <= b"),
+    ("41_final_eval_bad_type.json", '{"train": {"final_eval": ["generated:maze:1"]}}', "/train/final_eval/0: scenario 'generated:maze:1' does not load"),
 ]
 expected = {}
 for name, text, want in configs:

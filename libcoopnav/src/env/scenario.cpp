@@ -13,6 +13,7 @@
 #include "core/json.hpp"
 #include "env/builtin_scenarios.hpp"
 #include "env/geometry2d.hpp"
+#include "env/scenario_json.hpp"
 
 namespace coopnav {
 namespace {
@@ -475,4 +476,20 @@ Scenario LoadScenario(const std::string& name_or_path, double uav_radius) {
   return ParseScenario(ReadFile(name_or_path), name_or_path, uav_radius);
 }
 
+namespace detail {
+
+Scenario LoadNamedScenario(const JsonView& where, bool pools, double uav_radius) {
+  const std::string name = where.String();
+  try {
+    const std::vector<std::string> members = ExpandScenarioPool(name);
+    if (members.size() > 1 && !pools) {
+      COOPNAV_THROW(name << " is a pool of several scenarios; expected one scenario here");
+    }
+    return LoadScenario(members.front(), uav_radius);
+  } catch (const Error& e) {
+    where.Fail("scenario '" + name + "' does not load: " + e.what());
+  }
+}
+
+}  // namespace detail
 }  // namespace coopnav

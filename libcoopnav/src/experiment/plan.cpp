@@ -9,6 +9,7 @@
 #include "coopnav/train/config.hpp"
 #include "coopnav/train/mappo_trainer.hpp"
 #include "core/json.hpp"
+#include "env/scenario_json.hpp"
 
 namespace coopnav {
 namespace {
@@ -29,16 +30,6 @@ std::vector<std::string> ReadNames(const JsonView& v) {
     out.push_back(std::move(s));
   }
   return out;
-}
-
-// A scenario name must load (built-in, generated, or a path; of a pool, its first member); the
-// scenario's own error follows the plan's location.
-void CheckScenario(const JsonView& v, const std::string& name) {
-  try {
-    LoadScenario(ExpandScenarioPool(name).front());
-  } catch (const Error& e) {
-    v.Fail("scenario '" + name + "' does not load: " + e.what());
-  }
 }
 
 bool ValidName(const std::string& s) {
@@ -108,12 +99,12 @@ ExperimentPlan ParsePlan(const std::string& json_text, const std::string& source
   }
   plan.episodes = static_cast<int>(r.Required("episodes").IntegerIn(1, 100000000));
   plan.train_scenarios = ReadNames(r.Required("train_scenarios"));
-  for (std::size_t i = 0; i < plan.train_scenarios.size(); ++i) CheckScenario(view["train_scenarios"][i], plan.train_scenarios[i]);
+  for (std::size_t i = 0; i < plan.train_scenarios.size(); ++i) detail::LoadNamedScenario(view["train_scenarios"][i], /*pools=*/false);
   {
     const JsonView eval = r.Required("eval");
     FieldReader e(eval);
     plan.eval_scenarios = ReadNames(e.Required("scenarios"));
-    for (std::size_t i = 0; i < plan.eval_scenarios.size(); ++i) CheckScenario(eval["scenarios"][i], plan.eval_scenarios[i]);
+    for (std::size_t i = 0; i < plan.eval_scenarios.size(); ++i) detail::LoadNamedScenario(eval["scenarios"][i], /*pools=*/true);
     e.Integer("episodes", &plan.eval_episodes, 1, 1000000);
     e.Finish();
   }

@@ -183,10 +183,6 @@ struct MappoTrainer::Impl {
 
 MappoTrainer::MappoTrainer(const MappoTrainConfig& config, std::string run_dir)
     : config_(config), run_dir_(std::move(run_dir)) {
-  std::error_code ec;
-  fs::create_directories(run_dir_, ec);
-  COOPNAV_THROW_UNLESS(!ec && fs::is_directory(run_dir_),
-                       run_dir_ << ": cannot create the run directory (" << ec.message() << ")");
   Rng root(config_.seed);
   Rng learner_rng = root.Fork(1);
   impl_ = std::make_unique<Impl>(config_, NumAgents(config_.scenarios, config_.sim.uav.radius), learner_rng);
@@ -195,6 +191,11 @@ MappoTrainer::MappoTrainer(const MappoTrainConfig& config, std::string run_dir)
     impl_->scenario_index.push_back(impl_->train_env.ScenarioIndex(name));
     impl_->eval_env.ScenarioIndex(name);
   }
+  // Only now, with every scenario loaded and checked, is anything written.
+  std::error_code ec;
+  fs::create_directories(run_dir_, ec);
+  COOPNAV_THROW_UNLESS(!ec && fs::is_directory(run_dir_),
+                       run_dir_ << ": cannot create the run directory (" << ec.message() << ")");
   WriteFileAtomic(run_dir_ + "/config.json", MappoTrainConfigToJson(config_));
   WriteFileAtomic(run_dir_ + "/episodes.csv", std::string(kMappoCsvHeader) + "\n");
 }

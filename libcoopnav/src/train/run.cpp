@@ -1,6 +1,7 @@
 #include "coopnav/train/run.hpp"
 
 #include <filesystem>
+#include <optional>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
@@ -10,6 +11,7 @@
 #include "coopnav/train/mappo_trainer.hpp"
 #include "coopnav/train/trainer.hpp"
 #include "core/json.hpp"
+#include "env/scenario_json.hpp"
 
 namespace coopnav {
 namespace fs = std::filesystem;
@@ -46,6 +48,45 @@ void CopyCounters(const Summary& s, TrainRunSummary* out) {
 
 }  // namespace
 
+void CheckConfigScenarios(const std::string& json_text, const std::string& source, double uav_radius) {
+  const detail::Json root = detail::ParseJsonStrict(json_text, source);
+  const detail::JsonView view(root, source);
+  const bool mappo = TrainConfigAlgorithm(json_text, source) == "mappo";
+  // The lists the file sets, by pointer; what it leaves out keeps the defaults (built-in mazes).
+  auto list = [&](const char* section, const char* key) -> std::optional<detail::JsonView> {
+    if (section == nullptr) {
+      if (view.Has(key)) return view[key];
+    } else if (view.Has(section) && view[section].Has(key)) {
+      return view[section][key];
+    }
+    return std::nullopt;
+  };
+  const auto training = mappo ? list(nullptr, "scenarios") : list("curriculum", "stages");
+  int agents = -1;
+  std::string first;  // the first training scenario, for messages
+  if (!training) {
+    const std::string name = mappo ? MappoTrainConfig{}.scenarios.front() : CurriculumConfig{}.stages.front();
+    agents = LoadScenario(name, uav_radius).num_agents();
+    first = name + " (the default)";
+  }
+  auto check = [&](const detail::JsonView& names, bool pools) {
+    names.ExpectArray();
+    for (std::size_t i = 0; i < names.Size(); ++i) {
+      const Scenario s = detail::LoadNamedScenario(names[i], pools, uav_radius);
+      if (agents < 0) {
+        agents = s.num_agents();
+        first = names[i].String() + " (" + names[i].pointer() + ")";
+      } else if (s.num_agents() != agents) {
+        names[i].Fail("scenario '" + names[i].String() + "' has " + std::to_string(s.num_agents()) +
+                      " agents; the first training scenario, " + first + ", has " + std::to_string(agents));
+      }
+    }
+  };
+  if (training) check(*training, /*pools=*/false);
+  if (const auto variety = list("curriculum", "variety"); variety && !mappo) check(*variety, /*pools=*/true);
+  if (const auto final_eval = list("train", "final_eval")) check(*final_eval, /*pools=*/true);
+}
+
 TrainRunSummary TrainFromConfig(const std::string& config_json, const std::string& source, const std::string& run_dir,
                                 const TrainRunOptions& options, const std::atomic<bool>* stop,
                                 const std::function<void(const TrainProgress&)>& on_progress) {
@@ -61,6 +102,7 @@ TrainRunSummary TrainFromConfig(const std::string& config_json, const std::strin
   if (out.algorithm == "mappo") {
     COOPNAV_THROW_UNLESS(!options.resume, run_dir << ": --resume is not supported for MAPPO runs; start a new run");
     MappoTrainConfig mc = ParseMappoTrainConfig(text, where);
+    CheckConfigScenarios(text, where, mc.sim.uav.radius);
     if (options.seed >= 0) mc.seed = static_cast<std::uint64_t>(options.seed);
     if (options.episodes > 0) mc.episodes = options.episodes;
     MappoTrainer trainer(mc, run_dir);
@@ -71,6 +113,7 @@ TrainRunSummary TrainFromConfig(const std::string& config_json, const std::strin
     return out;
   }
   TrainConfig config = ParseTrainConfig(text, where);
+  CheckConfigScenarios(text, where, config.sim.uav.radius);
   if (options.seed >= 0 && !options.resume) config.seed = static_cast<std::uint64_t>(options.seed);
   if (options.episodes > 0) config.episodes = options.episodes;
   Trainer trainer(config, run_dir);

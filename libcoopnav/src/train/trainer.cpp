@@ -222,9 +222,6 @@ Trainer::Trainer(const TrainConfig& config, std::string run_dir)
     : config_(config),
       run_dir_(std::move(run_dir)),
       curriculum_(config.curriculum, Thresholds(config.curriculum, config.sim.uav.radius)) {
-  std::error_code ec;
-  fs::create_directories(run_dir_, ec);
-  COOPNAV_THROW_UNLESS(!ec && fs::is_directory(run_dir_), run_dir_ << ": cannot create the run directory (" << ec.message() << ")");
   Rng root(config_.seed);
   Rng learner_rng = root.Fork(1);
   impl_ = std::make_unique<Impl>(config_, NumAgents(config_.curriculum, config_.sim.uav.radius), learner_rng);
@@ -246,6 +243,10 @@ Trainer::Trainer(const TrainConfig& config, std::string run_dir)
       impl_->variety.emplace_back(s.type, index);
     }
   }
+  // Only now, with every scenario loaded and checked, is anything written.
+  std::error_code ec;
+  fs::create_directories(run_dir_, ec);
+  COOPNAV_THROW_UNLESS(!ec && fs::is_directory(run_dir_), run_dir_ << ": cannot create the run directory (" << ec.message() << ")");
   WriteFileAtomic(run_dir_ + "/config.json", TrainConfigToJson(config_));
   if (!fs::exists(run_dir_ + "/episodes.csv")) WriteFileAtomic(run_dir_ + "/episodes.csv", std::string(kEpisodeCsvHeader) + "\n");
 }

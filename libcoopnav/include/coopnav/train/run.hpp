@@ -56,6 +56,15 @@ struct TrainRunSummary {
   double seconds = 0.0;
 };
 
+// Every scenario a training config (MASAC or MAPPO) names loads now, before a run writes anything
+// (issue 21; final_eval was only resolved after the whole run): the training scenarios (the
+// curriculum's stages, MAPPO's scenarios; one scenario each), the curriculum's variety pools and
+// train.final_eval (a pool's first member is generated), each with as many agents as the first
+// training scenario. `uav_radius` is the config's sim.uav.radius (the trainers load with it).
+// Throws naming `source` and the JSON pointer:
+//   cfg.json: /train/final_eval/0: scenario 'maze_99' does not load: maze_99: no such file ...
+void CheckConfigScenarios(const std::string& json_text, const std::string& source, double uav_radius);
+
 // Trains into `run_dir` from a config given as text (`source` names it in error messages). With
 // options.resume the config is the run directory's own config.json and `config_json` is unused.
 // Stops between steps when *stop is set (the trainer checkpoints first).
