@@ -14,6 +14,24 @@ TEST_CASE("ParseJsonStrict rejects duplicate keys, naming the key", "[core][json
   REQUIRE_NOTHROW(ParseJsonStrict(R"({"a":{"c":1},"b":{"c":2}})", "x.json"));
 }
 
+TEST_CASE("A duplicate key deep in a file is reported with its JSON pointer", "[core][json]") {
+  REQUIRE_THROWS_WITH(ParseJsonStrict(R"({"a":1,"a":2})", "x.json"), Catch::Equals("x.json: /a: duplicate key \"a\""));
+  // Array indices count primitive elements, objects and arrays alike; keys are escaped (RFC 6901).
+  const std::string deep = R"({"obstacles":[{"box":{}},7,[1,[2]],{"wall":{"from":[1,2],"to":[3,4],"from":[5,6]}}]})";
+  REQUIRE_THROWS_WITH(ParseJsonStrict(deep, "m.json"), Catch::Equals("m.json: /obstacles/3/wall/from: duplicate key \"from\""));
+  REQUIRE_THROWS_WITH(ParseJsonStrict(R"({"p":[{"a/b~":0,"a/b~":1}]})", "e.json"),
+                      Catch::Equals("e.json: /p/0/a~1b~0: duplicate key \"a/b~\""));
+  REQUIRE_NOTHROW(ParseJsonStrict(R"({"a":[{"k":1},{"k":2}],"b":{"k":{"k":3}}})", "ok.json"));
+}
+
+TEST_CASE("A UTF-8 byte-order mark is ignored at the start of a file and invalid elsewhere", "[core][json]") {
+  // Documented in docs/scenario-format.md (editors on Windows write one).
+  const std::string bom = "\xEF\xBB\xBF";
+  CHECK(ParseJsonStrict(bom + R"({"a": 1})", "bom.json")["a"] == 1);
+  REQUIRE_THROWS_WITH(ParseJsonStrict(R"({"a": )" + bom + "1}", "bom.json"), Catch::StartsWith("bom.json: invalid JSON"));
+  REQUIRE_THROWS_WITH(ParseJsonStrict(bom + bom + "{}", "bom.json"), Catch::StartsWith("bom.json: invalid JSON"));
+}
+
 TEST_CASE("ParseJsonStrict rejects deep nesting and bad syntax", "[core][json]") {
   std::string deep(100000, '[');
   REQUIRE_THROWS_AS(ParseJsonStrict(deep, "deep.json"), Error);

@@ -26,7 +26,7 @@ configs = [
     ("05_infinity_literal.json", '{"reward": {"r_arrive": Infinity}}', "invalid JSON"),
     ("06_hidden_negative.json", '{"rl": {"hidden": -5}}', "/rl/hidden: expected an integer in [1, 65536], got -5"),
     ("07_batch_size_zero.json", '{"rl": {"batch_size": 0}}', "/rl/batch_size: expected an integer in [1, 1000000], got 0"),
-    ("08_duplicate_key.json", '{"seed": 1, "episodes": 5, "seed": 2}', 'duplicate key "seed"'),
+    ("08_duplicate_key.json", '{"seed": 1, "episodes": 5, "seed": 2}', '/seed: duplicate key "seed"'),
     ("09_unknown_top_key.json", '{"epochs": 5}', "/epochs: unknown key"),
     ("10_unknown_nested_key.json", '{"rl": {"learning_rate": 0.001}}', "/rl/learning_rate: unknown key"),
     ("11_invalid_utf8.json", b'{"description": "caf\xc3\x28 \xff"}', "invalid JSON"),

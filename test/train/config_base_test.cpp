@@ -58,7 +58,8 @@ TEST_CASE("Bad chains of bases are errors naming the file and the base", "[train
                       Catch::Contains("missing.json: /base") && Catch::Contains("nowhere.json") && Catch::Contains("no such file"));
   Write(d + "/a.json", R"({"base": "b.json"})");
   Write(d + "/b.json", R"({"base": "./a.json"})");
-  REQUIRE_THROWS_WITH(LoadTrainConfig(d + "/a.json"), Catch::Contains("b.json: /base") && Catch::Contains("cycle"));
+  REQUIRE_THROWS_WITH(LoadTrainConfig(d + "/a.json"),
+                      Catch::Contains("b.json (base of " + d + "/a.json): /base") && Catch::Contains("cycle"));
   Write(d + "/self.json", R"({"base": "self.json"})");
   REQUIRE_THROWS_WITH(LoadTrainConfig(d + "/self.json"), Catch::Contains("cycle"));
   Write(d + "/number.json", R"({"base": 3})");
@@ -80,4 +81,23 @@ TEST_CASE("Bad chains of bases are errors naming the file and the base", "[train
   Write(d + "/bad_field.json", R"({"base": "bad_field_base.json"})");
   REQUIRE_THROWS_WITH(LoadTrainConfig(d + "/bad_field.json"),
                       Catch::Contains("bad_field.json (base ") && Catch::Contains("/rl/hidden"));
+}
+
+TEST_CASE("An error in a base names the chain from the file passed; a base that is a directory says so", "[train][config][base][malformed]") {
+  const std::string d = Dir("chain_errors");
+  Write(d + "/common/root.json", R"({"rl": {"hidden": 32, "hidden": 48}})");
+  Write(d + "/common/mid.json", R"({"base": "root.json"})");
+  Write(d + "/trial.json", R"({"base": "common/mid.json"})");
+  // Before: "<d>/common/root.json: duplicate key" only, not the file the user passed.
+  REQUIRE_THROWS_WITH(LoadTrainConfig(d + "/trial.json"),
+                      Catch::StartsWith(d + "/common/root.json (base of " + d + "/common/mid.json, base of " + d +
+                                        "/trial.json): /rl/hidden: duplicate key \"hidden\""));
+  Write(d + "/common/syntax.json", R"({"rl": )");
+  Write(d + "/on_syntax.json", R"({"base": "common/syntax.json"})");
+  REQUIRE_THROWS_WITH(LoadTrainConfig(d + "/on_syntax.json"),
+                      Catch::StartsWith(d + "/common/syntax.json (base of " + d + "/on_syntax.json): invalid JSON"));
+  // Before: "'common': no such file".
+  Write(d + "/on_dir.json", R"({"base": "common"})");
+  REQUIRE_THROWS_WITH(LoadTrainConfig(d + "/on_dir.json"),
+                      Catch::StartsWith(d + "/on_dir.json: /base: 'common' is a directory, not a config file"));
 }

@@ -29,30 +29,45 @@ std::string Describe(const Json& v) {
 }  // namespace
 
 Json ParseJsonStrict(const std::string& text, const std::string& source) {
-  // Stack of key sets, one per open object, to detect duplicate keys while parsing.
-  std::vector<std::set<std::string>> keys;
-  std::string duplicate;
-  bool too_deep = false;
+  // Where the parser is, one frame per open object or array, so that a duplicate key deep in a
+  // file is reported with its JSON pointer; each object's keys so far, to detect the duplicate.
+  struct Frame {
+    bool array = false;
+    long index = -1;       // arrays: the element being read
+    std::string key;       // objects: the member being read
+    std::set<std::string> keys;
+  };
+  std::vector<Frame> frames;
+  auto pointer = [&] {
+    std::string p;
+    for (const Frame& f : frames) p += "/" + (f.array ? std::to_string(f.index) : EscapePointerToken(f.key));
+    return p;
+  };
   auto callback = [&](int depth, Json::parse_event_t event, Json& parsed) -> bool {
     if (depth > kMaxJsonDepth) {
-      too_deep = true;
       throw Error(source + ": nesting deeper than " + std::to_string(kMaxJsonDepth) + " levels");
     }
     switch (event) {
       case Json::parse_event_t::object_start:
-        keys.emplace_back();
+      case Json::parse_event_t::array_start:
+        if (!frames.empty() && frames.back().array) ++frames.back().index;
+        frames.emplace_back();
+        frames.back().array = event == Json::parse_event_t::array_start;
         break;
       case Json::parse_event_t::object_end:
-        if (!keys.empty()) keys.pop_back();
+      case Json::parse_event_t::array_end:
+        if (!frames.empty()) frames.pop_back();
         break;
       case Json::parse_event_t::key: {
         const std::string key = parsed.get<std::string>();
-        if (!keys.empty() && !keys.back().insert(key).second) {
-          throw Error(source + ": duplicate key \"" + key + "\"");
+        if (!frames.empty()) {
+          frames.back().key = key;
+          if (!frames.back().keys.insert(key).second) throw Error(source + ": " + pointer() + ": duplicate key \"" + key + "\"");
         }
         break;
       }
-      default:
+      case Json::parse_event_t::value:
+        if (!frames.empty() && frames.back().array) ++frames.back().index;
         break;
     }
     return true;

@@ -113,8 +113,20 @@ ConfigFile ReadTrainConfigFile(const std::string& path) {
   std::vector<fs::path> canonical;   // for cycle detection
   std::string current = path;
   for (;;) {
-    Json doc = detail::ParseJsonStrict(ReadFile(current), current);
-    const JsonView view(doc, current);
+    // A base's messages name the chain down from the file the user passed:
+    //   common/root.json (base of common/mid.json, base of trial.json): /rl/hidden: ...
+    std::string label = current;
+    for (std::size_t i = names.size(); i-- > 0;) label += (i + 1 == names.size() ? " (base of " : ", base of ") + names[i];
+    if (!names.empty()) label += ")";
+    std::string text;
+    try {
+      text = ReadFile(current);
+    } catch (const Error& e) {
+      if (names.empty()) throw;
+      throw Error(label + ": " + e.what());
+    }
+    Json doc = detail::ParseJsonStrict(text, label);
+    const JsonView view(doc, label);
     view.ExpectObject();
     canonical.push_back(fs::weakly_canonical(current));
     names.push_back(current);
@@ -125,6 +137,7 @@ ConfigFile ReadTrainConfigFile(const std::string& path) {
     const std::string base = view["base"].String();
     if (base.empty()) view["base"].Fail("expected the path of a config file, got \"\"");
     const fs::path next = fs::path(base).is_absolute() ? fs::path(base) : (fs::path(current).parent_path() / base).lexically_normal();
+    if (fs::is_directory(next)) view["base"].Fail("'" + base + "' is a directory, not a config file (" + next.string() + ")");
     if (!fs::is_regular_file(next)) view["base"].Fail("'" + base + "': no such file (" + next.string() + ")");
     if (std::find(canonical.begin(), canonical.end(), fs::weakly_canonical(next)) != canonical.end()) {
       view["base"].Fail("'" + base + "' is already in this file's chain of bases (a cycle)");
