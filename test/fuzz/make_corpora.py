@@ -26,7 +26,7 @@ configs = [
     ("05_infinity_literal.json", '{"reward": {"r_arrive": Infinity}}', "invalid JSON"),
     ("06_hidden_negative.json", '{"rl": {"hidden": -5}}', "/rl/hidden: expected an integer in [1, 65536], got -5"),
     ("07_batch_size_zero.json", '{"rl": {"batch_size": 0}}', "/rl/batch_size: expected an integer in [1, 1000000], got 0"),
-    ("08_duplicate_key.json", '{"seed": 1, "episodes": 5, "seed": 2}', 'duplicate key "seed"'),
+    ("08_duplicate_key.json", '{"seed": 1, "episodes": 5, "seed": 2}', '/seed: duplicate key "seed"'),
     ("09_unknown_top_key.json", '{"epochs": 5}', "/epochs: unknown key"),
     ("10_unknown_nested_key.json", '{"rl": {"learning_rate": 0.001}}', "/rl/learning_rate: unknown key"),
     ("11_invalid_utf8.json", b'{"description": "caf\xc3\x28 \xff"}', "invalid JSON"),
@@ -55,6 +55,12 @@ configs = [
     ("34_history_zero.json", '{"obs": {"history": 0}, "rl": {"window": 0}}', "/obs/history: expected an integer in [1, 1024], got 0"),
     ("35_start_jitter_too_large.json", '{"sim": {"start_jitter": 6}}', "/sim/start_jitter: expected a number in [0, 5], got 6"),
     ("36_command_sigma_negative.json", '{"sim": {"uav": {"command_sigma": -0.1}}}', "/sim/uav/command_sigma: expected a number in [0, 1], got -0.1"),
+    # Scenarios are resolved when the config is loaded, not when the run first needs them (issue 21).
+    ("37_final_eval_unknown.json", '{"train": {"final_eval": ["maze_mix", "no_such_maze"]}}', "/train/final_eval/1: scenario 'no_such_maze' does not load: no_such_maze: no such file and not a built-in scenario"),
+    ("38_stage_unknown.json", '{"curriculum": {"stages": ["maze_01", "maze_99"]}}', "/curriculum/stages/1: scenario 'maze_99' does not load: maze_99: no such file and not a built-in scenario"),
+    ("39_stage_is_pool.json", '{"curriculum": {"stages": ["generated:basic:1-5"]}}', "/curriculum/stages/0: scenario 'generated:basic:1-5' does not load: generated:basic:1-5 is a pool of several scenarios"),
+    ("40_final_eval_bad_pool.json", '{"train": {"final_eval": ["generated:test:9-3"]}}', "/train/final_eval/0: scenario 'generated:test:9-3' does not load: scenario pool \"generated:test:9-3\": expected a <= b"),
+    ("41_final_eval_bad_type.json", '{"train": {"final_eval": ["generated:maze:1"]}}', "/train/final_eval/0: scenario 'generated:maze:1' does not load"),
 ]
 expected = {}
 for name, text, want in configs:

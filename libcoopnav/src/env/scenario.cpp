@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
@@ -11,6 +12,8 @@
 #include "coopnav/env/planning.hpp"
 #include "core/json.hpp"
 #include "env/builtin_scenarios.hpp"
+#include "env/geometry2d.hpp"
+#include "env/scenario_json.hpp"
 
 namespace coopnav {
 namespace {
@@ -24,34 +27,82 @@ ScenarioType ParseType(const JsonView& v) {
   return ParseScenarioType(v.StringOneOf({"basic", "local_optima", "dynamic", "test"}));
 }
 
-Eigen::Vector3d PositiveVector3(const JsonView& v) {
-  const Eigen::Vector3d x = v.Vector3();
-  if (!(x.array() > 0).all()) v.Fail("expected 3 positive numbers");
-  return x;
+// A number as a message shows it: shortest of the usual forms ("0.6", "1e+308").
+std::string Text(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
 }
 
-BoxObstacle ParseBox(const JsonView& v) {
+std::string Text(const Eigen::Vector3d& p) { return "(" + Text(p.x()) + ", " + Text(p.y()) + ", " + Text(p.z()) + ")"; }
+
+// The extent limit holds for every number of a scenario, not only for the bounds: coordinates
+// (bounds corners, obstacle centres and ends, moving-obstacle ends, starts and goals) within
+// [-L, L] and sizes (edges, thickness, height, radius) within (0, L], L = max_extent_m. A finite
+// but huge value (a box centred at 1e308, a wall whose length overflows to infinity, a 1e200 m
+// tall wall) would otherwise reach FCL, the ray caster and the occupancy grid (issue 21).
+class ExtentReader {
+ public:
+  explicit ExtentReader(double limit) : limit_(limit) {}
+
+  double Coordinate(const JsonView& v) const {
+    const double x = v.Number();
+    if (!(std::abs(x) <= limit_)) v.Fail("expected a coordinate in [-" + Text(limit_) + ", " + Text(limit_) +
+                                         "] m (the extent limit), got " + v.json().dump());
+    return x;
+  }
+  Eigen::Vector2d Point2(const JsonView& v) const {
+    v.Vector2();  // the shape ("expected 2 numbers") before the values
+    return {Coordinate(v[0]), Coordinate(v[1])};
+  }
+  Eigen::Vector3d Point3(const JsonView& v) const {
+    v.Vector3();
+    return {Coordinate(v[0]), Coordinate(v[1]), Coordinate(v[2])};
+  }
+  // A positive length of at most the limit.
+  double Length(const JsonView& v) const {
+    const double x = v.PositiveNumber();
+    if (!(x <= limit_)) TooLong(v);
+    return x;
+  }
+  // Three positive lengths (a box's full edges) of at most the limit.
+  Eigen::Vector3d Size3(const JsonView& v) const {
+    const Eigen::Vector3d x = v.Vector3();
+    if (!(x.array() > 0).all()) v.Fail("expected 3 positive numbers");
+    for (int k = 0; k < 3; ++k)
+      if (!(x[k] <= limit_)) TooLong(v[static_cast<std::size_t>(k)]);
+    return x;
+  }
+
+ private:
+  [[noreturn]] void TooLong(const JsonView& v) const {
+    v.Fail("expected a length in (0, " + Text(limit_) + "] m (the extent limit), got " + v.json().dump());
+  }
+  double limit_;
+};
+
+BoxObstacle ParseBox(const JsonView& v, const ExtentReader& e) {
   v.ExpectOnlyKeys({"center", "size", "yaw"});
   BoxObstacle b;
-  b.center = v["center"].Vector3();
-  b.size = PositiveVector3(v["size"]);
+  b.center = e.Point3(v["center"]);
+  b.size = e.Size3(v["size"]);
   if (v.Has("yaw")) b.yaw = v["yaw"].NumberIn(-2 * kPi, 2 * kPi);
   return b;
 }
 
 // A wall is a box from (x0, y0) to (x1, y1) standing on the floor; by default it reaches the
 // ceiling (S3), so its height is the bounds' z extent.
-BoxObstacle ParseWall(const JsonView& v, const Scenario& s) {
+BoxObstacle ParseWall(const JsonView& v, const Scenario& s, const ExtentReader& e) {
   v.ExpectOnlyKeys({"from", "to", "thickness", "height"});
-  const Eigen::Vector2d a = v["from"].Vector2();
-  const Eigen::Vector2d b = v["to"].Vector2();
+  const Eigen::Vector2d a = e.Point2(v["from"]);
+  const Eigen::Vector2d b = e.Point2(v["to"]);
   const double length = (b - a).norm();
   if (!(length > 1e-6)) v.Fail("wall endpoints \"from\" and \"to\" coincide");
   double thickness = 0.2;
-  if (v.Has("thickness")) thickness = v["thickness"].PositiveNumber();
+  if (v.Has("thickness")) thickness = e.Length(v["thickness"]);
   const double floor = s.bounds_min.z(), ceiling = s.bounds_max.z();
   double height = ceiling - floor;
-  if (v.Has("height")) height = v["height"].PositiveNumber();
+  if (v.Has("height")) height = e.Length(v["height"]);
   BoxObstacle box;
   const Eigen::Vector2d mid = 0.5 * (a + b);
   box.center = Eigen::Vector3d(mid.x(), mid.y(), floor + 0.5 * height);
@@ -61,33 +112,41 @@ BoxObstacle ParseWall(const JsonView& v, const Scenario& s) {
   return box;
 }
 
-CylinderObstacle ParseCylinder(const JsonView& v) {
+CylinderObstacle ParseCylinder(const JsonView& v, const ExtentReader& e) {
   v.ExpectOnlyKeys({"center", "radius", "height"});
   CylinderObstacle c;
-  c.center = v["center"].Vector2();
-  c.radius = v["radius"].PositiveNumber();
-  if (v.Has("height")) c.height = v["height"].PositiveNumber();
+  c.center = e.Point2(v["center"]);
+  c.radius = e.Length(v["radius"]);
+  if (v.Has("height")) c.height = e.Length(v["height"]);
   return c;
 }
 
-MovingObstacle ParseMoving(const JsonView& v) {
+MovingObstacle ParseMoving(const JsonView& v, const Scenario& s, const ExtentReader& e) {
   v.ExpectOnlyKeys({"size", "from", "to", "speed"});
   MovingObstacle m;
-  m.size = PositiveVector3(v["size"]);
-  m.from = v["from"].Vector3();
-  m.to = v["to"].Vector3();
+  m.size = e.Size3(v["size"]);
+  m.from = e.Point3(v["from"]);
+  m.to = e.Point3(v["to"]);
   if (v.Has("speed")) m.speed = v["speed"].NumberIn(1e-3, 100.0);
   if (!((m.to - m.from).norm() > 1e-6)) v["to"].Fail("moving obstacle segment has zero length");
+  // The centre's segment stays in the flight volume (the bounds are convex: both ends suffice).
+  for (const char* end : {"from", "to"}) {
+    const Eigen::Vector3d& c = end[0] == 'f' ? m.from : m.to;
+    if ((c.array() < s.bounds_min.array()).any() || (c.array() > s.bounds_max.array()).any()) {
+      v[end].Fail("moving obstacle centre " + Text(c) + " is outside the bounds " + Text(s.bounds_min) + " - " +
+                  Text(s.bounds_max));
+    }
+  }
   return m;
 }
 
-std::vector<Eigen::Vector2d> ParsePoints(const JsonView& v, int expected_count) {
+std::vector<Eigen::Vector2d> ParsePoints(const JsonView& v, int expected_count, const ExtentReader& e) {
   v.ExpectArray();
   if (expected_count >= 0 && static_cast<int>(v.Size()) != expected_count) {
     v.Fail("expected " + std::to_string(expected_count) + " points (one per agent), got " + std::to_string(v.Size()));
   }
   std::vector<Eigen::Vector2d> out;
-  for (std::size_t i = 0; i < v.Size(); ++i) out.push_back(v[i].Vector2());
+  for (std::size_t i = 0; i < v.Size(); ++i) out.push_back(e.Point2(v[i]));
   return out;
 }
 
@@ -95,6 +154,83 @@ void CheckInside(const Scenario& s, const Eigen::Vector2d& p, double margin, con
   if (p.x() - margin < s.bounds_min.x() || p.x() + margin > s.bounds_max.x() || p.y() - margin < s.bounds_min.y() ||
       p.y() + margin > s.bounds_max.y()) {
     where.Fail("point (" + std::to_string(p.x()) + ", " + std::to_string(p.y()) + ") is outside the bounds");
+  }
+}
+
+// Checks of points against a moving obstacle's sweep. The volume its box grown by the radius on
+// every side sweeps contains every point within the radius of the sweep; whether a point is in
+// it is whether the phases t in [0, 1] where it is inside the grown box, one interval per axis,
+// overlap: a few divisions. Only points in it, near the sweep's edges, need SweptDistance.
+class Sweep {
+ public:
+  Sweep(const MovingObstacle& m, double radius) : m_(&m), grown_(0.5 * m.size + Eigen::Vector3d::Constant(radius)) {}
+  const MovingObstacle& obstacle() const { return *m_; }
+
+  // `exact_checks` counts the SweptDistance calls (the validation's budget).
+  bool Touches(const Eigen::Vector3d& p, double radius, long* exact_checks) const {
+    // p - centre(t) = a + b t; inside the grown box where |a_k + b_k t| <= grown_k for every k.
+    const Eigen::Vector3d a = p - m_->from, b = m_->from - m_->to;
+    double lo = 0, hi = 1;
+    for (int k = 0; k < 3 && lo <= hi; ++k) {
+      if (b[k] == 0) {
+        if (std::abs(a[k]) > grown_[k]) return false;
+        continue;
+      }
+      double t0 = (-grown_[k] - a[k]) / b[k], t1 = (grown_[k] - a[k]) / b[k];
+      if (t0 > t1) std::swap(t0, t1);
+      lo = std::max(lo, t0);
+      hi = std::min(hi, t1);
+    }
+    if (lo > hi) return false;
+    ++*exact_checks;
+    return SweptDistance(*m_, p) <= radius;
+  }
+
+ private:
+  const MovingObstacle* m_;
+  Eigen::Vector3d grown_;  // half edges + radius
+};
+
+// Starts an episode can make sense from (issue 21): agent a does not start within the arrival
+// radius of its goal (it would have arrived without flying), touching an earlier agent (two UAV
+// radii; the agent-agent collision test), or inside the volume a moving obstacle sweeps at
+// take-off altitude. The same for goals, where the reversed variants start.
+void CheckEpisodeStart(const Scenario& s, const StartGoalPair& pair, int a, const JsonView& start_view,
+                       const JsonView& goal_view, double uav_radius, const std::vector<Sweep>& sweeps,
+                       long max_exact_checks, long* exact_checks) {
+  const UavConfig uav;
+  const double gap = (pair.starts[a] - pair.goals[a]).norm();
+  if (gap < uav.r_goal) {
+    start_view.Fail("start is " + Text(gap) + " m from its goal, within the arrival radius of " + Text(uav.r_goal) +
+                    " m: the agent would arrive without flying");
+  }
+  const double touch = 2.0 * uav_radius;
+  for (int b = 0; b < a; ++b) {
+    const double d = (pair.starts[a] - pair.starts[b]).norm();
+    if (d <= touch) {
+      start_view.Fail("start is " + Text(d) + " m from agent " + std::to_string(b) + "'s start: two UAVs of radius " +
+                      Text(uav_radius) + " m touch within " + Text(touch) + " m");
+    }
+    const double g = (pair.goals[a] - pair.goals[b]).norm();
+    if (g <= touch) {
+      goal_view.Fail("goal is " + Text(g) + " m from agent " + std::to_string(b) + "'s goal: two UAVs of radius " +
+                     Text(uav_radius) + " m touch within " + Text(touch) + " m (the reversed variants start there)");
+    }
+  }
+  const Eigen::Vector3d start(pair.starts[a].x(), pair.starts[a].y(), uav.takeoff_z);
+  const Eigen::Vector3d goal(pair.goals[a].x(), pair.goals[a].y(), uav.takeoff_z);
+  for (std::size_t m = 0; m < sweeps.size(); ++m) {
+    auto which = [&] {
+      return "moving obstacle " + std::to_string(m) + " (/moving_obstacles/" + std::to_string(m) + ", from " +
+             Text(sweeps[m].obstacle().from) + " to " + Text(sweeps[m].obstacle().to) + ")";
+    };
+    if (sweeps[m].Touches(start, uav_radius, exact_checks)) start_view.Fail("start is in the volume swept by " + which());
+    if (sweeps[m].Touches(goal, uav_radius, exact_checks)) goal_view.Fail("goal is in the volume swept by " + which());
+  }
+  if (*exact_checks > max_exact_checks) {
+    start_view.Fail("too large to validate: more than " + std::to_string(max_exact_checks) +
+                    " exact distances between starts or goals and the sweeps of moving obstacles (points crowded at "
+                    "the edges of many sweeps)");
   }
 }
 
@@ -149,8 +285,9 @@ Scenario ParseScenario(const std::string& json_text, const std::string& source, 
 
   const JsonView bounds = root["bounds"];
   bounds.ExpectOnlyKeys({"min", "max"});
-  s.bounds_min = bounds["min"].Vector3();
-  s.bounds_max = bounds["max"].Vector3();
+  const ExtentReader extent_reader(limits.max_extent_m);
+  s.bounds_min = extent_reader.Point3(bounds["min"]);
+  s.bounds_max = extent_reader.Point3(bounds["max"]);
   const Eigen::Vector3d extent = s.bounds_max - s.bounds_min;
   if (!(extent.array() > 0).all()) bounds["max"].Fail("expected max > min in every axis");
   if (extent.maxCoeff() > limits.max_extent_m) {
@@ -179,9 +316,9 @@ Scenario ParseScenario(const std::string& json_text, const std::string& source, 
       const JsonView o = obs[i];
       o.ExpectObject();
       if (o.json().size() != 1) o.Fail("expected exactly one of \"box\", \"wall\", \"cylinder\"");
-      if (o.Has("box")) s.boxes.push_back(ParseBox(o["box"]));
-      else if (o.Has("wall")) s.boxes.push_back(ParseWall(o["wall"], s));
-      else if (o.Has("cylinder")) s.cylinders.push_back(ParseCylinder(o["cylinder"]));
+      if (o.Has("box")) s.boxes.push_back(ParseBox(o["box"], extent_reader));
+      else if (o.Has("wall")) s.boxes.push_back(ParseWall(o["wall"], s, extent_reader));
+      else if (o.Has("cylinder")) s.cylinders.push_back(ParseCylinder(o["cylinder"], extent_reader));
       else o.ExpectOnlyKeys({"box", "wall", "cylinder"});
     }
   }
@@ -191,7 +328,7 @@ Scenario ParseScenario(const std::string& json_text, const std::string& source, 
     if (static_cast<int>(mov.Size()) > limits.max_obstacles) {
       mov.Fail("more than " + std::to_string(limits.max_obstacles) + " moving obstacles");
     }
-    for (std::size_t i = 0; i < mov.Size(); ++i) s.moving.push_back(ParseMoving(mov[i]));
+    for (std::size_t i = 0; i < mov.Size(); ++i) s.moving.push_back(ParseMoving(mov[i], s, extent_reader));
   }
 
   const JsonView pairs = root["pairs"];
@@ -214,23 +351,35 @@ Scenario ParseScenario(const std::string& json_text, const std::string& source, 
       if (static_cast<int>(st.Size()) > limits.max_agents) st.Fail("more than " + std::to_string(limits.max_agents) + " agents");
       num_agents = static_cast<int>(st.Size());
     }
-    pair.starts = ParsePoints(p["starts"], num_agents);
-    pair.goals = ParsePoints(p["goals"], num_agents);
+    pair.starts = ParsePoints(p["starts"], num_agents, extent_reader);
+    pair.goals = ParsePoints(p["goals"], num_agents, extent_reader);
     s.pairs.push_back(std::move(pair));
   }
 
   // Geometry: every start and goal inside the bounds and collision-free at take-off altitude,
-  // and an A* path for every agent of every pair (obstacles inflated by the UAV radius).
-  const OccupancyGrid grid(s, uav.takeoff_z, uav_radius);
+  // and an A* path for every agent of every pair (obstacles inflated by the UAV radius). The
+  // points first: they cost (points x obstacles), the grid (cells + obstacle footprints) after.
+  const detail::CrossSection scene(s, uav.takeoff_z);
+  std::vector<Sweep> sweeps;
+  for (const MovingObstacle& m : s.moving) sweeps.emplace_back(m, uav_radius);
+  long exact_sweep_checks = 0;
   for (std::size_t i = 0; i < s.pairs.size(); ++i) {
     const StartGoalPair& pair = s.pairs[i];
     for (int a = 0; a < num_agents; ++a) {
       const JsonView ps = pairs[i]["starts"][a], pg = pairs[i]["goals"][a];
       CheckInside(s, pair.starts[a], uav_radius, ps);
       CheckInside(s, pair.goals[a], uav_radius, pg);
-      if (StaticDistance2D(s, pair.starts[a], uav.takeoff_z) <= uav_radius) ps.Fail("start is inside or touching an obstacle");
-      if (StaticDistance2D(s, pair.goals[a], uav.takeoff_z) <= uav_radius) pg.Fail("goal is inside or touching an obstacle");
-      if (!grid.ShortestPath(pair.starts[a], pair.goals[a])) {
+      if (scene.Distance(pair.starts[a]) <= uav_radius) ps.Fail("start is inside or touching an obstacle");
+      if (scene.Distance(pair.goals[a]) <= uav_radius) pg.Fail("goal is inside or touching an obstacle");
+      CheckEpisodeStart(s, pair, a, ps, pg, uav_radius, sweeps, limits.max_sweep_checks, &exact_sweep_checks);
+    }
+  }
+  // Whether A* finds a path is whether start and goal share a component of the free grid cells.
+  const OccupancyGrid grid(s, uav.takeoff_z, uav_radius);
+  const FreeSpace free_space(grid);
+  for (std::size_t i = 0; i < s.pairs.size(); ++i) {
+    for (int a = 0; a < num_agents; ++a) {
+      if (!free_space.Connected(s.pairs[i].starts[a], s.pairs[i].goals[a])) {
         pairs[i].Fail("no A* path from start to goal for agent " + std::to_string(a));
       }
     }
@@ -327,4 +476,20 @@ Scenario LoadScenario(const std::string& name_or_path, double uav_radius) {
   return ParseScenario(ReadFile(name_or_path), name_or_path, uav_radius);
 }
 
+namespace detail {
+
+Scenario LoadNamedScenario(const JsonView& where, bool pools, double uav_radius) {
+  const std::string name = where.String();
+  try {
+    const std::vector<std::string> members = ExpandScenarioPool(name);
+    if (members.size() > 1 && !pools) {
+      COOPNAV_THROW(name << " is a pool of several scenarios; expected one scenario here");
+    }
+    return LoadScenario(members.front(), uav_radius);
+  } catch (const Error& e) {
+    where.Fail("scenario '" + name + "' does not load: " + e.what());
+  }
+}
+
+}  // namespace detail
 }  // namespace coopnav
