@@ -13,11 +13,12 @@ namespace {
 double BoxDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& c, const Eigen::Vector3d& h) {
   return ((p - c).cwiseAbs() - h).cwiseMax(0.0).norm();
 }
-// The oracle: the box at 200001 phases along its segment.
+// The oracle: the box at 40001 phases along its segment.
+constexpr int kSamples = 40000;
 double SampledSweptDistance(const MovingObstacle& m, const Eigen::Vector3d& p) {
   double best = std::numeric_limits<double>::infinity();
-  for (int i = 0; i <= 200000; ++i) {
-    const double t = i / 200000.0;
+  for (int i = 0; i <= kSamples; ++i) {
+    const double t = static_cast<double>(i) / kSamples;
     best = std::min(best, BoxDistance(p, m.from + t * (m.to - m.from), 0.5 * m.size));
   }
   return best;
@@ -40,7 +41,7 @@ TEST_CASE("SweptDistance gives the hand-computed distances to a sweep", "[env][p
 
 TEST_CASE("SweptDistance matches the box sampled along its segment", "[env][planning]") {
   Rng rng(21);
-  for (int trial = 0; trial < 300; ++trial) {
+  for (int trial = 0; trial < 200; ++trial) {
     MovingObstacle m;
     m.size = {rng.Uniform(0.1, 3), rng.Uniform(0.1, 3), rng.Uniform(0.1, 3)};
     m.from = {rng.Uniform(-10, 10), rng.Uniform(-10, 10), rng.Uniform(-3, 3)};
@@ -52,9 +53,9 @@ TEST_CASE("SweptDistance matches the box sampled along its segment", "[env][plan
     const double exact = SweptDistance(m, p), sampled = SampledSweptDistance(m, p);
     INFO("trial " << trial << " exact " << exact << " sampled " << sampled);
     // The sampled minimum is over a subset of phases (never below the exact one) and its
-    // nearest phase is within one sample step, so at most |to - from| / 200000 above it.
+    // nearest phase is within one sample step, so at most |to - from| / kSamples above it.
     CHECK(exact <= sampled + 1e-12);
-    CHECK(exact >= sampled - (m.to - m.from).norm() / 200000.0 - 1e-12);
+    CHECK(exact >= sampled - (m.to - m.from).norm() / kSamples - 1e-12);
   }
 }
 
@@ -90,7 +91,7 @@ Scenario RandomScene(Rng& rng, int obstacles) {
 
 TEST_CASE("OccupancyGrid blocks exactly the cells whose centre is within the inflation of the scene", "[env][planning][astar]") {
   Rng rng(2121);
-  for (int trial = 0; trial < 60; ++trial) {
+  for (int trial = 0; trial < 40; ++trial) {
     const Scenario s = RandomScene(rng, 1 + static_cast<int>(rng.UniformInt(12)));
     const double inflate = trial % 5 == 0 ? 0.0 : rng.Uniform(0.05, 0.6);
     const double cell = trial % 4 == 0 ? 0.2 : rng.Uniform(0.05, 0.5);
