@@ -292,7 +292,8 @@ TEST_CASE("OpeningDirections: the middle of a door, none all round or for a gap 
   // A 1.4 m door 2 m east, y in [0.5, 1.9]: its middle (2, 1.2), 30.96 degrees, up to the
   // ray spacing (0.72 degrees) at its edges.
   const std::vector<float> door = DoorRanges(0.5, 1.9);
-  const std::vector<double> angles = OpeningDirections(door.data(), 500, 6.0, 1.0);
+  std::vector<double> angles;
+  OpeningDirections(door.data(), 500, 6.0, 1.0, &angles);
   // Two runs of deep rays: the door, and the open west half bounded by the wall's ends.
   REQUIRE(angles.size() == 2);
   CHECK(angles[0] == Approx(std::atan2(1.2, 2.0)).margin(0.02));
@@ -300,15 +301,19 @@ TEST_CASE("OpeningDirections: the middle of a door, none all round or for a gap 
   CHECK(std::abs(std::remainder(angles[1] - kPi, 2 * kPi)) < 0.02);
   // A 0.8 m gap is narrower than a 1.0 m body corridor: only the west half is left.
   const std::vector<float> slit = DoorRanges(0.5, 1.3);
-  CHECK(OpeningDirections(slit.data(), 500, 6.0, 1.0).size() == 1);
+  std::vector<double> found;
+  OpeningDirections(slit.data(), 500, 6.0, 1.0, &found);
+  CHECK(found.size() == 1);
   // Nothing nearer than the depth: open all round, no opening.
   const std::vector<float> open(500, 12.0f);
-  CHECK(OpeningDirections(open.data(), 500, 6.0, 1.0).empty());
+  OpeningDirections(open.data(), 500, 6.0, 1.0, &found);
+  CHECK(found.empty());
   // A run across ray 0 is one opening, not two.
   std::vector<float> wrap(500, 3.0f);
   for (int i = 490; i < 500; ++i) wrap[i] = 12.0f;
   for (int i = 0; i < 10; ++i) wrap[i] = 12.0f;
-  const std::vector<double> across = OpeningDirections(wrap.data(), 500, 6.0, 0.5);
+  std::vector<double> across;
+  OpeningDirections(wrap.data(), 500, 6.0, 0.5, &across);
   REQUIRE(across.size() == 1);
   CHECK(std::abs(std::remainder(across[0], 2 * kPi)) < 0.01);  // rays 489 and 10 bound it: half a ray off 0
 }

@@ -70,12 +70,12 @@ double DirectionalClearance(const float* ranges, int num_rays, double angle, con
   return DirectionalClearance(ranges, num_rays, angle, c.half_width, c.contact_half_width);
 }
 
-std::vector<double> OpeningDirections(const float* ranges, int num_rays, double depth, double min_width) {
-  std::vector<double> angles;
+void OpeningDirections(const float* ranges, int num_rays, double depth, double min_width, std::vector<double>* angles) {
+  angles->clear();
   int start = -1;  // a ray with a return nearer than depth: runs of deep rays begin after it
   for (int i = 0; i < num_rays && start < 0; ++i)
     if (ranges[i] < depth) start = i;
-  if (start < 0) return angles;  // open all round
+  if (start < 0) return;  // open all round
   const auto hit = [&](int ray) {
     const double a = kTwoPi * ray / num_rays;
     return Eigen::Vector2d(ranges[ray] * std::cos(a), ranges[ray] * std::sin(a));
@@ -98,11 +98,10 @@ std::vector<double> OpeningDirections(const float* ranges, int num_rays, double 
       const double into_run = std::remainder(angle - kTwoPi * first / num_rays, kTwoPi);
       if (into_run < 0.0 || into_run > kTwoPi * (length - 1) / num_rays)
         angle = std::fmod(kTwoPi * (first + 0.5 * (length - 1)) / num_rays, kTwoPi);
-      angles.push_back(angle);
+      angles->push_back(angle);
     }
     i += length;
   }
-  return angles;
 }
 
 void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& memory, const float* ranges,
@@ -147,7 +146,8 @@ void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& m
   choice->num_blocked = blocked;
   choice->dead_end = blocked >= c.dead_end_count;
   if (c.openings) {
-    for (const double angle : OpeningDirections(ranges, num_rays, std::min(c.opening_depth, lidar_range), 2.0 * c.half_width)) {
+    OpeningDirections(ranges, num_rays, std::min(c.opening_depth, lidar_range), 2.0 * c.half_width, &choice->openings);
+    for (const double angle : choice->openings) {
       // Only openings on the goal's side: the uniform directions already cover the way back.
       if (goal_norm > kMinMotion && goal_direction.dot(Eigen::Vector2d(std::cos(angle), std::sin(angle))) < 0.0) continue;
       choice->candidates.emplace_back();

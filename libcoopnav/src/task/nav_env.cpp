@@ -238,10 +238,10 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
         const double gap = std::abs(std::remainder(escape_.candidates[k].angle - current, 2.0 * M_PI));
         if (gap < best_gap) best_gap = gap, k_current = k;
       }
-      // Keep the way flown; an opening's direction turns as the UAV nears it, so with openings the
-      // kept way is the candidate nearest to it (uniform directions stay where they are).
+      // Keep the way flown: the candidate nearest to it (the same uniform direction, or the
+      // opening it flies, whose direction turns as the UAV nears it).
       if (escape_.candidates[escape_.best].score < escape_.candidates[k_current].score + ic.switch_margin)
-        monitors_[i].set_escape_angle(ic.openings ? escape_.candidates[k_current].angle : current);
+        monitors_[i].set_escape_angle(escape_.candidates[k_current].angle);
     }
     command_.row(i) =
         OverrideAction(monitors_[i].escape_angle(), state_.position[i].z(), sim_.uav.takeoff_z, ic).transpose();

@@ -145,6 +145,7 @@ struct EscapeChoice {
   int num_blocked = 0;     // uniform candidates with clearance < dead_end_clearance
   // (num_candidates) uniform directions, then one per opening when InterventionConfig::openings.
   std::vector<EscapeCandidate> candidates;
+  std::vector<double> openings;  // every opening of the scan (OpeningDirections), goal side or not
   double angle() const { return candidates.empty() ? 0.0 : candidates[best].angle; }
 };
 
@@ -173,8 +174,9 @@ bool GoalInSight(const float* ranges, int num_rays, double lidar_range, const Ei
 // The openings of a scan (InterventionConfig::openings): for each maximal run of rays reading
 // `depth` or more, bounded on both sides by returns nearer than depth, the direction (in [0, 2 pi))
 // of the middle of the chord between those two returns, when the chord is at least min_width
-// long. No ray nearer than depth = open all round = no openings.
-std::vector<double> OpeningDirections(const float* ranges, int num_rays, double depth, double min_width);
+// long. No ray nearer than depth = open all round = no openings. Fills `angles` (cleared first;
+// its capacity is reused, so a caller that keeps it does not allocate per step).
+void OpeningDirections(const float* ranges, int num_rays, double depth, double min_width, std::vector<double>* angles);
 
 // Scores the candidates of eq. (escape_score) and picks the best. `recent_motion` is the mean
 // horizontal motion (backtracking = moving against it).
