@@ -1,5 +1,5 @@
 // Who flies a trained UAV, step by step: the policy or the local-optima intervention?
-//   example_trajectory_probe CHECKPOINT_OR_RUN_DIR SCENARIO VARIANT [SEED]
+//   example_trajectory_probe CHECKPOINT_OR_RUN_DIR SCENARIO VARIANT [SEED [CANDIDATES_OF_AGENT]]
 // Flies one episode of the deterministic policy (intervention as coopnav-eval sets it, from the
 // run config's eval.intervention) on one
 // pair variant and prints a CSV row per agent and step: position, whether the action was
@@ -10,6 +10,7 @@
 // A summary per agent (overridden steps, longest override, arrival step) goes to stderr.
 // docs/notebook.md ("Full curriculum", item 14) quotes it for maze_02.
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <iostream>
 #include <string>
@@ -22,7 +23,7 @@
 
 int main(int argc, char** argv) {
   if (argc < 4) {
-    std::cerr << "usage: example_trajectory_probe CHECKPOINT_OR_RUN_DIR SCENARIO VARIANT [SEED]\n";
+    std::cerr << "usage: example_trajectory_probe CHECKPOINT_OR_RUN_DIR SCENARIO VARIANT [SEED [CANDIDATES_OF_AGENT]]\n";
     return 2;
   }
   try {
@@ -44,6 +45,9 @@ int main(int argc, char** argv) {
     const unsigned long long variant = number(argv[3], "VARIANT");
     if (variant >= static_cast<unsigned long long>(variants)) throw std::invalid_argument("VARIANT: " + std::string(argv[3]) + " >= the scenario's " + std::to_string(variants) + " pair variants");
     const std::uint64_t seed = argc > 4 ? static_cast<std::uint64_t>(number(argv[4], "SEED")) : 100;
+    // CANDIDATES_OF_AGENT: print the escape candidates of that agent at its overridden steps (stderr;
+    // the escape NavEnv scored last, so only meaningful when no other agent is overridden).
+    const int candidates_of = argc > 5 ? static_cast<int>(number(argv[5], "CANDIDATES_OF_AGENT")) : -1;
     const coopnav::MultiAgentObs* obs = &env.Reset(seed, sc, static_cast<int>(variant));
     const int n = env.num_agents();
     policy.Reset(n);
@@ -72,6 +76,14 @@ int main(int argc, char** argv) {
         const double clearance = coopnav::DirectionalClearance(env.state().lidar_ranges.row(i).data(), config.sim.lidar.num_rays,
                                                                std::atan2(to_goal.y(), to_goal.x()), config.task.intervention);
         std::cout << to_goal.norm() << "," << clearance << "\n";
+      }
+      if (candidates_of >= 0 && candidates_of < n && r.info.intervention_active[candidates_of]) {
+        const coopnav::EscapeChoice& e = env.last_escape();
+        std::cerr << "step " << t << " agent " << candidates_of << " escape " << env.state().lidar_ranges.cols() << " rays, best " << e.best << ":";
+        for (const auto& c : e.candidates)
+          std::cerr << " [" << std::lround(c.angle * 180.0 / M_PI) << " deg cl " << c.clearance << " nu " << c.novelty
+                    << " pen " << c.penalty << " f " << c.score << "]";
+        std::cerr << "\n";
       }
     }
     for (int i = 0; i < n; ++i) {

@@ -566,3 +566,35 @@ TEST_CASE("OverrideAction flies at 0.8 of full speed and holds altitude", "[task
   CHECK(b.y() == Approx(0.8));
   CHECK(b.z() == Approx(-1.0));
 }
+
+TEST_CASE("opening_half_width: a door the default corridor reads blocked is flown with the body's corridor", "[task][intervention]") {
+  // A 1.1 m door 2 m east, y in [0.5, 1.6]: seen from the origin its frame lies 0.49 m either side
+  // of the line to its middle, inside the default 0.5 m corridor.
+  const std::vector<float> door = DoorRanges(0.5, 1.6);
+  MemoryConfig mc;
+  VisitMemory memory({-10.0, -10.0}, {10.0, 10.0}, mc);
+  memory.Reset(Eigen::Vector3d(0, 0, 1.8));
+  InterventionConfig c;
+  c.openings = true;
+  REQUIRE(c.opening_half_width == 0.0);  // the corridor of every run before the field existed
+  const Eigen::Vector2d goal(10.0, 1.05);
+  EscapeChoice wide, body;
+  ChooseEscapeDirection(Eigen::Vector2d::Zero(), memory, door.data(), 500, 12.0, Eigen::Vector2d::Zero(), c, &wide, goal);
+  REQUIRE(wide.candidates.size() == 17);
+  CHECK(wide.candidates[16].angle == Approx(std::atan2(1.05, 2.0)).margin(0.02));
+  CHECK(wide.candidates[16].clearance < 2.5);  // ends at the frame
+  c.opening_half_width = 0.35;                  // radius 0.3 m + the filter's 0.05 m margin
+  ChooseEscapeDirection(Eigen::Vector2d::Zero(), memory, door.data(), 500, 12.0, Eigen::Vector2d::Zero(), c, &body, goal);
+  REQUIRE(body.candidates.size() == 17);
+  for (int k = 0; k < 16; ++k) CHECK(body.candidates[k].score == wide.candidates[k].score);  // uniform ones unchanged
+  CHECK(body.candidates[16].clearance > 10.0);
+  // Its score regains the novelty and clearance of the way through (in a fresh memory clear ways
+  // along the wall score as high, as in the test above).
+  CHECK(body.candidates[16].score > wide.candidates[16].score + 0.5);
+  for (int k = 0; k <= 2; ++k) CHECK(body.candidates[16].score > body.candidates[k].score + 0.5);
+  // A 0.6 m slit is narrower than the 0.7 m body corridor: no candidate through it.
+  const std::vector<float> slit = DoorRanges(0.5, 1.1);
+  EscapeChoice none;
+  ChooseEscapeDirection(Eigen::Vector2d::Zero(), memory, slit.data(), 500, 12.0, Eigen::Vector2d::Zero(), c, &none, goal);
+  CHECK(none.candidates.size() == 16);
+}

@@ -331,3 +331,55 @@ TEST_CASE("RunRollouts over a pool spreads episodes over its members; a pool of 
   CHECK(pool.records[1].record.shortest_path.front() > 0.0);
   CHECK(env.ScenarioPool("maze_03") == std::vector<int>{b});
 }
+
+TEST_CASE("NavEnv: approach_clearance flies a visible goal's bearing until the policy's goal sector reads clear", "[task][nav_env]") {
+  TaskConfig task;
+  task.intervention.sight_beyond_range = true;
+  task.intervention.approach_clearance = 4.0;
+  const InterventionConfig& ic = task.intervention;
+  NavEnv env(SimConfig{}, task);
+  const SimConfig& sim = env.sim_config();
+  int approaching_steps = 0, releases = 0;
+  for (const char* name : {"maze_06", "maze_mix"}) {
+    const int sc = env.ScenarioIndex(name);
+    GreedyPolicy greedy(env.model(sc).scenario().diagonal());
+    Rng rng(1);
+    const MultiAgentObs* obs = &env.Reset(1, sc, 0);
+    const int n = env.num_agents();
+    std::vector<char> approach(n, 0), was_active(n, 0);
+    Eigen::MatrixX3d actions;
+    while (!env.done()) {
+      greedy.Act(*obs, rng, &actions);
+      std::vector<Eigen::Vector3d> to_goal(n);
+      for (int i = 0; i < n; ++i) to_goal[i] = env.state().goal[i] - env.state().position[i];
+      const StepResult& r = env.Step(actions);
+      obs = &r.obs;
+      const WorldState& s = env.state();
+      for (int i = 0; i < n; ++i) {
+        INFO(name << " agent " << i << " step " << s.step);
+        if (approach[i] && r.info.intervention_active[i]) {
+          // The override's command is the goal's bearing at 0.8 of full speed.
+          ++approaching_steps;
+          const double bearing = std::atan2(to_goal[i].y(), to_goal[i].x());
+          CHECK(r.info.proposed_actions(i, 0) == Approx(ic.speed * std::cos(bearing)).margin(1e-9));
+          CHECK(r.info.proposed_actions(i, 1) == Approx(ic.speed * std::sin(bearing)).margin(1e-9));
+        }
+        const Eigen::Vector3d g = s.goal[i] - s.position[i];
+        const bool in_sight = GoalInSight(s.lidar_ranges.row(i).data(), sim.lidar.num_rays, sim.lidar.range, g.head<2>(), ic);
+        const double reading = s.lidar_sectors(i, SectorOfDirection(g.x(), g.y())) * sim.lidar.range;
+        const bool clear = reading >= std::min(ic.approach_clearance, g.head<2>().norm());
+        const bool active = env.monitor(i).active();
+        if (was_active[i] && !active && !s.arrived[i]) {
+          // Released with the goal in sight and its sector clear (or held to max_override).
+          ++releases;
+          CHECK(((in_sight && clear) || env.monitor(i).overridden_steps() >= ic.max_override));
+        }
+        approach[i] = active && !r.info.local_optima_triggered[i] && env.monitor(i).overridden_steps() >= ic.min_override &&
+                      in_sight && !clear;
+        was_active[i] = active;
+      }
+    }
+  }
+  CHECK(approaching_steps > 0);
+  CHECK(releases > 0);
+}

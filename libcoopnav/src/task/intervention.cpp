@@ -112,9 +112,9 @@ void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& m
   const double motion_norm = recent_motion.norm();
   const double goal_norm = goal_direction.norm();
   // Clearance, novelty and penalty of the candidate flying `e.angle`.
-  const auto assess = [&](EscapeCandidate& e) {
+  const auto assess = [&](EscapeCandidate& e, double half_width) {
     const Eigen::Vector2d dir(std::cos(e.angle), std::sin(e.angle));
-    e.clearance = DirectionalClearance(ranges, num_rays, e.angle, c);
+    e.clearance = DirectionalClearance(ranges, num_rays, e.angle, half_width, c.contact_half_width);
     // Novelty of the cells ahead. A cell behind the first obstacle cannot be reached along this
     // direction, so it counts as nothing new rather than as an unexplored promise.
     double novelty = 0.0;
@@ -139,20 +139,23 @@ void ChooseEscapeDirection(const Eigen::Vector2d& position, const VisitMemory& m
   for (int k = 0; k < c.num_candidates; ++k) {
     EscapeCandidate& e = choice->candidates[k];
     e.angle = kTwoPi * k / c.num_candidates;
-    assess(e);
+    assess(e, c.half_width);
     blocked += e.clearance < c.dead_end_clearance ? 1 : 0;
   }
   // The dead-end test counts the uniform candidates only, with or without openings.
   choice->num_blocked = blocked;
   choice->dead_end = blocked >= c.dead_end_count;
   if (c.openings) {
-    OpeningDirections(ranges, num_rays, std::min(c.opening_depth, lidar_range), 2.0 * c.half_width, &choice->openings);
+    // An opening's corridor: the body and the filter's margin when opening_half_width is set.
+    const double opening_half_width = c.opening_half_width > 0.0 ? c.opening_half_width : c.half_width;
+    OpeningDirections(ranges, num_rays, std::min(c.opening_depth, lidar_range), 2.0 * opening_half_width,
+                      &choice->openings);
     for (const double angle : choice->openings) {
       // Only openings on the goal's side: the uniform directions already cover the way back.
       if (goal_norm > kMinMotion && goal_direction.dot(Eigen::Vector2d(std::cos(angle), std::sin(angle))) < 0.0) continue;
       choice->candidates.emplace_back();
       choice->candidates.back().angle = angle;
-      assess(choice->candidates.back());
+      assess(choice->candidates.back(), opening_half_width);
     }
   }
   const double w_nu = choice->dead_end ? c.dead_w_novelty : c.w_novelty;

@@ -118,6 +118,7 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
     tracker_ = std::make_unique<RewardTracker>(task_.reward, ctx);
     reward_inputs_.assign(n, AgentRewardInput{});
     motion_.assign(n, Eigen::Vector2d::Zero());
+    approaching_.assign(n, 0);
     command_.resize(n, kActionDim);
     StepResult& r = result_;
     r.obs.current.resize(n, kObsDim);
@@ -145,6 +146,7 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
     memory_[i].Reset(state_.position[i]);
     monitors_[i].Reset();
     motion_[i].setZero();
+    approaching_[i] = 0;
     if (state_.arrived[i]) monitors_[i].Stop();
     d0[i] = (state_.goal[i] - state_.position[i]).norm();
   }
@@ -227,7 +229,10 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
     // every step with hysteresis.
     const double ahead = DirectionalClearance(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
                                               monitors_[i].escape_angle(), ic);
-    if (ahead < ic.replan_clearance) {
+    if (approaching_[i]) {
+      const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];
+      monitors_[i].set_escape_angle(std::atan2(to_goal.y(), to_goal.x()));
+    } else if (ahead < ic.replan_clearance) {
       ChooseEscape(i);
     } else if (ic.rescore_each_step) {
       const double current = monitors_[i].escape_angle();
@@ -277,14 +282,21 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
       const bool goal_visible = monitors_[i].active() && GoalInSight(state_.lidar_ranges.row(i).data(),
                                                                      sim_.lidar.num_rays, sim_.lidar.range,
                                                                      to_goal.head<2>(), ic);
-      const bool hold = ic.hold_until_goal_visible && monitors_[i].active() && !goal_visible;
+      // With approach_clearance, a visible goal releases only once the policy's own reading of
+      // its sector is clear for that far (or to the goal); until then the override flies the
+      // goal's bearing.
+      const bool release_ready =
+          goal_visible && state_.lidar_sectors(i, k) * sim_.lidar.range >=
+                              std::min(ic.approach_clearance, to_goal.head<2>().norm());
+      const bool hold = ic.hold_until_goal_visible && monitors_[i].active() && !release_ready;
       triggered = monitors_[i].Update(d, state_.lidar_sectors(i, k), memory_[i], sim_.uav.r_goal, hold);
       if (triggered && ic.enabled) ChooseEscape(i);
+      const bool past_minimum = !triggered && monitors_[i].active() && monitors_[i].overridden_steps() >= ic.min_override;
+      approaching_[i] = past_minimum && goal_visible && !release_ready;
       // Task-aware release: the goal in line of sight means the policy can take over again.
-      if (!triggered && ic.release_on_goal_visible && monitors_[i].active() &&
-          monitors_[i].overridden_steps() >= ic.min_override && goal_visible)
-        monitors_[i].Release();
+      if (past_minimum && ic.release_on_goal_visible && release_ready) monitors_[i].Release();
     }
+    if (state_.arrived[i]) approaching_[i] = 0;
     info.local_optima_triggered[i] = triggered ? 1 : 0;
     info.local_optima[i] = monitors_[i].flags();
     info.collisions[i] = state_.collided[i];

@@ -90,6 +90,17 @@ struct InterventionConfig {
   // it as open as the door, so the escape flew along walls past their doors (docs/task.md).
   bool openings = false;
   double opening_depth = 6.0;      // m, capped at the LiDAR range
+  // The body corridor of the opening candidates (ours; 0 = half_width, as before the field): with
+  // half_width 0.5 m (radius + 0.2 m) a 1.2 m door leaves 0.1 m of slack, so a UAV 0.2 m off its
+  // middle read the door blocked 1.9 m before it and turned along the wall (maze_mix). The safety
+  // filter keeps the body off the frame, so radius + the filter's margin is enough.
+  double opening_half_width = 0.0;  // m
+  // Approach (ours; 0 = off, so every earlier run reproduces): a goal in sight releases the
+  // override only once the policy's own reading of the goal's sector (the 45-degree minimum its
+  // observation holds) is at least approach_clearance; until then the override flies the goal's
+  // bearing. A 1.4 m door 1 m ahead fills the goal's sector with its frame, so the policy reads
+  // a wall where the way is and turned back at every release (docs/task.md, "Release and hold").
+  double approach_clearance = 0.0;  // m
   // Re-score the candidates at every overridden step; switch when another direction beats the
   // current one by switch_margin (hysteresis against dithering).
   bool rescore_each_step = true;

@@ -87,6 +87,8 @@ class NavEnv {
   int current_scenario() const { return current_; }
   const WorldModel& current_model() const;
   const WorldState& state() const { return state_; }
+  // The escape scored last in Step (any agent's; diagnostics such as example_trajectory_probe).
+  const EscapeChoice& last_escape() const { return escape_; }
   const MultiAgentObs& observations() const { return result_.obs; }
   const StepResult& last_step() const { return result_; }
   // LiDAR sectors of the previous step, the other half of the frame delta (S6).
@@ -121,6 +123,7 @@ class NavEnv {
   EscapeChoice escape_;
   std::unique_ptr<SafetyFilter> safety_;  // null when safety.enabled is false
   std::vector<Eigen::Vector2d> motion_;  // (N) decayed mean displacement per step, m
+  std::vector<char> approaching_;        // (N) the override flies the goal's bearing (approach_clearance)
   Eigen::MatrixX3d command_;
   StepResult result_;
   int override_steps_ = 0;
