@@ -45,8 +45,7 @@ int main(int argc, char** argv) {
     const unsigned long long variant = number(argv[3], "VARIANT");
     if (variant >= static_cast<unsigned long long>(variants)) throw std::invalid_argument("VARIANT: " + std::string(argv[3]) + " >= the scenario's " + std::to_string(variants) + " pair variants");
     const std::uint64_t seed = argc > 4 ? static_cast<std::uint64_t>(number(argv[4], "SEED")) : 100;
-    // CANDIDATES_OF_AGENT: print the escape candidates of that agent at its overridden steps (stderr;
-    // the escape NavEnv scored last, so only meaningful when no other agent is overridden).
+    // CANDIDATES_OF_AGENT: print the escape candidates of that agent (stderr) at its overridden steps.
     const int candidates_of = argc > 5 ? static_cast<int>(number(argv[5], "CANDIDATES_OF_AGENT")) : -1;
     const coopnav::MultiAgentObs* obs = &env.Reset(seed, sc, static_cast<int>(variant));
     const int n = env.num_agents();
@@ -78,7 +77,7 @@ int main(int argc, char** argv) {
         std::cout << to_goal.norm() << "," << clearance << "\n";
       }
       if (candidates_of >= 0 && candidates_of < n && r.info.intervention_active[candidates_of]) {
-        const coopnav::EscapeChoice& e = env.last_escape();
+        const coopnav::EscapeChoice& e = env.escape(candidates_of);
         std::cerr << "step " << t << " agent " << candidates_of << " escape " << env.state().lidar_ranges.cols() << " rays, best " << e.best << ":";
         for (const auto& c : e.candidates)
           std::cerr << " [" << std::lround(c.angle * 180.0 / M_PI) << " deg cl " << c.clearance << " nu " << c.novelty

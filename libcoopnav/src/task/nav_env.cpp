@@ -119,6 +119,7 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
     reward_inputs_.assign(n, AgentRewardInput{});
     motion_.assign(n, Eigen::Vector2d::Zero());
     approaching_.assign(n, 0);
+    escapes_.assign(n, EscapeChoice{});
     command_.resize(n, kActionDim);
     StepResult& r = result_;
     r.obs.current.resize(n, kObsDim);
@@ -199,10 +200,10 @@ void NavEnv::BuildObservations() {
 
 void NavEnv::ChooseEscape(int i) {
   ChooseEscapeDirection(state_.position[i].head<2>(), memory_[i], state_.lidar_ranges.row(i).data(),
-                        sim_.lidar.num_rays, sim_.lidar.range, motion_[i], task_.intervention, &escape_,
+                        sim_.lidar.num_rays, sim_.lidar.range, motion_[i], task_.intervention, &escapes_[i],
                         (state_.goal[i] - state_.position[i]).head<2>());
-  monitors_[i].set_escape_angle(escape_.angle());
-  result_.info.dead_end[i] = escape_.dead_end ? 1 : 0;
+  monitors_[i].set_escape_angle(escapes_[i].angle());
+  result_.info.dead_end[i] = escapes_[i].dead_end ? 1 : 0;
 }
 
 const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
@@ -239,14 +240,15 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
       ChooseEscape(i);
       int k_current = 0;
       double best_gap = 1e300;
-      for (int k = 0; k < static_cast<int>(escape_.candidates.size()); ++k) {
-        const double gap = std::abs(std::remainder(escape_.candidates[k].angle - current, 2.0 * M_PI));
+      const EscapeChoice& escape = escapes_[i];
+      for (int k = 0; k < static_cast<int>(escape.candidates.size()); ++k) {
+        const double gap = std::abs(std::remainder(escape.candidates[k].angle - current, 2.0 * M_PI));
         if (gap < best_gap) best_gap = gap, k_current = k;
       }
       // Keep the way flown: the candidate nearest to it (the same uniform direction, or the
       // opening it flies, whose direction turns as the UAV nears it).
-      if (escape_.candidates[escape_.best].score < escape_.candidates[k_current].score + ic.switch_margin)
-        monitors_[i].set_escape_angle(escape_.candidates[k_current].angle);
+      if (escape.candidates[escape.best].score < escape.candidates[k_current].score + ic.switch_margin)
+        monitors_[i].set_escape_angle(escape.candidates[k_current].angle);
     }
     command_.row(i) =
         OverrideAction(monitors_[i].escape_angle(), state_.position[i].z(), sim_.uav.takeoff_z, ic).transpose();

@@ -87,8 +87,9 @@ class NavEnv {
   int current_scenario() const { return current_; }
   const WorldModel& current_model() const;
   const WorldState& state() const { return state_; }
-  // The escape scored last in Step (any agent's; diagnostics such as example_trajectory_probe).
-  const EscapeChoice& last_escape() const { return escape_; }
+  // The escape candidates last scored for `agent` (kept while its override runs; diagnostics such
+  // as example_trajectory_probe).
+  const EscapeChoice& escape(int agent) const { return escapes_[agent]; }
   const MultiAgentObs& observations() const { return result_.obs; }
   const StepResult& last_step() const { return result_; }
   // LiDAR sectors of the previous step, the other half of the frame delta (S6).
@@ -120,7 +121,7 @@ class NavEnv {
   std::unique_ptr<RewardTracker> tracker_;
   std::vector<AgentRewardInput> reward_inputs_;
   StepRewards rewards_;
-  EscapeChoice escape_;
+  std::vector<EscapeChoice> escapes_;  // (N) each agent's escape candidates, scored on trigger and re-scored
   std::unique_ptr<SafetyFilter> safety_;  // null when safety.enabled is false
   std::vector<Eigen::Vector2d> motion_;  // (N) decayed mean displacement per step, m
   std::vector<char> approaching_;        // (N) the override flies the goal's bearing (approach_clearance)
