@@ -238,6 +238,11 @@ TEST_CASE("Training configs parse strictly and the shipped ones load", "[train][
   const TrainConfig escape = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/escape.json");
   CHECK((escape.task.intervention.stall && escape.task.intervention.openings && escape.task.intervention.sight_beyond_range &&
          escape.task.safety.enabled));
+  const TrainConfig doors = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/doors.json");
+  CHECK((doors.task.intervention.stall && doors.task.intervention.openings && doors.task.intervention.sight_beyond_range &&
+         doors.task.safety.enabled));
+  CHECK(doors.task.intervention.opening_half_width == 0.35);
+  CHECK(doors.task.intervention.approach_clearance == 4.0);
   REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"rl":{"window":8}})", "t.json"), Catch::Contains("must equal obs.history"));
   const TrainConfig round = ParseTrainConfig(TrainConfigToJson(TrainConfig{}), "round.json");
   CHECK(round.rl.hidden == 128);
