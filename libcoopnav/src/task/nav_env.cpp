@@ -226,14 +226,14 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
     if (!state_.arrived[i]) ++active_agent_steps_;
     if (!override_now) continue;
     ++override_steps_;
-    // Re-score when the chosen way has closed (a wall, or another UAV, came into it), or at
-    // every step with hysteresis.
-    const double ahead = DirectionalClearance(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
-                                              monitors_[i].escape_angle(), ic);
+    // Approaching a visible goal (approach_clearance): its bearing. Otherwise re-score when the
+    // chosen way has closed (a wall, or another UAV, came into it), or at every step with
+    // hysteresis.
     if (approaching_[i]) {
       const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];
       monitors_[i].set_escape_angle(std::atan2(to_goal.y(), to_goal.x()));
-    } else if (ahead < ic.replan_clearance) {
+    } else if (DirectionalClearance(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
+                                    monitors_[i].escape_angle(), ic) < ic.replan_clearance) {
       ChooseEscape(i);
     } else if (ic.rescore_each_step) {
       const double current = monitors_[i].escape_angle();
