@@ -598,3 +598,35 @@ TEST_CASE("opening_half_width: a door the default corridor reads blocked is flow
   ChooseEscapeDirection(Eigen::Vector2d::Zero(), memory, slit.data(), 500, 12.0, Eigen::Vector2d::Zero(), c, &none, goal);
   CHECK(none.candidates.size() == 16);
 }
+
+TEST_CASE("PassageSectors: the longest body corridor per sector, against DirectionalClearance", "[task][intervention]") {
+  // A 1.4 m door 2 m east (y in [0.5, 1.9]) lies in sector 0 (0-45 degrees): its nearest return
+  // is the frame (~2 m), its passage reading the free length through the door.
+  const std::vector<float> door = DoorRanges(0.5, 1.9);
+  std::vector<Eigen::Vector2d> points;
+  float passage[kNumSectors];
+  PassageSectors(door.data(), 500, 12.0, 0.35, passage, &points);
+  CHECK(passage[0] * 12.0 > 10.0);
+  // Sector 7 (315-360 degrees) faces the wall without a door: blocked within ~2.9 m.
+  CHECK(passage[7] * 12.0 < 3.0);
+  // Sectors 2-5 face away from the wall: free to the range.
+  for (int k = 2; k <= 5; ++k) CHECK(passage[k] == 1.0f);
+  // The oracle: the same directions through DirectionalClearance (no_return = the range), on
+  // random scans with returns and no-returns.
+  Rng rng(7);
+  std::vector<float> ranges(500);
+  for (int trial = 0; trial < 50; ++trial) {
+    for (float& r : ranges) r = rng.Uniform() < 0.3 ? 12.0f : static_cast<float>(rng.Uniform(0.2, 12.0));
+    const double half_width = rng.Uniform(0.1, 0.8);
+    PassageSectors(ranges.data(), 500, 12.0, half_width, passage, &points);
+    for (int k = 0; k < kNumSectors; ++k) {
+      double best = 0.0;
+      for (int j = 0; j < kPassageDirections; ++j) {
+        const double angle = 2 * kPi / kNumSectors * (k + (j + 0.5) / kPassageDirections);
+        best = std::max(best, std::min(12.0, DirectionalClearance(ranges.data(), 500, angle, half_width, half_width, 12.0)));
+      }
+      INFO("trial " << trial << " sector " << k);
+      CHECK(passage[k] * 12.0 == Approx(best).margin(1e-4));
+    }
+  }
+}

@@ -383,3 +383,42 @@ TEST_CASE("NavEnv: approach_clearance flies a visible goal's bearing until the p
   CHECK(approaching_steps > 0);
   CHECK(releases > 0);
 }
+
+TEST_CASE("obs.passage_half_width puts passage readings at indices 6-21; omega keeps the nearest returns", "[task][nav_env]") {
+  TaskConfig plain, passage;
+  plain.intervention.enabled = passage.intervention.enabled = false;
+  passage.obs.passage_half_width = 0.35;
+  SimConfig sim;
+  NavEnv a(sim, plain), b(sim, passage);
+  const int sa = a.ScenarioIndex("maze_mix"), sb = b.ScenarioIndex("maze_mix");
+  a.Reset(3, sa, 0);
+  b.Reset(3, sb, 0);
+  const int n = a.num_agents();
+  Eigen::MatrixX3d actions = Eigen::MatrixX3d::Zero(n, 3);
+  actions.col(0).setConstant(0.7);
+  std::vector<Eigen::Vector2d> points;
+  std::vector<SectorReadings> previous(n);
+  for (int i = 0; i < n; ++i)
+    PassageSectors(b.state().lidar_ranges.row(i).data(), sim.lidar.num_rays, sim.lidar.range, 0.35, previous[i].data(), &points);
+  int differing = 0;
+  for (int t = 0; t < 40; ++t) {
+    const ObsMatrix& oa = a.Step(actions).obs.current;
+    const ObsMatrix& ob = b.Step(actions).obs.current;
+    for (int i = 0; i < n; ++i) {
+      INFO("step " << t << " agent " << i);
+      // The observation does not change the flight: same state, same nearest-return entries elsewhere.
+      REQUIRE(a.state().position[i] == b.state().position[i]);
+      SectorReadings expected;
+      PassageSectors(b.state().lidar_ranges.row(i).data(), sim.lidar.num_rays, sim.lidar.range, 0.35, expected.data(), &points);
+      for (int k = 0; k < kNumSectors; ++k) {
+        CHECK(ob(i, kObsLidarBegin + k) == Approx(expected[k]).margin(1e-6));
+        CHECK(ob(i, kObsLidarDeltaBegin + k) == Approx(previous[i][k] - expected[k]).margin(1e-6));
+        differing += std::abs(ob(i, kObsLidarBegin + k) - oa(i, kObsLidarBegin + k)) > 1e-3f;
+      }
+      for (int k = 0; k < kObsDim; ++k)
+        if (k < kObsLidarBegin || k >= kObsLidarDeltaBegin + kObsLidarDeltaSize) CHECK(ob(i, k) == oa(i, k));
+      previous[i] = expected;
+    }
+  }
+  CHECK(differing > 0);
+}

@@ -66,6 +66,7 @@ void ReadObsConfig(const JsonView& view, ObsConfig* out) {
   r.Integer("history", &out->history, 1, 1024);
   r.Bool("goal_z_by_height", &out->goal_z_by_height);
   r.Number("lidar_log_r0", &out->lidar_log_r0, 0.0, 1000.0);
+  r.Number("passage_half_width", &out->passage_half_width, 0.0, 100.0);
   if (r.Has("memory")) ReadMemoryConfig(view["memory"], &out->memory);
   r.Finish();
 }
@@ -125,6 +126,7 @@ Json ObsConfigJson(const ObsConfig& c) {
   j["history"] = c.history;
   j["goal_z_by_height"] = c.goal_z_by_height;
   j["lidar_log_r0"] = c.lidar_log_r0;
+  j["passage_half_width"] = c.passage_half_width;
   j["memory"] = MemoryConfigJson(c.memory);
   return j;
 }

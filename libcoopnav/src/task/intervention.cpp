@@ -66,6 +66,31 @@ bool GoalInSight(const float* ranges, int num_rays, double lidar_range, const Ei
                               c.contact_half_width, no_return) >= std::min(to_goal.norm(), lidar_range);
 }
 
+void PassageSectors(const float* ranges, int num_rays, double lidar_range, double half_width, float* out,
+                    std::vector<Eigen::Vector2d>* points) {
+  points->clear();
+  for (int i = 0; i < num_rays; ++i) {
+    if (ranges[i] >= lidar_range) continue;
+    const double a = kTwoPi * i / num_rays;
+    points->emplace_back(ranges[i] * std::cos(a), ranges[i] * std::sin(a));
+  }
+  const double sector = kTwoPi / kNumSectors;
+  for (int k = 0; k < kNumSectors; ++k) {
+    double best = 0.0;
+    for (int j = 0; j < kPassageDirections && best < lidar_range; ++j) {
+      const double angle = sector * (k + (j + 0.5) / kPassageDirections);
+      const double c = std::cos(angle), s = std::sin(angle);
+      double free = lidar_range;
+      for (const Eigen::Vector2d& p : *points) {
+        const double along = p.x() * c + p.y() * s;
+        if (along > 0.0 && along < free && std::abs(p.y() * c - p.x() * s) < half_width) free = along;
+      }
+      best = std::max(best, free);
+    }
+    out[k] = static_cast<float>(best / lidar_range);
+  }
+}
+
 double DirectionalClearance(const float* ranges, int num_rays, double angle, const InterventionConfig& c) {
   return DirectionalClearance(ranges, num_rays, angle, c.half_width, c.contact_half_width);
 }

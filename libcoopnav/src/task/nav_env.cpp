@@ -141,6 +141,8 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
   current_ = scenario;
   m.Reset(seed, variant, &state_);
   prev_sectors_ = state_.lidar_sectors;  // frame delta 0 at reset (S6)
+  ComputePassages();
+  prev_passages_ = passages_;
   const int n = num_agents();
   std::vector<double> d0(n);
   for (int i = 0; i < n; ++i) {
@@ -180,6 +182,15 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
   return r.obs;
 }
 
+void NavEnv::ComputePassages() {
+  if (task_.obs.passage_half_width <= 0.0) return;
+  const int n = num_agents();
+  passages_.resize(n, kNumSectors);
+  for (int i = 0; i < n; ++i)
+    PassageSectors(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays, sim_.lidar.range,
+                   task_.obs.passage_half_width, passages_.row(i).data(), &passage_points_);
+}
+
 void NavEnv::BuildObservations() {
   const Scenario& s = current_model().scenario();
   ObsScales scales{s.diagonal(), sim_.uav.v_max_xy, sim_.uav.v_max_z};
@@ -190,11 +201,16 @@ void NavEnv::BuildObservations() {
     in.position = state_.position[i];
     in.velocity = state_.velocity[i];
     in.goal = state_.goal[i];
-    in.sectors = state_.lidar_sectors.row(i).transpose();
-    in.prev_sectors = prev_sectors_.row(i).transpose();
+    const bool passages = task_.obs.passage_half_width > 0.0;
+    in.sectors = (passages ? passages_ : state_.lidar_sectors).row(i).transpose();
+    in.prev_sectors = (passages ? prev_passages_ : prev_sectors_).row(i).transpose();
     in.prev_action = state_.action[i];
     in.memory = memory_[i].Features(monitors_[i].active());
     result_.obs.current.row(i) = BuildObservation(in, scales, task_.obs.theta).transpose();
+    // omega and kappa keep the nearest returns of S6 (ObsConfig::passage_half_width).
+    if (passages)
+      result_.obs.current.row(i).segment<kObsOmegaSize>(kObsOmegaBegin) =
+          ComputeOmega(state_.lidar_sectors.row(i).transpose(), task_.obs.theta).cast<float>().transpose();
   }
 }
 
@@ -267,6 +283,10 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
   }
   prev_sectors_ = state_.lidar_sectors;
   m.Step(command_, &state_);
+  if (task_.obs.passage_half_width > 0.0) {
+    prev_passages_.swap(passages_);
+    ComputePassages();
+  }
 
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];

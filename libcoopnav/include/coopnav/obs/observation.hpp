@@ -25,6 +25,11 @@ struct ObsConfig {
   // 0.04 of the input (0.15 with r0 = 0.5 m), and learned teams graze walls at full speed
   // (docs/notebook.md). omega and kappa keep using d / R.
   double lidar_log_r0 = 0.0;
+  // Indices 6-21 as passage readings (ours; 0 = off, the nearest return per sector of S6): > 0 (m)
+  // = for each sector the longest free length of a body corridor of this half width over
+  // directions inside it (PassageSectors), so a door narrower than a sector's arc shows as the
+  // way it is, not as its frame. omega and kappa keep the nearest returns.
+  double passage_half_width = 0.0;
   MemoryConfig memory;
 };
 

@@ -8,6 +8,7 @@
 #include <limits>
 #include <vector>
 
+#include "coopnav/obs/layout.hpp"
 #include "coopnav/obs/memory.hpp"
 
 namespace coopnav {
@@ -174,6 +175,16 @@ double DirectionalClearance(const float* ranges, int num_rays, double angle, dou
                             double no_return = std::numeric_limits<double>::infinity());
 // The same with the corridor widths of an intervention config.
 double DirectionalClearance(const float* ranges, int num_rays, double angle, const InterventionConfig& config);
+
+// Passage readings (ours; ObsConfig::passage_half_width): for each 45-degree LiDAR sector k of
+// S4 ([k, k + 1) * 45 degrees), the longest free length of a body corridor of half width
+// `half_width` over kPassageDirections directions spread evenly inside the sector, divided by
+// lidar_range (so in [0, 1], 1 = free to the range). A ray reading lidar_range or more is no
+// return. Where the nearest-return sector of S4 reads a door's frame, this reads the way through
+// it. `out` holds kNumSectors values; `points` is scratch (the returns as points).
+inline constexpr int kPassageDirections = 15;  // 3 degrees apart
+void PassageSectors(const float* ranges, int num_rays, double lidar_range, double half_width, float* out,
+                    std::vector<Eigen::Vector2d>* points);
 
 // Whether the goal (horizontal offset `to_goal`) is in line of sight for the release and the
 // hold: the body corridor towards it is free up to min(|to_goal|, lidar_range), by

@@ -107,6 +107,7 @@ class NavEnv {
 
  private:
   void BuildObservations();
+  void ComputePassages();  // passages_ from the current scan (obs.passage_half_width > 0)
   void ChooseEscape(int agent);
 
   SimConfig sim_;
@@ -115,6 +116,8 @@ class NavEnv {
   int current_ = -1;
   WorldState state_;
   RowMatrixXf prev_sectors_;
+  RowMatrixXf passages_, prev_passages_;  // (N, 8) with obs.passage_half_width > 0 (PassageSectors)
+  std::vector<Eigen::Vector2d> passage_points_;
   std::vector<VisitMemory> memory_;
   std::vector<LocalOptimaMonitor> monitors_;
   std::vector<ObservationWindow> windows_;
