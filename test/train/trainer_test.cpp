@@ -243,6 +243,9 @@ TEST_CASE("Training configs parse strictly and the shipped ones load", "[train][
          doors.task.safety.enabled));
   CHECK(doors.task.intervention.opening_half_width == 0.35);
   CHECK(doors.task.intervention.approach_clearance == 4.0);
+  const TrainConfig passage = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/passage.json");
+  CHECK(passage.task.obs.passage_half_width == 0.35);
+  CHECK((passage.task.intervention.stall && passage.task.safety.enabled && !passage.task.intervention.openings));
   REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"rl":{"window":8}})", "t.json"), Catch::Contains("must equal obs.history"));
   const TrainConfig round = ParseTrainConfig(TrainConfigToJson(TrainConfig{}), "round.json");
   CHECK(round.rl.hidden == 128);
