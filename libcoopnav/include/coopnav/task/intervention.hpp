@@ -98,8 +98,8 @@ struct InterventionConfig {
   double opening_half_width = 0.0;  // m
   // Approach (ours; 0 = off, so every earlier run reproduces): a goal in sight releases the
   // override only once the policy's own reading of the goal's sector (the 45-degree minimum its
-  // observation holds) is at least approach_clearance; until then the override flies the goal's
-  // bearing. A 1.4 m door 1 m ahead fills the goal's sector with its frame, so the policy reads
+  // observation holds) is at least min(approach_clearance, goal distance); until then the
+  // override flies the goal's bearing. A 1.4 m door 1 m ahead fills the goal's sector with its frame, so the policy reads
   // a wall where the way is and turned back at every release (docs/task.md, "Release and hold").
   double approach_clearance = 0.0;  // m
   // Re-score the candidates at every overridden step; switch when another direction beats the
