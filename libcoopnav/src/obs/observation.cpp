@@ -40,10 +40,11 @@ Observation BuildObservation(const AgentObsInput& in, const ObsScales& scales, d
                             in.velocity.z() / scales.v_max_z);
   o.segment<kObsGoalSize>(kObsGoalBegin) = to_goal.cast<float>();
   o.segment<kObsVelocitySize>(kObsVelocityBegin) = vel.cast<float>();
-  const SectorReadings lidar = EncodeLidar(in.sectors, scales.lidar_log);
+  const SectorReadings lidar = EncodeLidar(in.lidar ? *in.lidar : in.sectors, scales.lidar_log);
   o.segment<kObsLidarSize>(kObsLidarBegin) = lidar;
   // Positive when the obstacle came closer (S6).
-  o.segment<kObsLidarDeltaSize>(kObsLidarDeltaBegin) = EncodeLidar(in.prev_sectors, scales.lidar_log) - lidar;
+  o.segment<kObsLidarDeltaSize>(kObsLidarDeltaBegin) =
+      EncodeLidar(in.prev_lidar ? *in.prev_lidar : in.prev_sectors, scales.lidar_log) - lidar;
   o.segment<kObsPrevActionSize>(kObsPrevActionBegin) = in.prev_action.cast<float>();
   o.segment<kObsMemorySize>(kObsMemoryBegin) = in.memory;
   o.segment<kObsOmegaSize>(kObsOmegaBegin) = ComputeOmega(in.sectors, theta).cast<float>();

@@ -201,16 +201,18 @@ void NavEnv::BuildObservations() {
     in.position = state_.position[i];
     in.velocity = state_.velocity[i];
     in.goal = state_.goal[i];
-    const bool passages = task_.obs.passage_half_width > 0.0;
-    in.sectors = (passages ? passages_ : state_.lidar_sectors).row(i).transpose();
-    in.prev_sectors = (passages ? prev_passages_ : prev_sectors_).row(i).transpose();
+    in.sectors = state_.lidar_sectors.row(i).transpose();
+    in.prev_sectors = prev_sectors_.row(i).transpose();
+    SectorReadings passage, prev_passage;
+    if (task_.obs.passage_half_width > 0.0) {
+      passage = passages_.row(i).transpose();
+      prev_passage = prev_passages_.row(i).transpose();
+      in.lidar = &passage;
+      in.prev_lidar = &prev_passage;
+    }
     in.prev_action = state_.action[i];
     in.memory = memory_[i].Features(monitors_[i].active());
     result_.obs.current.row(i) = BuildObservation(in, scales, task_.obs.theta).transpose();
-    // omega and kappa keep the nearest returns of S6 (ObsConfig::passage_half_width).
-    if (passages)
-      result_.obs.current.row(i).segment<kObsOmegaSize>(kObsOmegaBegin) =
-          ComputeOmega(state_.lidar_sectors.row(i).transpose(), task_.obs.theta).cast<float>().transpose();
   }
 }
 
@@ -318,7 +320,6 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
       // Task-aware release: the goal in line of sight means the policy can take over again.
       if (past_minimum && ic.release_on_goal_visible && release_ready) monitors_[i].Release();
     }
-    if (state_.arrived[i]) approaching_[i] = 0;
     info.local_optima_triggered[i] = triggered ? 1 : 0;
     info.local_optima[i] = monitors_[i].flags();
     info.collisions[i] = state_.collided[i];

@@ -57,6 +57,10 @@ struct AgentObsInput {
   Eigen::Vector3d goal = Eigen::Vector3d::Zero();         // m
   SectorReadings sectors = SectorReadings::Ones();        // current LiDAR sectors
   SectorReadings prev_sectors = SectorReadings::Ones();   // last step's; = sectors at reset
+  // Indices 6-21 encode these instead of sectors / prev_sectors when set (passage readings,
+  // ObsConfig::passage_half_width); omega always reads `sectors`, the nearest returns.
+  const SectorReadings* lidar = nullptr;
+  const SectorReadings* prev_lidar = nullptr;
   Eigen::Vector3d prev_action = Eigen::Vector3d::Zero();  // last executed action; 0 at reset
   MemoryFeatures memory = MemoryFeatures::Zero();         // VisitMemory::Features
 };
