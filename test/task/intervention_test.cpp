@@ -286,6 +286,12 @@ std::vector<float> DoorRanges(double door_low, double door_high) {
   }
   return r;
 }
+// A visit memory over [-10, 10]^2 that has seen only the origin.
+VisitMemory FreshMemoryAtOrigin() {
+  VisitMemory memory({-10.0, -10.0}, {10.0, 10.0}, MemoryConfig{});
+  memory.Reset(Eigen::Vector3d(0, 0, 1.8));
+  return memory;
+}
 }  // namespace
 
 TEST_CASE("OpeningDirections: the middle of a door, none all round or for a gap narrower than the body", "[task][intervention]") {
@@ -320,9 +326,7 @@ TEST_CASE("OpeningDirections: the middle of a door, none all round or for a gap 
 
 TEST_CASE("openings: the escape flies through a door no uniform direction passes", "[task][intervention]") {
   const std::vector<float> door = DoorRanges(0.5, 1.9);
-  MemoryConfig mc;
-  VisitMemory memory({-10.0, -10.0}, {10.0, 10.0}, mc);
-  memory.Reset(Eigen::Vector3d(0, 0, 1.8));
+  const VisitMemory memory = FreshMemoryAtOrigin();
   InterventionConfig c;
   REQUIRE_FALSE(c.openings);
   const Eigen::Vector2d goal(10.0, 1.2);  // beyond the wall
@@ -571,9 +575,7 @@ TEST_CASE("opening_half_width: a door the default corridor reads blocked is flow
   // A 1.1 m door 2 m east, y in [0.5, 1.6]: seen from the origin its frame lies 0.49 m either side
   // of the line to its middle, inside the default 0.5 m corridor.
   const std::vector<float> door = DoorRanges(0.5, 1.6);
-  MemoryConfig mc;
-  VisitMemory memory({-10.0, -10.0}, {10.0, 10.0}, mc);
-  memory.Reset(Eigen::Vector3d(0, 0, 1.8));
+  const VisitMemory memory = FreshMemoryAtOrigin();
   InterventionConfig c;
   c.openings = true;
   REQUIRE(c.opening_half_width == 0.0);  // the corridor of every run before the field existed
