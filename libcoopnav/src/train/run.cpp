@@ -48,10 +48,11 @@ void CopyCounters(const Summary& s, TrainRunSummary* out) {
 
 }  // namespace
 
-void CheckConfigScenarios(const std::string& json_text, const std::string& source, double uav_radius) {
+void CheckConfigScenarios(const std::string& json_text, const std::string& source, const std::string& algorithm,
+                          double uav_radius) {
   const detail::Json root = detail::ParseJsonStrict(json_text, source);
   const detail::JsonView view(root, source);
-  const bool mappo = TrainConfigAlgorithm(json_text, source) == "mappo";
+  const bool mappo = algorithm == "mappo";
   // The lists the file sets, by pointer; what it leaves out keeps the defaults (built-in mazes).
   auto list = [&](const char* section, const char* key) -> std::optional<detail::JsonView> {
     if (section == nullptr) {
@@ -102,7 +103,7 @@ TrainRunSummary TrainFromConfig(const std::string& config_json, const std::strin
   if (out.algorithm == "mappo") {
     COOPNAV_THROW_UNLESS(!options.resume, run_dir << ": --resume is not supported for MAPPO runs; start a new run");
     MappoTrainConfig mc = ParseMappoTrainConfig(text, where);
-    CheckConfigScenarios(text, where, mc.sim.uav.radius);
+    CheckConfigScenarios(text, where, out.algorithm, mc.sim.uav.radius);
     if (options.seed >= 0) mc.seed = static_cast<std::uint64_t>(options.seed);
     if (options.episodes > 0) mc.episodes = options.episodes;
     MappoTrainer trainer(mc, run_dir);
@@ -113,7 +114,7 @@ TrainRunSummary TrainFromConfig(const std::string& config_json, const std::strin
     return out;
   }
   TrainConfig config = ParseTrainConfig(text, where);
-  CheckConfigScenarios(text, where, config.sim.uav.radius);
+  CheckConfigScenarios(text, where, out.algorithm, config.sim.uav.radius);
   if (options.seed >= 0 && !options.resume) config.seed = static_cast<std::uint64_t>(options.seed);
   if (options.episodes > 0) config.episodes = options.episodes;
   Trainer trainer(config, run_dir);

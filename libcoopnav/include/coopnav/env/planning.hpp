@@ -48,7 +48,6 @@ class FreeSpace {
   explicit FreeSpace(const OccupancyGrid& grid);
   // ShortestPath(a, b).has_value(): both cells free and in one component.
   bool Connected(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const;
-  int num_components() const { return num_components_; }
 
  private:
   int Component(const Eigen::Vector2i& cell) const;  // -1 for a blocked cell

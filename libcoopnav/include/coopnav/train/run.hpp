@@ -60,10 +60,11 @@ struct TrainRunSummary {
 // (issue 21; final_eval was only resolved after the whole run): the training scenarios (the
 // curriculum's stages, MAPPO's scenarios; one scenario each), the curriculum's variety pools and
 // train.final_eval (a pool's first member is generated), each with as many agents as the first
-// training scenario. `uav_radius` is the config's sim.uav.radius (the trainers load with it).
-// Throws naming `source` and the JSON pointer:
+// training scenario. `algorithm` is TrainConfigAlgorithm's answer for the text; `uav_radius` the
+// config's sim.uav.radius (the trainers load with it). Throws naming `source` and the JSON pointer:
 //   cfg.json: /train/final_eval/0: scenario 'maze_99' does not load: maze_99: no such file ...
-void CheckConfigScenarios(const std::string& json_text, const std::string& source, double uav_radius);
+void CheckConfigScenarios(const std::string& json_text, const std::string& source, const std::string& algorithm,
+                          double uav_radius);
 
 // Trains into `run_dir` from a config given as text (`source` names it in error messages). With
 // options.resume the config is the run directory's own config.json and `config_json` is unused.
