@@ -17,6 +17,7 @@
 #include "coopnav/core/rng.hpp"
 #include "coopnav/env/config.hpp"
 #include "coopnav/env/planning.hpp"
+#include "env/geometry2d.hpp"
 
 namespace coopnav {
 namespace {
@@ -820,10 +821,11 @@ std::string LayoutJson(const Layout& l, ScenarioType type, std::uint64_t seed, c
 // goal-seeking UAV stopped at the block would be outside the arrival radius flying either way.
 bool StraightLineTrapped(const Scenario& s, const Vec2& a, const Vec2& b, double radius) {
   const UavConfig uav;
+  const detail::CrossSection section(s, uav.takeoff_z);  // StaticDistance2D's, built once
   const double length = (b - a).norm();
   double first = -1, last = -1;
   for (double t = 0; t <= length; t += 0.05) {
-    if (StaticDistance2D(s, a + (t / length) * (b - a), uav.takeoff_z) > radius) continue;
+    if (section.Distance(a + (t / length) * (b - a)) > radius) continue;
     if (first < 0) first = t;
     last = t;
   }

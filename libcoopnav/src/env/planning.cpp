@@ -35,8 +35,7 @@ double SweptDistance(const MovingObstacle& m, const Eigen::Vector3d& p) {
       if (t > 0 && t < 1) knots[n++] = t;
     }
   }
-  for (std::size_t i = 1; i < n; ++i)  // insertion sort of at most 8
-    for (std::size_t j = i; j > 0 && knots[j - 1] > knots[j]; --j) std::swap(knots[j - 1], knots[j]);
+  std::sort(knots.begin(), knots.begin() + n);
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) best = std::min(best, squared(knots[i]));
   for (std::size_t i = 0; i + 1 < n; ++i) {

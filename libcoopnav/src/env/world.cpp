@@ -7,6 +7,7 @@
 #include "coopnav/env/lidar.hpp"
 #include "coopnav/env/planning.hpp"
 #include "env/collision_world.hpp"
+#include "env/geometry2d.hpp"
 
 namespace coopnav {
 
@@ -97,6 +98,7 @@ WorldModel::WorldModel(Scenario scenario, SimConfig config, int num_agents)
   if (num_agents_ > scenario_.num_agents()) {
     Rng rng(0x5eed5ca1e);
     const double z = config_.uav.takeoff_z, r = config_.uav.radius;
+    const detail::CrossSection section(scenario_, z);  // StaticDistance2D's, built once
     std::vector<Eigen::Vector3d> taken;
     for (const auto& v : variants_)
       for (const auto& s : v.starts) taken.emplace_back(s.x(), s.y(), z);
@@ -104,7 +106,7 @@ WorldModel::WorldModel(Scenario scenario, SimConfig config, int num_agents)
       for (int attempt = 0; attempt < 100000; ++attempt) {
         const Eigen::Vector3d p(rng.Uniform(scenario_.bounds_min.x() + r, scenario_.bounds_max.x() - r),
                                 rng.Uniform(scenario_.bounds_min.y() + r, scenario_.bounds_max.y() - r), z);
-        if (StaticDistance2D(scenario_, p.head<2>(), z) <= 2.0 * r) continue;
+        if (section.Distance(p.head<2>()) <= 2.0 * r) continue;
         bool clear = true;
         for (const auto& q : taken) clear = clear && (p - q).norm() > 2.5 * r;
         if (!clear) continue;
