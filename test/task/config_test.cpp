@@ -48,4 +48,9 @@ TEST_CASE("Task config sections parse strictly", "[task][config]") {
   CHECK_THROWS_AS(ParseTaskConfig(R"({"rewards": {}})", "x.json"), Error);
   CHECK_THROWS_AS(ParseRewardConfig(R"({"tau_1": 0.5, "tau_2": 0.8})", "r.json"), Error);
   CHECK(ParseInterventionConfig(R"({"duration": 20})", "i.json").duration == 20);
+  // The planned escape's map: off, or cells of at least 5 cm (a finer grid is a typo, and huge).
+  CHECK(ParseInterventionConfig(R"({"plan_cell": 0.25})", "i.json").plan_cell == 0.25);
+  CHECK_THROWS_WITH(ParseInterventionConfig(R"({"plan_cell": 0.001})", "i.json"),
+                    Catch::Contains("i.json") && Catch::Contains("plan_cell") && Catch::Contains("0.001"));
+  CHECK_THROWS_WITH(ParseInterventionConfig(R"({"plan_every": 0})", "i.json"), Catch::Contains("plan_every"));
 }

@@ -106,6 +106,9 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
     const int n = m.num_agents();
     const Scenario& s = m.scenario();
     memory_.assign(n, VisitMemory(s.bounds_min.head<2>(), s.bounds_max.head<2>(), task_.obs.memory));
+    maps_.clear();
+    if (task_.intervention.plan_cell > 0.0)
+      maps_.assign(n, SensedMap(s.bounds_min.head<2>(), s.bounds_max.head<2>(), task_.intervention));
     monitors_.assign(n, LocalOptimaMonitor(task_.intervention, task_.obs.memory.window));
     windows_.assign(n, ObservationWindow(task_.obs.history));
     RewardContext ctx;
@@ -148,6 +151,11 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
   for (int i = 0; i < n; ++i) {
     memory_[i].Reset(state_.position[i]);
     monitors_[i].Reset();
+    if (!maps_.empty()) {
+      maps_[i].Reset();
+      maps_[i].Integrate(state_.position[i].head<2>(), state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
+                         sim_.lidar.range);
+    }
     motion_[i].setZero();
     approaching_[i] = 0;
     if (state_.arrived[i]) monitors_[i].Stop();
@@ -216,6 +224,14 @@ void NavEnv::BuildObservations() {
   }
 }
 
+bool NavEnv::PlanEscape(int i, bool replan) {
+  const std::optional<double> bearing =
+      maps_[i].PlanBearing(state_.position[i].head<2>(), state_.goal[i].head<2>(), state_.lidar_ranges.row(i).data(),
+                           sim_.lidar.num_rays, sim_.lidar.range, replan);
+  if (bearing) monitors_[i].set_escape_angle(*bearing);
+  return bearing.has_value();
+}
+
 void NavEnv::ChooseEscape(int i) {
   ChooseEscapeDirection(state_.position[i].head<2>(), memory_[i], state_.lidar_ranges.row(i).data(),
                         sim_.lidar.num_rays, sim_.lidar.range, motion_[i], task_.intervention, &escapes_[i],
@@ -250,6 +266,8 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
     if (approaching_[i]) {
       const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];
       monitors_[i].set_escape_angle(std::atan2(to_goal.y(), to_goal.x()));
+    } else if (!maps_.empty() && PlanEscape(i, /*replan=*/false)) {
+      // The planned escape follows its path (replanning every plan_every steps).
     } else if (DirectionalClearance(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
                                     monitors_[i].escape_angle(), ic) < ic.replan_clearance) {
       ChooseEscape(i);
@@ -285,6 +303,10 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
   }
   prev_sectors_ = state_.lidar_sectors;
   m.Step(command_, &state_);
+  for (std::size_t i = 0; i < maps_.size(); ++i)
+    if (!state_.arrived[i])
+      maps_[i].Integrate(state_.position[i].head<2>(), state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
+                         sim_.lidar.range);
   if (task_.obs.passage_half_width > 0.0) {
     prev_passages_.swap(passages_);
     ComputePassages();
@@ -314,7 +336,10 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
                               std::min(ic.approach_clearance, to_goal.head<2>().norm());
       const bool hold = ic.hold_until_goal_visible && monitors_[i].active() && !release_ready;
       triggered = monitors_[i].Update(d, state_.lidar_sectors(i, k), memory_[i], sim_.uav.r_goal, hold);
-      if (triggered && ic.enabled) ChooseEscape(i);
+      if (triggered && ic.enabled) {
+        ChooseEscape(i);
+        if (!maps_.empty()) PlanEscape(i, /*replan=*/true);
+      }
       const bool past_minimum = !triggered && monitors_[i].active() && monitors_[i].overridden_steps() >= ic.min_override;
       approaching_[i] = past_minimum && goal_visible && !release_ready;
       // Task-aware release: the goal in line of sight means the policy can take over again.

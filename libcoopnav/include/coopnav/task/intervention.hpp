@@ -102,6 +102,17 @@ struct InterventionConfig {
   // override flies the goal's bearing. A 1.4 m door 1 m ahead fills the goal's sector with its frame, so the policy reads
   // a wall where the way is and turned back at every release (docs/task.md, "Release and hold").
   double approach_clearance = 0.0;  // m
+  // Planned escape (ours; 0 = off, so every earlier run reproduces): the override flies the
+  // first metres of the cheapest path to the goal on the UAV's own map of its returns (SensedMap,
+  // task/sensed_map.hpp; unseen cells free) instead of the best direction of eq. (escape_score),
+  // which stays the fallback when the map shows no path. The escape of S8 sees only the current
+  // scan, so in a slalom it flew back through the gap it came from once the wall behind it was
+  // out of sight (maze_02; docs/task.md, "Planned escape").
+  double plan_cell = 0.0;         // m, edge of a map cell; 0 = off
+  double plan_clearance = 0.35;   // m, entering a cell nearer a return costs 20 m extra (radius + filter margin)
+  double plan_margin = 1.0;       // m, nearer a return than this a cell costs up to twice its length (centre of corridors)
+  double plan_lookahead = 2.0;    // m, how far along the path the override aims
+  int plan_every = 5;             // steps between replans while an override follows a path
   // Re-score the candidates at every overridden step; switch when another direction beats the
   // current one by switch_margin (hysteresis against dithering).
   bool rescore_each_step = true;

@@ -28,6 +28,7 @@
 #include "coopnav/env/world.hpp"
 #include "coopnav/obs/observation.hpp"
 #include "coopnav/task/config.hpp"
+#include "coopnav/task/sensed_map.hpp"
 
 namespace coopnav {
 
@@ -95,6 +96,8 @@ class NavEnv {
   // LiDAR sectors of the previous step, the other half of the frame delta (S6).
   const RowMatrixXf& previous_sectors() const { return prev_sectors_; }
   const VisitMemory& memory(int agent) const { return memory_[agent]; }
+  // The agent's own map of its returns (intervention.plan_cell > 0; nullptr when off).
+  const SensedMap* sensed_map(int agent) const { return maps_.empty() ? nullptr : &maps_[agent]; }
   const LocalOptimaMonitor& monitor(int agent) const { return monitors_[agent]; }
   const SimConfig& sim_config() const { return sim_; }
   const TaskConfig& task_config() const { return task_; }
@@ -109,6 +112,9 @@ class NavEnv {
   void BuildObservations();
   void ComputePassages();  // passages_ from the current scan (obs.passage_half_width > 0)
   void ChooseEscape(int agent);
+  // The planned escape's bearing into the monitor (intervention.plan_cell > 0); false when the
+  // agent's map shows no path to its goal (the scored escape flies then).
+  bool PlanEscape(int agent, bool replan);
 
   SimConfig sim_;
   TaskConfig task_;
@@ -119,6 +125,7 @@ class NavEnv {
   RowMatrixXf passages_, prev_passages_;  // (N, 8) with obs.passage_half_width > 0 (PassageSectors)
   std::vector<Eigen::Vector2d> passage_points_;
   std::vector<VisitMemory> memory_;
+  std::vector<SensedMap> maps_;  // (N) with intervention.plan_cell > 0, else empty
   std::vector<LocalOptimaMonitor> monitors_;
   std::vector<ObservationWindow> windows_;
   std::unique_ptr<RewardTracker> tracker_;

@@ -1,0 +1,71 @@
+// 8-connected A* over a row-major grid of square cells, shared by the ground-truth occupancy
+// grid (env/planning) and a UAV's own sensed map (task/sensed_map). Private to the library.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <queue>
+#include <utility>
+#include <vector>
+
+namespace coopnav::detail {
+
+// The cheapest path of cells from `start` to `goal` (indices iy * nx + ix), start and goal
+// included; empty when the goal cannot be reached. A move of length `step` (cell or sqrt(2) cell)
+// into `cell` costs step + extra_cost(cell, step), the extra cost (m) being >= 0, or infinity for
+// a cell that cannot be entered; so the octile heuristic stays admissible. No
+// corner cutting: a diagonal move needs both orthogonal neighbours enterable. Ties are broken by
+// cell index, so the result is deterministic.
+template <class ExtraCost>
+std::vector<int> GridAStar(int nx, int ny, double cell, int start, int goal, ExtraCost&& extra_cost) {
+  const std::size_t n = static_cast<std::size_t>(nx) * ny;
+  const int gx = goal % nx, gy = goal / nx;
+  std::vector<double> cost(n, std::numeric_limits<double>::infinity());
+  std::vector<int> parent(n, -1);
+  std::vector<char> closed(n, 0);
+  auto heuristic = [&](int ix, int iy) {
+    const double dx = std::abs(ix - gx), dy = std::abs(iy - gy);
+    return (dx + dy + (std::sqrt(2.0) - 2.0) * std::min(dx, dy)) * cell;
+  };
+  const double inf = std::numeric_limits<double>::infinity();
+  auto enterable = [&](int x, int y) { return extra_cost(y * nx + x, cell) < inf; };
+  using Entry = std::pair<double, int>;  // (f, cell index)
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
+  cost[start] = 0;
+  open.push({heuristic(start % nx, start / nx), start});
+  while (!open.empty()) {
+    const int cur = open.top().second;
+    open.pop();
+    if (closed[cur]) continue;
+    closed[cur] = 1;
+    if (cur == goal) break;
+    const int cx = cur % nx, cy = cur / nx;
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (dx == 0 && dy == 0) continue;
+        const int x = cx + dx, y = cy + dy;
+        if (x < 0 || y < 0 || x >= nx || y >= ny) continue;
+        const bool diagonal = dx != 0 && dy != 0;
+        const int ni = y * nx + x;
+        const double extra = extra_cost(ni, (diagonal ? std::sqrt(2.0) : 1.0) * cell);
+        if (!(extra < inf)) continue;
+        if (diagonal && (!enterable(cx + dx, cy) || !enterable(cx, cy + dy))) continue;
+        const double c = cost[cur] + (diagonal ? std::sqrt(2.0) : 1.0) * cell + extra;
+        if (c < cost[ni]) {
+          cost[ni] = c;
+          parent[ni] = cur;
+          open.push({c + heuristic(x, y), ni});
+        }
+      }
+    }
+  }
+  std::vector<int> path;
+  if (!closed[goal]) return path;
+  for (int c = goal; c != -1; c = parent[c]) path.push_back(c);
+  std::reverse(path.begin(), path.end());
+  return path;
+}
+
+}  // namespace coopnav::detail

@@ -1,0 +1,186 @@
+#include "coopnav/task/sensed_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "coopnav/core/error.hpp"
+#include "env/grid_search.hpp"
+
+namespace coopnav {
+namespace {
+
+// Extra cost (m) of entering a cell nearer a return than plan_clearance: finite, so a UAV that
+// finds itself in such a cell (beside a wall) can leave it, and a one-cell gap in a far wall's
+// returns is taken only when the way round is 20 m longer (the next scans close such gaps).
+constexpr double kWallCost = 20.0;
+constexpr double kTwoPi = 2.0 * M_PI;
+
+}  // namespace
+
+SensedMap::SensedMap(const Eigen::Vector2d& bounds_min, const Eigen::Vector2d& bounds_max,
+                     const InterventionConfig& config)
+    : config_(config), origin_(bounds_min), cell_(config.plan_cell) {
+  COOPNAV_THROW_UNLESS(cell_ > 0.0, "SensedMap: plan_cell must be > 0, got " << cell_);
+  const Eigen::Vector2d extent = bounds_max - bounds_min;
+  nx_ = std::max(1, static_cast<int>(std::ceil(extent.x() / cell_)));
+  ny_ = std::max(1, static_cast<int>(std::ceil(extent.y() / cell_)));
+  COOPNAV_THROW_UNLESS(static_cast<double>(nx_) * ny_ <= 1 << 24,
+                       "SensedMap: " << nx_ << " x " << ny_ << " cells of plan_cell " << cell_
+                                     << " m; use a larger cell for this arena");
+  const std::size_t n = static_cast<std::size_t>(nx_) * ny_;
+  occupied_cell_.assign(n, 0);
+  hit_scan_.assign(n, 0);
+  distance_.assign(n, 0.0f);
+  const int reach = static_cast<int>(std::ceil(config_.plan_margin / cell_));
+  for (int dy = -reach; dy <= reach; ++dy)
+    for (int dx = -reach; dx <= reach; ++dx)
+      if (std::hypot(dx, dy) * cell_ < config_.plan_margin) stencil_.emplace_back(dx, dy);
+}
+
+void SensedMap::Reset() {
+  for (const int c : occupied_) occupied_cell_[c] = 0;
+  occupied_.clear();
+  path_.clear();
+  scan_ = 0;
+  steps_since_plan_ = 0;
+}
+
+int SensedMap::IndexOf(const Eigen::Vector2d& p) const {
+  const double fx = std::floor((p.x() - origin_.x()) / cell_), fy = std::floor((p.y() - origin_.y()) / cell_);
+  if (!(fx >= 0 && fy >= 0 && fx < nx_ && fy < ny_)) return -1;
+  return static_cast<int>(fy) * nx_ + static_cast<int>(fx);
+}
+
+Eigen::Vector2d SensedMap::CenterOf(int index) const {
+  return origin_ + cell_ * Eigen::Vector2d(index % nx_ + 0.5, index / nx_ + 0.5);
+}
+
+bool SensedMap::Occupied(const Eigen::Vector2d& p) const {
+  const int c = IndexOf(p);
+  return c >= 0 && occupied_cell_[c];
+}
+
+void SensedMap::Rays(int num_rays) {
+  if (static_cast<int>(ray_directions_.size()) == num_rays) return;
+  ray_directions_.resize(num_rays);
+  for (int i = 0; i < num_rays; ++i) {
+    const double a = kTwoPi * i / num_rays;
+    ray_directions_[i] = Eigen::Vector2d(std::cos(a), std::sin(a));
+  }
+}
+
+void SensedMap::Integrate(const Eigen::Vector2d& position, const float* ranges, int num_rays, double lidar_range) {
+  Rays(num_rays);
+  ++scan_;
+  for (int i = 0; i < num_rays; ++i) {
+    if (ranges[i] >= lidar_range) continue;  // no return
+    // A return on the arena's boundary can land a rounding error outside the grid: it marks the
+    // edge cell it belongs to.
+    const Eigen::Vector2d hit = position + static_cast<double>(ranges[i]) * ray_directions_[i];
+    const double fx = std::floor((hit.x() - origin_.x()) / cell_), fy = std::floor((hit.y() - origin_.y()) / cell_);
+    if (!(fx >= -1 && fy >= -1 && fx <= nx_ && fy <= ny_)) continue;
+    const int c = static_cast<int>(std::clamp(fy, 0.0, ny_ - 1.0)) * nx_ + static_cast<int>(std::clamp(fx, 0.0, nx_ - 1.0));
+    hit_scan_[c] = scan_;
+    if (!occupied_cell_[c]) {
+      occupied_cell_[c] = 1;
+      occupied_.push_back(c);
+    }
+  }
+}
+
+void SensedMap::ClearSeenThrough(const Eigen::Vector2d& position, const float* ranges, int num_rays,
+                                 double lidar_range) {
+  // A cell is seen through when the ray nearest its centre (which passes within
+  // dist * pi / num_rays of it, well inside the cell) reads a cell's length beyond it. Cells
+  // with a return in this scan stay: a ray grazing a wall can pass a wall cell's centre.
+  std::size_t kept = 0;
+  for (const int c : occupied_) {
+    bool keep = true;
+    if (hit_scan_[c] != scan_) {
+      const Eigen::Vector2d v = CenterOf(c) - position;
+      const double dist = v.norm();
+      if (dist + cell_ < lidar_range) {
+        double a = std::atan2(v.y(), v.x());
+        if (a < 0) a += kTwoPi;
+        const int ray = static_cast<int>(std::lround(a / kTwoPi * num_rays)) % num_rays;
+        keep = ranges[ray] <= dist + cell_;
+      }
+    }
+    if (keep)
+      occupied_[kept++] = c;
+    else
+      occupied_cell_[c] = 0;
+  }
+  occupied_.resize(kept);
+}
+
+void SensedMap::BuildCostField() {
+  const float margin = static_cast<float>(config_.plan_margin);
+  std::fill(distance_.begin(), distance_.end(), margin);
+  for (const int c : occupied_) {
+    const int cx = c % nx_, cy = c / nx_;
+    for (const Eigen::Vector2i& o : stencil_) {
+      const int x = cx + o.x(), y = cy + o.y();
+      if (x < 0 || y < 0 || x >= nx_ || y >= ny_) continue;
+      float& d = distance_[static_cast<std::size_t>(y) * nx_ + x];
+      d = std::min(d, static_cast<float>(std::hypot(o.x(), o.y()) * cell_));
+    }
+  }
+}
+
+bool SensedMap::LineClear(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const {
+  const double length = (b - a).norm();
+  const int steps = std::max(1, static_cast<int>(std::ceil(length / (0.5 * cell_))));
+  for (int k = 1; k <= steps; ++k) {
+    const int c = IndexOf(a + (b - a) * (static_cast<double>(k) / steps));
+    if (c < 0 || distance_[c] < config_.plan_clearance) return false;
+  }
+  return true;
+}
+
+bool SensedMap::Plan(const Eigen::Vector2d& position, const Eigen::Vector2d& goal) {
+  path_.clear();
+  steps_since_plan_ = 0;
+  const int start = IndexOf(position), target = IndexOf(goal);
+  if (start < 0 || target < 0) return false;
+  BuildCostField();
+  const double inf = std::numeric_limits<double>::infinity();
+  const double clearance = config_.plan_clearance, margin = config_.plan_margin;
+  const std::vector<int> cells =
+      detail::GridAStar(nx_, ny_, cell_, start, target, [&](int index, double step) {
+        if (index == target) return 0.0;
+        if (occupied_cell_[index]) return inf;
+        const double d = distance_[index];
+        if (d < clearance) return kWallCost;
+        return margin > clearance ? step * (margin - d) / (margin - clearance) : 0.0;
+      });
+  for (const int c : cells) path_.push_back(CenterOf(c));
+  return !path_.empty();
+}
+
+std::optional<double> SensedMap::PlanBearing(const Eigen::Vector2d& position, const Eigen::Vector2d& goal,
+                                             const float* ranges, int num_rays, double lidar_range, bool replan) {
+  if (replan || path_.empty() || ++steps_since_plan_ >= config_.plan_every) {
+    Rays(num_rays);
+    ClearSeenThrough(position, ranges, num_rays, lidar_range);
+    if (!Plan(position, goal)) return std::nullopt;
+  }
+  // The path point nearest the UAV, then the farthest one within the lookahead in straight sight.
+  std::size_t nearest = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < path_.size(); ++k) {
+    const double d = (path_[k] - position).squaredNorm();
+    if (d < best) best = d, nearest = k;
+  }
+  std::size_t aim = std::min(nearest + 1, path_.size() - 1);
+  for (std::size_t k = aim + 1; k < path_.size(); ++k) {
+    if ((path_[k] - position).norm() > config_.plan_lookahead) break;
+    if (LineClear(position, path_[k])) aim = k;
+  }
+  const Eigen::Vector2d to = (aim + 1 == path_.size() ? goal : path_[aim]) - position;
+  if (to.squaredNorm() < 1e-12) return std::atan2(goal.y() - position.y(), goal.x() - position.x());
+  return std::atan2(to.y(), to.x());
+}
+
+}  // namespace coopnav

@@ -1,0 +1,243 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "coopnav/core/rng.hpp"
+#include "coopnav/task/nav_env.hpp"
+#include "coopnav/task/policy.hpp"
+#include "coopnav/task/sensed_map.hpp"
+
+using namespace coopnav;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr int kRays = 500;
+constexpr double kRange = 12.0;
+
+struct Segment {
+  Eigen::Vector2d a, b;
+};
+
+// Exact ranges of kRays rays from `p` to the segments, kRange where a ray hits none.
+std::vector<float> Scan(const Eigen::Vector2d& p, const std::vector<Segment>& segments) {
+  std::vector<float> ranges(kRays, static_cast<float>(kRange));
+  for (int i = 0; i < kRays; ++i) {
+    const double angle = 2 * kPi * i / kRays;
+    const Eigen::Vector2d d(std::cos(angle), std::sin(angle));
+    double best = kRange;
+    for (const Segment& s : segments) {
+      // p + t d = a + u (b - a), t >= 0, u in [0, 1].
+      const Eigen::Vector2d e = s.b - s.a, w = s.a - p;
+      const double den = d.x() * (-e.y()) - d.y() * (-e.x());
+      if (std::abs(den) < 1e-12) continue;
+      const double t = (w.x() * (-e.y()) - w.y() * (-e.x())) / den;
+      const double u = (d.x() * w.y() - d.y() * w.x()) / den;
+      if (t >= 0 && u >= 0 && u <= 1) best = std::min(best, t);
+    }
+    ranges[i] = static_cast<float>(best);
+  }
+  return ranges;
+}
+
+InterventionConfig PlanConfig() {
+  InterventionConfig c;
+  c.plan_cell = 0.25;
+  return c;
+}
+
+SensedMap MapOf(const InterventionConfig& c) { return SensedMap({-10.0, -10.0}, {10.0, 10.0}, c); }
+
+}  // namespace
+
+TEST_CASE("SensedMap: a scan's returns mark their cells, rays without a return mark none", "[task][sensed_map]") {
+  SensedMap map = MapOf(PlanConfig());
+  const Eigen::Vector2d p(0.0, 0.0);
+  // A wall 4 m long 3 m east: its 16 cells (and a neighbour where a return falls on a cell edge).
+  map.Integrate(p, Scan(p, {{{3.0, -2.0}, {3.0, 2.0}}}).data(), kRays, kRange);
+  CHECK(map.num_occupied() >= 16);
+  CHECK(map.num_occupied() <= 34);
+  // The returns lie on x = 3, a cell edge: each lands in the cell on one side or the other.
+  for (double y = -1.9; y <= 1.9; y += 0.25) CHECK((map.Occupied({2.9, y}) || map.Occupied({3.1, y})));
+  CHECK_FALSE(map.Occupied({2.0, 0.0}));
+  CHECK_FALSE(map.Occupied({3.0, 3.0}));  // beyond the wall's end: no return
+  CHECK_FALSE(map.Occupied({-3.0, 0.0}));
+  map.Reset();
+  CHECK(map.num_occupied() == 0);
+  CHECK_FALSE((map.Occupied({2.9, 0.1}) || map.Occupied({3.1, 0.1})));
+}
+
+TEST_CASE("SensedMap: the planned escape flies round the end of a wall across the way, open ground straight",
+          "[task][sensed_map]") {
+  const Eigen::Vector2d p(0.0, 0.0), goal(6.0, 0.0);
+  const std::vector<float> open = Scan(p, {});
+  SECTION("open ground: the goal's bearing") {
+    SensedMap map = MapOf(PlanConfig());
+    map.Integrate(p, open.data(), kRays, kRange);
+    const auto bearing = map.PlanBearing(p, goal, open.data(), kRays, kRange);
+    REQUIRE(bearing.has_value());
+    CHECK(std::abs(*bearing) < 0.1);  // a cell centre 0.125 m off the line, 2 m ahead
+    CHECK(map.path().size() >= 24);
+  }
+  for (const double side : {1.0, -1.0}) {
+    DYNAMIC_SECTION("a wall 3 m east with its open end on side " << side) {
+      // From y = -6 side to y = 1.5 side: the way round is past (3, 1.5 side).
+      const std::vector<Segment> wall = {{{3.0, -6.0 * side}, {3.0, 1.5 * side}}};
+      const std::vector<float> ranges = Scan(p, wall);
+      SensedMap map = MapOf(PlanConfig());
+      map.Integrate(p, ranges.data(), kRays, kRange);
+      const auto bearing = map.PlanBearing(p, goal, ranges.data(), kRays, kRange);
+      REQUIRE(bearing.has_value());
+      // Towards the open end: past the corner's bearing, short of straight across.
+      CHECK(*bearing * side > std::atan2(1.5, 3.0));
+      CHECK(*bearing * side < kPi / 2);
+      // The path keeps off the wall and passes its end.
+      bool passed = false;
+      for (const Eigen::Vector2d& q : map.path()) {
+        CHECK_FALSE(map.Occupied(q));
+        if (std::abs(q.x() - 3.0) < 0.2) {
+          CHECK(q.y() * side > 1.5 + 0.3);
+          passed = true;
+        }
+      }
+      CHECK(passed);
+    }
+  }
+}
+
+TEST_CASE("SensedMap: a UAV its returns enclose has no path; the way through a door is found", "[task][sensed_map]") {
+  const Eigen::Vector2d p(0.0, 0.0), goal(6.0, 0.0);
+  SECTION("enclosed") {
+    std::vector<Segment> ring;
+    for (int k = 0; k < 24; ++k) {
+      const double a = 2 * kPi * k / 24, b = 2 * kPi * (k + 1) / 24;
+      ring.push_back({{2.0 * std::cos(a), 2.0 * std::sin(a)}, {2.0 * std::cos(b), 2.0 * std::sin(b)}});
+    }
+    const std::vector<float> ranges = Scan(p, ring);
+    SensedMap map = MapOf(PlanConfig());
+    map.Integrate(p, ranges.data(), kRays, kRange);
+    CHECK_FALSE(map.PlanBearing(p, goal, ranges.data(), kRays, kRange).has_value());
+    CHECK(map.path().empty());
+  }
+  SECTION("a 1.2 m door in a wall across the arena, off the straight line") {
+    // Wall x = 3 from y = -10 to 10 with a door from y = 1.0 to 2.2.
+    const std::vector<Segment> wall = {{{3.0, -10.0}, {3.0, 1.0}}, {{3.0, 2.2}, {3.0, 10.0}}};
+    const std::vector<float> ranges = Scan(p, wall);
+    SensedMap map = MapOf(PlanConfig());
+    map.Integrate(p, ranges.data(), kRays, kRange);
+    const auto bearing = map.PlanBearing(p, goal, ranges.data(), kRays, kRange);
+    REQUIRE(bearing.has_value());
+    CHECK(*bearing > 0.1);
+    bool through = false;
+    for (const Eigen::Vector2d& q : map.path())
+      if (std::abs(q.x() - 3.0) < 0.2) through = q.y() > 1.0 && q.y() < 2.2;
+    CHECK(through);
+  }
+}
+
+TEST_CASE("SensedMap forgets a return the current scan sees through, keeps the ones it sees", "[task][sensed_map]") {
+  const Eigen::Vector2d p(0.0, 0.0), goal(6.0, 0.0);
+  SensedMap map = MapOf(PlanConfig());
+  // A box face 3 m east (a moving obstacle), and a wall 5 m north.
+  const Segment box{{3.1, -0.5}, {3.1, 0.5}}, wall{{-4.0, 5.1}, {4.0, 5.1}};
+  const std::vector<float> first = Scan(p, {box, wall});
+  map.Integrate(p, first.data(), kRays, kRange);
+  REQUIRE(map.Occupied({3.1, 0.1}));
+  REQUIRE(map.Occupied({0.1, 5.1}));
+  // The box has gone: the next scan reads through its cells.
+  const std::vector<float> second = Scan(p, {wall});
+  map.Integrate(p, second.data(), kRays, kRange);
+  CHECK(map.Occupied({3.1, 0.1}));  // integrating marks, only a plan clears
+  const auto bearing = map.PlanBearing(p, goal, second.data(), kRays, kRange);
+  REQUIRE(bearing.has_value());
+  CHECK_FALSE(map.Occupied({3.1, 0.1}));
+  CHECK(map.Occupied({0.1, 5.1}));
+  CHECK(std::abs(*bearing) < 0.1);
+  // Out of the current scan's sight (behind the wall, seen before from elsewhere) a return stays.
+  const Eigen::Vector2d q(0.0, 7.0);
+  map.Integrate(q, Scan(q, {wall, {{-1.0, 8.1}, {1.0, 8.1}}}).data(), kRays, kRange);
+  REQUIRE(map.Occupied({0.1, 8.1}));
+  map.PlanBearing(p, goal, second.data(), kRays, kRange, /*replan=*/true);
+  CHECK(map.Occupied({0.1, 8.1}));
+}
+
+TEST_CASE("SensedMap follows its path between replans and replans every plan_every steps", "[task][sensed_map]") {
+  InterventionConfig c = PlanConfig();
+  c.plan_every = 3;
+  const Eigen::Vector2d p(0.0, 0.0), goal(6.0, 0.0);
+  const std::vector<float> open = Scan(p, {});
+  SensedMap map = MapOf(c);
+  map.Integrate(p, open.data(), kRays, kRange);
+  REQUIRE(map.PlanBearing(p, goal, open.data(), kRays, kRange));
+  const std::vector<Eigen::Vector2d> planned = map.path();
+  // A wall appears across the way: the stored path is followed until the replan.
+  const std::vector<float> walled = Scan(p, {{{3.0, -6.0}, {3.0, 1.5}}});
+  map.Integrate(p, walled.data(), kRays, kRange);
+  map.PlanBearing(p, goal, walled.data(), kRays, kRange);
+  CHECK(map.path() == planned);
+  map.PlanBearing(p, goal, walled.data(), kRays, kRange);
+  CHECK(map.path() == planned);
+  const auto bearing = map.PlanBearing(p, goal, walled.data(), kRays, kRange);
+  CHECK(map.path() != planned);
+  REQUIRE(bearing.has_value());
+  CHECK(*bearing > std::atan2(1.5, 3.0));
+}
+
+TEST_CASE("NavEnv: plan_cell builds each agent's map from its scans; the planned escape gets greedy through maze_02 sooner", "[task][sensed_map]") {
+  TaskConfig task;
+  task.intervention.stall = true;
+  task.intervention.sight_beyond_range = true;
+  task.intervention.max_override = 400;
+  SimConfig sim;
+  NavEnv off(sim, task);
+  task.intervention.plan_cell = 0.25;
+  NavEnv on(sim, task);
+  const int maze_off = off.ScenarioIndex("maze_02"), maze_on = on.ScenarioIndex("maze_02");
+  REQUIRE(off.sensed_map(0) == nullptr);
+  GreedyPolicy greedy(on.model(maze_on).scenario().diagonal());
+  Rng rng(3);
+  int arrived_on = 0, arrived_off = 0, overridden = 0, steps_on = 0, steps_off = 0;
+  const int variants = static_cast<int>(on.model(maze_on).variants().size());
+  for (int v = 0; v < variants; ++v) {
+    for (NavEnv* env : {&off, &on}) {
+      const MultiAgentObs* obs = &env->Reset(7 + v, env == &on ? maze_on : maze_off, v);
+      Eigen::MatrixX3d actions(env->num_agents(), 3);
+      while (!env->done()) {
+        greedy.Act(*obs, rng, &actions);
+        obs = &env->Step(actions).obs;
+        ++(env == &on ? steps_on : steps_off);
+        if (env == &on) {
+          for (int i = 0; i < env->num_agents(); ++i) {
+            overridden += env->last_step().info.intervention_active[i];
+            // Every return of the last scan is on the map (a cell holds it).
+            if (env->state().arrived[i]) continue;
+            const SensedMap* map = env->sensed_map(i);
+            REQUIRE(map != nullptr);
+            for (int r = 0; r < sim.lidar.num_rays; r += 25) {
+              const double range = env->state().lidar_ranges(i, r);
+              if (range >= sim.lidar.range) continue;
+              const double a = 2 * kPi * r / sim.lidar.num_rays;
+              const Scenario& sc = on.model(maze_on).scenario();
+              const Eigen::Vector2d hit =
+                  (env->state().position[i].head<2>() + range * Eigen::Vector2d(std::cos(a), std::sin(a)))
+                      .cwiseMax(sc.bounds_min.head<2>() + Eigen::Vector2d::Constant(1e-6))
+                      .cwiseMin(sc.bounds_max.head<2>() - Eigen::Vector2d::Constant(1e-6));  // a boundary return marks the edge cell
+              INFO("agent " << i << " at " << env->state().position[i].transpose() << " ray " << r << " range " << range << " hit " << hit.transpose());
+              CHECK(map->Occupied(hit));
+            }
+          }
+        }
+      }
+      for (int i = 0; i < env->num_agents(); ++i) (env == &on ? arrived_on : arrived_off) += env->state().arrived[i];
+    }
+  }
+  INFO("arrived without the map " << arrived_off << " in " << steps_off << " steps, with it " << arrived_on << " in " << steps_on);
+  CHECK(overridden > 0);
+  CHECK(arrived_on == 2 * variants);
+  CHECK(arrived_on >= arrived_off);
+  // Greedy flies straight at the goal between overrides; the escape that knows the way round
+  // gets every UAV there in far fewer steps (2,744 -> 1,604 when written).
+  CHECK(steps_on < 0.8 * steps_off);
+}
