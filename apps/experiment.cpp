@@ -1,8 +1,9 @@
-// coopnav-experiment --plan FILE --out DIR [--jobs N] [--aggregate-only]
+// coopnav-experiment --plan FILE --out DIR [--jobs N] [--variants A,B] [--aggregate-only]
 // Runs an experiment plan (data/experiments/*.json): trains and evaluates every (variant, seed)
 // cell into DIR/cells/<variant>/seed-<n>/ with up to N worker processes (default: one per
 // core), skips finished cells (an interrupted plan resumes), then writes DIR/results.json,
-// DIR/tables.md and DIR/figures/. Built with COOPNAV_MPI and started under mpirun, rank r runs
+// DIR/tables.md and DIR/figures/ from every finished cell. --variants runs only the cells of
+// those variants (the rest of the plan can follow in the same DIR later). Built with COOPNAV_MPI and started under mpirun, rank r runs
 // the cells i with i % ranks == r in its own process and rank 0 aggregates.
 // Hidden: --cell I runs cell I in this process (what each worker process is).
 #include <signal.h>
@@ -98,9 +99,12 @@ int main(int argc, char** argv) {
   int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   int cell = -1;
   bool aggregate_only = false;
+  std::vector<std::string> only_variants;
   app.add_option("--plan", plan_path, "experiment plan JSON (e.g. data/experiments/smoke.json)")->required();
   app.add_option("--out", out, "output directory")->required();
   app.add_option("--jobs", jobs, "worker processes (default: one per core)")->check(CLI::Range(1, 1024));
+  app.add_option("--variants", only_variants, "run only the cells of these variants (names from the plan, comma-separated)")
+      ->delimiter(',');
   app.add_flag("--aggregate-only", aggregate_only, "only (re)write results.json, tables.md and figures/ from finished cells");
   app.add_option("--cell", cell, "run this one cell in this process (used by the workers)")->group("");
   try {
@@ -113,6 +117,16 @@ int main(int argc, char** argv) {
   try {
     const coopnav::ExperimentPlan plan = coopnav::LoadPlan(plan_path);
     const std::vector<coopnav::PlanCell> cells = coopnav::PlanCells(plan);
+    std::vector<char> selected(plan.variants.size(), only_variants.empty() ? 1 : 0);
+    for (const std::string& name : only_variants) {
+      std::string known;
+      bool found = false;
+      for (std::size_t v = 0; v < plan.variants.size(); ++v) {
+        known += (v ? ", " : "") + plan.variants[v].name;
+        if (plan.variants[v].name == name) selected[v] = 1, found = true;
+      }
+      COOPNAV_THROW_UNLESS(found, "--variants: " << plan_path << " has no variant \"" << name << "\" (it has " << known << ")");
+    }
     if (cell >= 0) {
       COOPNAV_THROW_UNLESS(cell < static_cast<int>(cells.size()),
                            "--cell: " << cell << " is out of range (the plan has " << cells.size() << " cells)");
@@ -126,6 +140,7 @@ int main(int argc, char** argv) {
     if (!aggregate_only) {
       std::vector<coopnav::PlanCell> todo;
       for (const auto& c : cells) {
+        if (!selected[static_cast<std::size_t>(c.variant)]) continue;
         if (coopnav::CellFinished(out, c)) {
           coopnav::CheckCellSpec(plan, out, c);
         } else {
@@ -133,8 +148,10 @@ int main(int argc, char** argv) {
         }
       }
       if (rank == 0) {
-        std::cout << cells.size() << " cells, " << cells.size() - todo.size() << " already finished, " << todo.size()
-                  << " to run";
+        std::size_t chosen = 0;
+        for (const auto& c : cells) chosen += selected[static_cast<std::size_t>(c.variant)];
+        std::cout << chosen << " cells" << (chosen < cells.size() ? " of the chosen variants" : "") << ", "
+                  << chosen - todo.size() << " already finished, " << todo.size() << " to run";
         if (mpi) std::cout << " on " << ranks << " MPI rank(s)";
         else std::cout << " with " << jobs << " worker process(es)";
         std::cout << "\n" << std::flush;

@@ -89,6 +89,20 @@ grep -q "cell cells/mappo/seed-2: done" "$tmp/resume.out" || { echo "FAIL resume
 [ -f "$out/cells/mappo/seed-2/DONE" ] || { echo "FAIL resume: no DONE"; fail=1; }
 echo "ok   resume: $(head -n 1 "$tmp/resume.out")"
 
+# --variants: only the chosen variants' cells run; the others are reported missing.
+one_line_error unknown-variant "has no variant \"nope\" (it has full, mappo, greedy)" \
+  "$exe" --plan "$src/data/experiments/smoke.json" --out "$tmp/only" --variants greedy,nope
+if ! "$exe" --plan "$src/data/experiments/smoke.json" --out "$tmp/only" --variants greedy >"$tmp/only.out" 2>"$tmp/only.err"; then
+  echo "FAIL variants run: $(tail -n 5 "$tmp/only.err")"; fail=1
+fi
+grep -q "2 cells of the chosen variants, 0 already finished, 2 to run" "$tmp/only.out" \
+  || { echo "FAIL variants: $(head -n 1 "$tmp/only.out")"; fail=1; }
+[ -f "$tmp/only/cells/greedy/seed-2/DONE" ] && [ ! -e "$tmp/only/cells/full" ] \
+  || { echo "FAIL variants: wrong cells ran: $(ls "$tmp/only/cells")"; fail=1; }
+python3 -c "import json,sys; d=json.load(open(sys.argv[1])); assert len(d['cells']) == 2 and len(d['missing_cells']) == 4, d['missing_cells']" \
+  "$tmp/only/results.json" || { echo "FAIL variants: results.json"; fail=1; }
+echo "ok   variants: $(head -n 1 "$tmp/only.out")"
+
 # Aggregation alone, and a changed plan over the same directory is refused.
 rm "$out/tables.md"
 "$exe" --plan "$src/data/experiments/smoke.json" --out "$out" --aggregate-only >"$tmp/agg.out" 2>&1 && [ -s "$out/tables.md" ] \
