@@ -25,16 +25,16 @@ std::vector<int> GridAStar(int nx, int ny, double cell, int start, int goal, Ext
   std::vector<double> cost(n, std::numeric_limits<double>::infinity());
   std::vector<int> parent(n, -1);
   std::vector<char> closed(n, 0);
-  auto heuristic = [&](int ix, int iy) {
+  auto octile = [&](int ix, int iy) {  // in cells
     const double dx = std::abs(ix - gx), dy = std::abs(iy - gy);
-    return (dx + dy + (std::sqrt(2.0) - 2.0) * std::min(dx, dy)) * cell;
+    return std::fma(std::sqrt(2.0) - 2.0, std::min(dx, dy), dx + dy);
   };
   const double inf = std::numeric_limits<double>::infinity();
   auto enterable = [&](int x, int y) { return extra_cost(y * nx + x, cell) < inf; };
   using Entry = std::pair<double, int>;  // (f, cell index)
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
   cost[start] = 0;
-  open.push({heuristic(start % nx, start / nx), start});
+  open.push({octile(start % nx, start / nx) * cell, start});
   while (!open.empty()) {
     const int cur = open.top().second;
     open.pop();
@@ -52,11 +52,11 @@ std::vector<int> GridAStar(int nx, int ny, double cell, int start, int goal, Ext
         const double extra = extra_cost(ni, (diagonal ? std::sqrt(2.0) : 1.0) * cell);
         if (!(extra < inf)) continue;
         if (diagonal && (!enterable(cx + dx, cy) || !enterable(cx, cy + dy))) continue;
-        const double c = cost[cur] + (diagonal ? std::sqrt(2.0) : 1.0) * cell + extra;
+        const double c = std::fma(diagonal ? std::sqrt(2.0) : 1.0, cell, cost[cur]) + extra;
         if (c < cost[ni]) {
           cost[ni] = c;
           parent[ni] = cur;
-          open.push({c + heuristic(x, y), ni});
+          open.push({std::fma(octile(x, y), cell, c), ni});
         }
       }
     }

@@ -4,12 +4,12 @@
 #include <array>
 #include <cmath>
 #include <limits>
-#include <queue>
 #include <tuple>
 #include <utility>
 
 #include "coopnav/core/error.hpp"
 #include "env/geometry2d.hpp"
+#include "env/grid_search.hpp"
 
 namespace coopnav {
 
@@ -255,48 +255,13 @@ bool OccupancyGrid::BlockedAt(const Eigen::Vector2d& p) const {
 std::optional<GridPath> OccupancyGrid::ShortestPath(const Eigen::Vector2d& start, const Eigen::Vector2d& goal) const {
   const Eigen::Vector2i s = CellOf(start), g = CellOf(goal);
   if (Blocked(s.x(), s.y()) || Blocked(g.x(), g.y())) return std::nullopt;
-  const std::size_t n = static_cast<std::size_t>(nx_) * ny_;
-  auto index = [&](int ix, int iy) { return static_cast<std::size_t>(iy) * nx_ + ix; };
-  std::vector<double> cost(n, std::numeric_limits<double>::infinity());
-  std::vector<int> parent(n, -1);
-  std::vector<char> closed(n, 0);
-  auto heuristic = [&](int ix, int iy) {
-    const double dx = std::abs(ix - g.x()), dy = std::abs(iy - g.y());
-    return (dx + dy + (std::sqrt(2.0) - 2.0) * std::min(dx, dy)) * cell_;
-  };
-  using Entry = std::pair<double, int>;  // (f, cell index); ties broken by index: deterministic
-  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
-  cost[index(s.x(), s.y())] = 0;
-  open.push({heuristic(s.x(), s.y()), static_cast<int>(index(s.x(), s.y()))});
-  const int goal_index = static_cast<int>(index(g.x(), g.y()));
-  while (!open.empty()) {
-    const int cur = open.top().second;
-    open.pop();
-    if (closed[cur]) continue;
-    closed[cur] = 1;
-    if (cur == goal_index) break;
-    const int cx = cur % nx_, cy = cur / nx_;
-    for (int dy = -1; dy <= 1; ++dy) {
-      for (int dx = -1; dx <= 1; ++dx) {
-        if (dx == 0 && dy == 0) continue;
-        const int x = cx + dx, y = cy + dy;
-        if (x < 0 || y < 0 || x >= nx_ || y >= ny_ || Blocked(x, y)) continue;
-        // No corner cutting: a diagonal move needs both orthogonal neighbours free.
-        if (dx != 0 && dy != 0 && (Blocked(cx + dx, cy) || Blocked(cx, cy + dy))) continue;
-        const std::size_t ni = index(x, y);
-        const double c = cost[cur] + ((dx != 0 && dy != 0) ? std::sqrt(2.0) : 1.0) * cell_;
-        if (c < cost[ni]) {
-          cost[ni] = c;
-          parent[ni] = cur;
-          open.push({c + heuristic(x, y), static_cast<int>(ni)});
-        }
-      }
-    }
-  }
-  if (!closed[goal_index]) return std::nullopt;
+  const std::vector<int> cells = detail::GridAStar(
+      nx_, ny_, cell_, s.y() * nx_ + s.x(), g.y() * nx_ + g.x(), [this](int index, double) {
+        return blocked_[static_cast<std::size_t>(index)] ? std::numeric_limits<double>::infinity() : 0.0;
+      });
+  if (cells.empty()) return std::nullopt;
   GridPath path;
-  for (int c = goal_index; c != -1; c = parent[c]) path.points.push_back(CenterOf(c % nx_, c / nx_));
-  std::reverse(path.points.begin(), path.points.end());
+  for (const int c : cells) path.points.push_back(CenterOf(c % nx_, c / nx_));
   // Replace the end cells' centres by the exact start and goal.
   path.points.front() = start;
   path.points.back() = goal;
