@@ -69,6 +69,32 @@ TEST_CASE("SensedMap: a scan's returns mark their cells, rays without a return m
   CHECK_FALSE((map.Occupied({2.9, 0.1}) || map.Occupied({3.1, 0.1})));
 }
 
+TEST_CASE("SensedMap: a wall seen at a grazing angle has no gaps; the plan goes round its open end", "[task][sensed_map]") {
+  // maze_02's first wall (x = 6.9..7.1 from y = 0.1 to 13) seen from 1 m beside it: its far end
+  // returns lie up to a metre apart. Goal beyond the wall, nearer its closed south end.
+  SensedMap map({0.0, 0.0}, {20.0, 20.0}, PlanConfig());
+  const Eigen::Vector2d p(8.125, 10.0), goal(2.0, 3.0);
+  // The wall's face and end, and the arena's south boundary 0.1 m beyond the wall's end.
+  const std::vector<float> ranges =
+      Scan(p, {{{7.1, 0.1}, {7.1, 13.0}}, {{6.9, 13.0}, {7.1, 13.0}}, {{0.0, 0.0}, {20.0, 0.0}}});
+  map.Integrate(p, ranges.data(), kRays, kRange);
+  // From the farthest return (rays 0.72 degrees apart meet the face 1.2 m apart there) to the end.
+  double far_end = 13.0;
+  for (int i = 0; i < kRays; ++i)
+    if (std::abs(p.x() + ranges[i] * std::cos(2 * kPi * i / kRays) - 7.1) < 1e-6)  // a return on the face
+      far_end = std::min(far_end, p.y() + ranges[i] * std::sin(2 * kPi * i / kRays));
+  REQUIRE(far_end < 1.5);
+  for (double y = far_end; y < 12.9; y += 0.1) {
+    INFO("y " << y);
+    CHECK((map.Occupied({7.05, y}) || map.Occupied({7.15, y})));
+  }
+  const auto bearing = map.PlanBearing(p, goal, ranges.data(), kRays, kRange);
+  REQUIRE(bearing.has_value());
+  CHECK(*bearing > 0.5);  // north, round the open end at y = 13
+  for (const Eigen::Vector2d& q : map.path())
+    if (std::abs(q.x() - 7.0) < 0.2) CHECK(q.y() > 13.0);
+}
+
 TEST_CASE("SensedMap: the planned escape flies round the end of a wall across the way, open ground straight",
           "[task][sensed_map]") {
   const Eigen::Vector2d p(0.0, 0.0), goal(6.0, 0.0);

@@ -15,6 +15,8 @@ namespace {
 // returns is taken only when the way round is 20 m longer (the next scans close such gaps).
 constexpr double kWallCost = 20.0;
 constexpr double kTwoPi = 2.0 * M_PI;
+// Neighbouring returns closer together than this times their range are one surface (Integrate).
+constexpr double kConnectRatio = 0.15;
 
 }  // namespace
 
@@ -70,29 +72,56 @@ void SensedMap::Rays(int num_rays) {
   }
 }
 
+void SensedMap::Mark(const Eigen::Vector2d& p) {
+  // A return on the arena's boundary can land a rounding error outside the grid: it marks the
+  // edge cell it belongs to.
+  const double fx = std::floor((p.x() - origin_.x()) / cell_), fy = std::floor((p.y() - origin_.y()) / cell_);
+  if (!(fx >= -1 && fy >= -1 && fx <= nx_ && fy <= ny_)) return;
+  const int c = static_cast<int>(std::clamp(fy, 0.0, ny_ - 1.0)) * nx_ + static_cast<int>(std::clamp(fx, 0.0, nx_ - 1.0));
+  hit_scan_[c] = scan_;
+  if (!occupied_cell_[c]) {
+    occupied_cell_[c] = 1;
+    occupied_.push_back(c);
+  }
+}
+
 void SensedMap::Integrate(const Eigen::Vector2d& position, const float* ranges, int num_rays, double lidar_range) {
   Rays(num_rays);
   ++scan_;
-  for (int i = 0; i < num_rays; ++i) {
-    if (ranges[i] >= lidar_range) continue;  // no return
-    // A return on the arena's boundary can land a rounding error outside the grid: it marks the
-    // edge cell it belongs to.
-    const Eigen::Vector2d hit = position + static_cast<double>(ranges[i]) * ray_directions_[i];
-    const double fx = std::floor((hit.x() - origin_.x()) / cell_), fy = std::floor((hit.y() - origin_.y()) / cell_);
-    if (!(fx >= -1 && fy >= -1 && fx <= nx_ && fy <= ny_)) continue;
-    const int c = static_cast<int>(std::clamp(fy, 0.0, ny_ - 1.0)) * nx_ + static_cast<int>(std::clamp(fx, 0.0, nx_ - 1.0));
-    hit_scan_[c] = scan_;
-    if (!occupied_cell_[c]) {
-      occupied_cell_[c] = 1;
-      occupied_.push_back(c);
+  // Returns of neighbouring rays that lie closer together than kConnectRatio times their range
+  // are one surface: the cells between them are marked too. A wall seen at a grazing angle is
+  // otherwise a row of returns up to a metre apart (0.72 degrees between rays), and the cells
+  // between them, never seen, count as free: the planner routed through maze_02's first wall.
+  // A depth step (a box before a wall) is farther apart than that, and a door between two
+  // neighbouring rays is invisible anyway; a later scan that sees through it clears it.
+  bool previous = false;
+  Eigen::Vector2d last = Eigen::Vector2d::Zero();
+  for (int k = 0; k <= num_rays; ++k) {
+    const int i = k % num_rays;
+    if (ranges[i] >= lidar_range) {  // no return
+      previous = false;
+      continue;
     }
+    const Eigen::Vector2d hit = position + static_cast<double>(ranges[i]) * ray_directions_[i];
+    if (k < num_rays) Mark(hit);
+    if (previous) {
+      const double gap = (hit - last).norm();
+      if (gap > 0.5 * cell_ && gap < kConnectRatio * ranges[i]) {
+        const int steps = static_cast<int>(std::ceil(gap / (0.5 * cell_)));
+        for (int j = 1; j < steps; ++j) Mark(last + (hit - last) * (static_cast<double>(j) / steps));
+      }
+    }
+    previous = true;
+    last = hit;
   }
 }
 
 void SensedMap::ClearSeenThrough(const Eigen::Vector2d& position, const float* ranges, int num_rays,
                                  double lidar_range) {
   // A cell is seen through when the ray nearest its centre (which passes within
-  // dist * pi / num_rays of it, well inside the cell) reads a cell's length beyond it. Cells
+  // dist * pi / num_rays of it, well inside the cell) reads two cells' length beyond it (one is
+  // not enough: a ray grazing a wall at a few degrees passes a wall cell's centre 0.02 m in front
+  // of the face and meets the face 0.2-0.3 m farther on). Cells
   // with a return in this scan stay: a ray grazing a wall can pass a wall cell's centre.
   std::size_t kept = 0;
   for (const int c : occupied_) {
@@ -104,7 +133,7 @@ void SensedMap::ClearSeenThrough(const Eigen::Vector2d& position, const float* r
         double a = std::atan2(v.y(), v.x());
         if (a < 0) a += kTwoPi;
         const int ray = static_cast<int>(std::lround(a / kTwoPi * num_rays)) % num_rays;
-        keep = ranges[ray] <= dist + cell_;
+        keep = ranges[ray] <= dist + 2.0 * cell_;
       }
     }
     if (keep)

@@ -31,8 +31,10 @@ class SensedMap {
 
   // Forgets every return and the path (the episode's start).
   void Reset();
-  // Marks the cells holding the scan's returns occupied. Ray i points at 2 pi i / num_rays (S4);
-  // a ray reading lidar_range or more has no return. Does not allocate once every cell has been
+  // Marks the cells holding the scan's returns occupied, and those between the returns of
+  // neighbouring rays that lie closer together than 0.15 times their range (one surface, seen
+  // at a grazing angle). Ray i points at 2 pi i / num_rays (S4); a ray reading lidar_range or
+  // more has no return. Does not allocate once every cell has been
   // seen at most once per episode (the list of occupied cells keeps its capacity).
   void Integrate(const Eigen::Vector2d& position, const float* ranges, int num_rays, double lidar_range);
 
@@ -55,6 +57,7 @@ class SensedMap {
 
  private:
   int IndexOf(const Eigen::Vector2d& p) const;  // -1 outside the grid
+  void Mark(const Eigen::Vector2d& p);            // the cell of a return (or between two) occupied
   Eigen::Vector2d CenterOf(int index) const;
   void ClearSeenThrough(const Eigen::Vector2d& position, const float* ranges, int num_rays, double lidar_range);
   void BuildCostField();
