@@ -422,3 +422,47 @@ TEST_CASE("obs.passage_half_width puts passage readings at indices 6-21; omega k
   }
   CHECK(differing > 0);
 }
+
+TEST_CASE("NavEnv: graded_release keeps an override that follows one without progress past min_override", "[task][nav_env]") {
+  // A policy that flees its goal: every override turns it round, every release lets it flee
+  // again, so no trigger follows progress and the escalation level climbs.
+  auto runs_of = [](bool graded) {
+    TaskConfig task;
+    task.intervention.stall = true;
+    task.intervention.sight_beyond_range = true;
+    task.intervention.graded_release = graded;
+    NavEnv env(SimConfig{}, task);
+    env.Reset(3, env.ScenarioIndex("maze_01"), 0);
+    std::vector<int> runs;
+    int run = 0;
+    Eigen::MatrixX3d actions(env.num_agents(), 3);
+    for (int t = 0; t < 400 && !env.done(); ++t) {
+      for (int i = 0; i < env.num_agents(); ++i) {
+        const Eigen::Vector2d away = (env.state().position[i] - env.state().goal[i]).head<2>().normalized();
+        actions.row(i) << away.x(), away.y(), 0.0;
+      }
+      const StepResult& r = env.Step(actions);
+      if (r.info.intervention_active[0]) {
+        ++run;
+      } else if (run > 0) {
+        runs.push_back(run);
+        run = 0;
+      }
+      if (r.info.intervention_active[0]) CHECK(env.monitor(0).level() >= 1);
+    }
+    return runs;
+  };
+  const InterventionConfig ic;
+  const std::vector<int> off = runs_of(false), on = runs_of(true);
+  REQUIRE(off.size() >= 3);
+  REQUIRE(on.size() >= 2);
+  // Without it the overrides end at the first visible-goal check (when written: 22 of 23 runs of
+  // 5 steps, one of 12 held while the goal was hidden); with it the escalated ones last a graded
+  // duration more per level (5 20 5 45 78 5 39 35).
+  auto longer_than = [](const std::vector<int>& runs, int steps) {
+    return std::count_if(runs.begin(), runs.end(), [&](int r) { return r > steps; });
+  };
+  CHECK(longer_than(off, ic.min_override + 1) <= 1);
+  CHECK(longer_than(on, ic.min_override + ic.duration - 1) >= 3);
+  CHECK(on.front() <= ic.min_override + 1);  // the first override (level 1) is not lengthened
+}

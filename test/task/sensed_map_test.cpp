@@ -264,6 +264,6 @@ TEST_CASE("NavEnv: plan_cell builds each agent's map from its scans; the planned
   CHECK(arrived_on == 2 * variants);
   CHECK(arrived_on >= arrived_off);
   // Greedy flies straight at the goal between overrides; the escape that knows the way round
-  // gets every UAV there in far fewer steps (2,744 -> 1,604 when written).
+  // gets every UAV there in far fewer steps (2,744 -> 1,618 when written).
   CHECK(steps_on < 0.8 * steps_off);
 }

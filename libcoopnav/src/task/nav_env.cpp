@@ -340,7 +340,10 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
         ChooseEscape(i);
         if (!maps_.empty()) PlanEscape(i, /*replan=*/true);
       }
-      const bool past_minimum = !triggered && monitors_[i].active() && monitors_[i].overridden_steps() >= ic.min_override;
+      // With graded_release, an override that follows one without progress (level > 1) runs
+      // `duration` more steps per level before a visible goal can release it.
+      const int minimum = ic.min_override + (ic.graded_release ? ic.duration * (monitors_[i].level() - 1) : 0);
+      const bool past_minimum = !triggered && monitors_[i].active() && monitors_[i].overridden_steps() >= minimum;
       approaching_[i] = past_minimum && goal_visible && !release_ready;
       // Task-aware release: the goal in line of sight means the policy can take over again.
       if (past_minimum && ic.release_on_goal_visible && release_ready) monitors_[i].Release();

@@ -113,6 +113,11 @@ struct InterventionConfig {
   double plan_margin = 1.0;       // m, nearer a return than this a cell costs up to twice its length (centre of corridors)
   double plan_lookahead = 2.0;    // m, how far along the path the override aims
   int plan_every = 5;             // steps between replans while an override follows a path
+  // Graded release (ours; off by default): a visible goal releases an override of escalation
+  // level L only after min_override + (L - 1) * duration steps. Without it the release makes the
+  // graded duration moot in open space: a policy that flies into a corner away from a goal 50 m
+  // off was released after 5 steps at every trigger and flew back (maze_07, stall.json s2).
+  bool graded_release = false;
   // Re-score the candidates at every overridden step; switch when another direction beats the
   // current one by switch_margin (hysteresis against dithering).
   bool rescore_each_step = true;
