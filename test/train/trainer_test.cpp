@@ -243,6 +243,9 @@ TEST_CASE("Training configs parse strictly and the shipped ones load", "[train][
          doors.task.safety.enabled));
   CHECK(doors.task.intervention.opening_half_width == 0.35);
   CHECK(doors.task.intervention.approach_clearance == 4.0);
+  const TrainConfig plan = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/plan.json");
+  CHECK((plan.task.intervention.plan_cell == 0.25 && plan.task.intervention.graded_release && plan.task.intervention.approach_clearance == 4.0 &&
+         plan.task.intervention.stall && plan.task.safety.enabled));
   const TrainConfig passage = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/passage.json");
   CHECK(passage.task.obs.passage_half_width == 0.35);
   CHECK((passage.task.intervention.stall && passage.task.safety.enabled && !passage.task.intervention.openings));
