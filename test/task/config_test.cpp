@@ -53,4 +53,9 @@ TEST_CASE("Task config sections parse strictly", "[task][config]") {
   CHECK_THROWS_WITH(ParseInterventionConfig(R"({"plan_cell": 0.001})", "i.json"),
                     Catch::Contains("i.json") && Catch::Contains("plan_cell") && Catch::Contains("0.001"));
   CHECK_THROWS_WITH(ParseInterventionConfig(R"({"plan_every": 0})", "i.json"), Catch::Contains("plan_every"));
+  CHECK_THROWS_WITH(ParseInterventionConfig(R"({"plan_cell": 0.25, "plan_margin": 100})", "i.json"),
+                    Catch::Contains("/plan_margin") && Catch::Contains("at most 64 plan_cell"));
+  CHECK_THROWS_WITH(ParseInterventionConfig(R"({"plan_cell": 0.25, "plan_margin": 0.2})", "i.json"),
+                    Catch::Contains("/plan_margin") && Catch::Contains("plan_clearance"));
+  CHECK(ParseInterventionConfig(R"({"plan_margin": 0.2})", "i.json").plan_margin == 0.2);  // checked only when on
 }

@@ -434,7 +434,8 @@ TEST_CASE("NavEnv: graded_release keeps an override that follows one without pro
     NavEnv env(SimConfig{}, task);
     env.Reset(3, env.ScenarioIndex("maze_01"), 0);
     std::vector<int> runs;
-    int run = 0;
+    int run = 0, level = 0;
+    const InterventionConfig& ic = env.task_config().intervention;
     Eigen::MatrixX3d actions(env.num_agents(), 3);
     for (int t = 0; t < 400 && !env.done(); ++t) {
       for (int i = 0; i < env.num_agents(); ++i) {
@@ -444,11 +445,14 @@ TEST_CASE("NavEnv: graded_release keeps an override that follows one without pro
       const StepResult& r = env.Step(actions);
       if (r.info.intervention_active[0]) {
         ++run;
+        level = env.monitor(0).level();
       } else if (run > 0) {
+        // With graded_release an override of level L lasts at least min_override + (L - 1) x
+        // duration steps (the release waits; the graded duration itself is longer still).
+        if (graded) CHECK(run >= ic.min_override + (level - 1) * ic.duration);
         runs.push_back(run);
         run = 0;
       }
-      if (r.info.intervention_active[0]) CHECK(env.monitor(0).level() >= 1);
     }
     return runs;
   };

@@ -90,7 +90,8 @@ TEST_CASE("SensedMap: a wall seen at a grazing angle has no gaps; the plan goes 
   }
   const auto bearing = map.PlanBearing(p, goal, ranges.data(), kRays, kRange);
   REQUIRE(bearing.has_value());
-  CHECK(*bearing > 0.5);  // north, round the open end at y = 13
+  CHECK(*bearing > 0.5);  // north, round the open end at y = 13, not west into the wall
+  CHECK(*bearing < 2.0);
   for (const Eigen::Vector2d& q : map.path())
     if (std::abs(q.x() - 7.0) < 0.2) CHECK(q.y() > 13.0);
 }
@@ -156,10 +157,15 @@ TEST_CASE("SensedMap: a UAV its returns enclose has no path; the way through a d
     const auto bearing = map.PlanBearing(p, goal, ranges.data(), kRays, kRange);
     REQUIRE(bearing.has_value());
     CHECK(*bearing > 0.1);
-    bool through = false;
-    for (const Eigen::Vector2d& q : map.path())
-      if (std::abs(q.x() - 3.0) < 0.2) through = q.y() > 1.0 && q.y() < 2.2;
-    CHECK(through);
+    // Every path cell at the wall's line lies in the door.
+    int at_wall = 0;
+    for (const Eigen::Vector2d& q : map.path()) {
+      if (std::abs(q.x() - 3.0) >= 0.2) continue;
+      ++at_wall;
+      CHECK(q.y() > 1.0);
+      CHECK(q.y() < 2.2);
+    }
+    CHECK(at_wall > 0);
   }
 }
 
@@ -181,12 +187,16 @@ TEST_CASE("SensedMap forgets a return the current scan sees through, keeps the o
   CHECK_FALSE(map.Occupied({3.1, 0.1}));
   CHECK(map.Occupied({0.1, 5.1}));
   CHECK(std::abs(*bearing) < 0.1);
-  // Out of the current scan's sight (behind the wall, seen before from elsewhere) a return stays.
+  // Out of the current scan's sight (behind the wall, seen before from elsewhere) a return stays:
+  // seen from q, then the scan from p (where the wall hides it) is the current one.
   const Eigen::Vector2d q(0.0, 7.0);
   map.Integrate(q, Scan(q, {wall, {{-1.0, 8.1}, {1.0, 8.1}}}).data(), kRays, kRange);
   REQUIRE(map.Occupied({0.1, 8.1}));
+  map.Integrate(p, second.data(), kRays, kRange);
   map.PlanBearing(p, goal, second.data(), kRays, kRange, /*replan=*/true);
   CHECK(map.Occupied({0.1, 8.1}));
+  // ... while one in sight that the scan reads through is cleared (the box's cell above).
+  CHECK_FALSE(map.Occupied({3.1, 0.1}));
 }
 
 TEST_CASE("SensedMap follows its path between replans and replans every plan_every steps", "[task][sensed_map]") {

@@ -31,7 +31,7 @@ constexpr double kBig = 1e6;  // generous upper bound for coefficients: catches 
   NUM(escalation_progress, 0, 1000) BOOL(release_on_goal_visible) INT(min_override, 0, 10000) BOOL(hold_until_goal_visible) INT(max_override, 1, 100000)              \
   BOOL(rescore_each_step) NUM(switch_margin, 0, kBig) NUM(speed, 0, 1) NUM(altitude_gain, 0, 100) NUM(motion_decay, 0, 1) NUM(goal_regress, 0, kBig) \
   BOOL(stall) BOOL(sight_beyond_range) BOOL(openings) NUM(opening_depth, 0.01, 1000) NUM(opening_half_width, 0, 100) NUM(approach_clearance, 0, 1000) \
-  NUM(plan_cell, 0, 100) NUM(plan_clearance, 0, 100) NUM(plan_margin, 0, 100) NUM(plan_lookahead, 0, 1000) INT(plan_every, 1, 100000) \
+  NUM(plan_cell, 0, 100) NUM(plan_clearance, 0, 100) NUM(plan_margin, 0, 100) NUM(plan_lookahead, 0, 100) INT(plan_every, 1, 100000) \
   BOOL(graded_release)
 
 #define COOPNAV_SAFETY_FIELDS(NUM, INT, BOOL)                                                               \
@@ -91,6 +91,15 @@ void ReadInterventionConfig(const JsonView& view, InterventionConfig* out) {
                                 std::to_string(out->dead_end_count));
   if (out->plan_cell > 0.0 && out->plan_cell < 0.05)
     view["plan_cell"].Fail("expected 0 (off) or at least 0.05 m, got " + std::to_string(out->plan_cell));
+  if (out->plan_cell > 0.0) {
+    // The cost field brushes a disc of plan_margin around every occupied cell at each plan.
+    if (out->plan_margin > 64.0 * out->plan_cell)
+      view["plan_margin"].Fail("expected at most 64 plan_cell (" + std::to_string(64.0 * out->plan_cell) +
+                               " m), got " + std::to_string(out->plan_margin));
+    if (out->plan_margin < out->plan_clearance)
+      view["plan_margin"].Fail("expected plan_margin >= plan_clearance (" + std::to_string(out->plan_clearance) +
+                               " m), got " + std::to_string(out->plan_margin));
+  }
 }
 
 void ReadSafetyConfig(const JsonView& view, SafetyConfig* out) {

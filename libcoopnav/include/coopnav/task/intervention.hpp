@@ -110,7 +110,7 @@ struct InterventionConfig {
   // out of sight (maze_02; docs/task.md, "Planned escape").
   double plan_cell = 0.0;         // m, edge of a map cell; 0 = off
   double plan_clearance = 0.35;   // m, entering a cell nearer a return costs 20 m extra (radius + filter margin)
-  double plan_margin = 1.0;       // m, nearer a return than this a cell costs up to twice its length (centre of corridors)
+  double plan_margin = 1.0;       // m, nearer a return than this a cell costs up to twice its length (centre of corridors); in [plan_clearance, 64 plan_cell]
   double plan_lookahead = 2.0;    // m, how far along the path the override aims
   int plan_every = 5;             // steps between replans while an override follows a path
   // Graded release (ours; off by default): a visible goal releases an override of escalation

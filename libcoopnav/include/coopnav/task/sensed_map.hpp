@@ -47,9 +47,6 @@ class SensedMap {
   std::optional<double> PlanBearing(const Eigen::Vector2d& position, const Eigen::Vector2d& goal,
                                     const float* ranges, int num_rays, double lidar_range, bool replan = false);
 
-  // Ends the current plan (an override that ended; the next one plans afresh).
-  void DropPath() { path_.clear(); }
-
   bool Occupied(const Eigen::Vector2d& p) const;
   int num_occupied() const { return static_cast<int>(occupied_.size()); }
   // The last plan, cell centres from the UAV's cell to the goal's (empty when none).
