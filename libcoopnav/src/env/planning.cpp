@@ -255,10 +255,14 @@ bool OccupancyGrid::BlockedAt(const Eigen::Vector2d& p) const {
 std::optional<GridPath> OccupancyGrid::ShortestPath(const Eigen::Vector2d& start, const Eigen::Vector2d& goal) const {
   const Eigen::Vector2i s = CellOf(start), g = CellOf(goal);
   if (Blocked(s.x(), s.y()) || Blocked(g.x(), g.y())) return std::nullopt;
-  const std::vector<int> cells = detail::GridAStar(
-      nx_, ny_, cell_, s.y() * nx_ + s.x(), g.y() * nx_ + g.x(), [this](int index, double) {
+  detail::GridSearchScratch scratch;
+  std::vector<int> cells;
+  detail::GridAStar(
+      nx_, ny_, cell_, s.y() * nx_ + s.x(), g.y() * nx_ + g.x(),
+      [this](int index, double) {
         return blocked_[static_cast<std::size_t>(index)] ? std::numeric_limits<double>::infinity() : 0.0;
-      });
+      },
+      &scratch, &cells);
   if (cells.empty()) return std::nullopt;
   GridPath path;
   for (const int c : cells) path.points.push_back(CenterOf(c % nx_, c / nx_));

@@ -336,10 +336,8 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
                               std::min(ic.approach_clearance, to_goal.head<2>().norm());
       const bool hold = ic.hold_until_goal_visible && monitors_[i].active() && !release_ready;
       triggered = monitors_[i].Update(d, state_.lidar_sectors(i, k), memory_[i], sim_.uav.r_goal, hold);
-      if (triggered && ic.enabled) {
-        ChooseEscape(i);
-        if (!maps_.empty()) PlanEscape(i, /*replan=*/true);
-      }
+      // The planned escape when the agent's map shows a way, else the scored one.
+      if (triggered && ic.enabled && !(!maps_.empty() && PlanEscape(i, /*replan=*/true))) ChooseEscape(i);
       // With graded_release, an override that follows one without progress (level > 1) runs
       // `duration` more steps per level before a visible goal can release it.
       const int minimum = ic.min_override + (ic.graded_release ? ic.duration * (monitors_[i].level() - 1) : 0);

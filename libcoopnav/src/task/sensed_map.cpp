@@ -37,7 +37,8 @@ SensedMap::SensedMap(const Eigen::Vector2d& bounds_min, const Eigen::Vector2d& b
   const int reach = static_cast<int>(std::ceil(config_.plan_margin / cell_));
   for (int dy = -reach; dy <= reach; ++dy)
     for (int dx = -reach; dx <= reach; ++dx)
-      if (std::hypot(dx, dy) * cell_ < config_.plan_margin) stencil_.emplace_back(dx, dy);
+      if (std::hypot(dx, dy) * cell_ < config_.plan_margin)
+        stencil_.push_back({dx, dy, static_cast<float>(std::hypot(dx, dy) * cell_)});
 }
 
 void SensedMap::Reset() {
@@ -149,11 +150,11 @@ void SensedMap::BuildCostField() {
   std::fill(distance_.begin(), distance_.end(), margin);
   for (const int c : occupied_) {
     const int cx = c % nx_, cy = c / nx_;
-    for (const Eigen::Vector2i& o : stencil_) {
-      const int x = cx + o.x(), y = cy + o.y();
+    for (const StencilCell& o : stencil_) {
+      const int x = cx + o.dx, y = cy + o.dy;
       if (x < 0 || y < 0 || x >= nx_ || y >= ny_) continue;
       float& d = distance_[static_cast<std::size_t>(y) * nx_ + x];
-      d = std::min(d, static_cast<float>(std::hypot(o.x(), o.y()) * cell_));
+      d = std::min(d, o.distance);
     }
   }
 }
@@ -176,22 +177,23 @@ bool SensedMap::Plan(const Eigen::Vector2d& position, const Eigen::Vector2d& goa
   BuildCostField();
   const double inf = std::numeric_limits<double>::infinity();
   const double clearance = config_.plan_clearance, margin = config_.plan_margin;
-  const std::vector<int> cells =
-      detail::GridAStar(nx_, ny_, cell_, start, target, [&](int index, double step) {
+  detail::GridAStar(
+      nx_, ny_, cell_, start, target,
+      [&](int index, double step) {
         if (index == target) return 0.0;
         if (occupied_cell_[index]) return inf;
         const double d = distance_[index];
         if (d < clearance) return kWallCost;
         return margin > clearance ? step * (margin - d) / (margin - clearance) : 0.0;
-      });
-  for (const int c : cells) path_.push_back(CenterOf(c));
+      },
+      &search_, &cells_);
+  for (const int c : cells_) path_.push_back(CenterOf(c));
   return !path_.empty();
 }
 
 std::optional<double> SensedMap::PlanBearing(const Eigen::Vector2d& position, const Eigen::Vector2d& goal,
                                              const float* ranges, int num_rays, double lidar_range, bool replan) {
   if (replan || path_.empty() || ++steps_since_plan_ >= config_.plan_every) {
-    Rays(num_rays);
     ClearSeenThrough(position, ranges, num_rays, lidar_range);
     if (!Plan(position, goal)) return std::nullopt;
   }

@@ -3,11 +3,24 @@
 
 #include <Eigen/Core>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "coopnav/env/scenario.hpp"
 
 namespace coopnav {
+
+namespace detail {
+// The buffers of the library's A* (the occupancy grid's and the sensed map's), kept by a caller
+// that searches often (the sensed map plans every few steps while an override runs) so that a
+// search reuses them instead of allocating.
+struct GridSearchScratch {
+  std::vector<double> cost;
+  std::vector<int> parent;
+  std::vector<char> closed;
+  std::vector<std::pair<double, int>> open;  // a binary heap on (f, cell index), smallest first
+};
+}  // namespace detail
 
 struct GridPath {
   std::vector<Eigen::Vector2d> points;  // cell centres from start to goal, metres

@@ -20,6 +20,7 @@
 #include <optional>
 #include <vector>
 
+#include "coopnav/env/planning.hpp"
 #include "coopnav/task/intervention.hpp"
 
 namespace coopnav {
@@ -71,7 +72,13 @@ class SensedMap {
   std::vector<int> occupied_;           // indices of the occupied cells
   std::vector<float> distance_;         // (nx * ny) distance to the nearest occupied cell, capped at plan_margin
   std::vector<Eigen::Vector2d> ray_directions_;
-  std::vector<Eigen::Vector2i> stencil_;  // cell offsets within plan_margin
+  struct StencilCell {
+    int dx, dy;
+    float distance;  // m, from the centre cell
+  };
+  std::vector<StencilCell> stencil_;    // cell offsets within plan_margin
+  detail::GridSearchScratch search_;    // the A*'s buffers, reused by every plan
+  std::vector<int> cells_;              // the last plan's cells
   std::vector<Eigen::Vector2d> path_;
   std::uint32_t scan_ = 0;              // scans integrated this episode
   int steps_since_plan_ = 0;
