@@ -59,3 +59,12 @@ TEST_CASE("Task config sections parse strictly", "[task][config]") {
                     Catch::Contains("/plan_margin") && Catch::Contains("plan_clearance"));
   CHECK(ParseInterventionConfig(R"({"plan_margin": 0.2})", "i.json").plan_margin == 0.2);  // checked only when on
 }
+
+TEST_CASE("data/configs/eval/scripted_shipped.json holds the shipped team's intervention and safety sections", "[task][config]") {
+  // The scripted bar of docs/results.md flies with exactly the shipped team's execution options.
+  const auto scripted = detail::Json::parse(ReadFile(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/eval/scripted_shipped.json"));
+  const auto shipped = detail::Json::parse(ReadFile(std::string(COOPNAV_SOURCE_DIR) + "/data/policies/builtin/config.json"));
+  CHECK(scripted.size() == 2);
+  CHECK(scripted["intervention"] == shipped["intervention"]);
+  CHECK(scripted["safety"] == shipped["safety"]);
+}
