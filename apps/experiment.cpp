@@ -3,8 +3,9 @@
 // cell into DIR/cells/<variant>/seed-<n>/ with up to N worker processes (default: one per
 // core), skips finished cells (an interrupted plan resumes), then writes DIR/results.json,
 // DIR/tables.md and DIR/figures/ from every finished cell. --variants runs only the cells of
-// those variants (the rest of the plan can follow in the same DIR later). Built with COOPNAV_MPI and started under mpirun, rank r runs
-// the cells i with i % ranks == r in its own process and rank 0 aggregates.
+// those variants (the rest of the plan can follow in the same DIR later). Built with
+// COOPNAV_MPI and started under mpirun, rank r runs the cells i with i % ranks == r in its own
+// process and rank 0 aggregates.
 // Hidden: --cell I runs cell I in this process (what each worker process is).
 #include <signal.h>
 #include <unistd.h>
@@ -118,13 +119,12 @@ int main(int argc, char** argv) {
     const coopnav::ExperimentPlan plan = coopnav::LoadPlan(plan_path);
     const std::vector<coopnav::PlanCell> cells = coopnav::PlanCells(plan);
     std::vector<char> selected(plan.variants.size(), only_variants.empty() ? 1 : 0);
+    std::string known;  // the plan's variant names, for the error message
+    for (std::size_t v = 0; v < plan.variants.size(); ++v) known += (v ? ", " : "") + plan.variants[v].name;
     for (const std::string& name : only_variants) {
-      std::string known;
       bool found = false;
-      for (std::size_t v = 0; v < plan.variants.size(); ++v) {
-        known += (v ? ", " : "") + plan.variants[v].name;
+      for (std::size_t v = 0; v < plan.variants.size(); ++v)
         if (plan.variants[v].name == name) selected[v] = 1, found = true;
-      }
       COOPNAV_THROW_UNLESS(found, "--variants: " << plan_path << " has no variant \"" << name << "\" (it has " << known << ")");
     }
     if (cell >= 0) {
