@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "coopnav/core/rng.hpp"
+#include "coopnav/task/config.hpp"
 #include "coopnav/task/nav_env.hpp"
 #include "coopnav/task/policy.hpp"
 #include "coopnav/task/sensed_map.hpp"
@@ -276,4 +277,72 @@ TEST_CASE("NavEnv: plan_cell builds each agent's map from its scans; the planned
   // Greedy flies straight at the goal between overrides; the escape that knows the way round
   // gets every UAV there in far fewer steps (2,744 -> 1,618 when written).
   CHECK(steps_on < 0.8 * steps_off);
+}
+
+TEST_CASE("SensedMap leaves out the returns on a skipped disc (a teammate) and joins no surface across it",
+          "[task][sensed_map]") {
+  // A wall 3 m east, a teammate (radius 0.3 m) 1.5 m east in front of it.
+  const Eigen::Vector2d p(0.0, 0.0), mate(1.5, 0.0);
+  std::vector<float> ranges = Scan(p, {{{3.0, -2.0}, {3.0, 2.0}}});
+  int on_mate = 0;
+  for (int i = 0; i < kRays; ++i) {
+    const double angle = 2 * kPi * i / kRays;
+    const Eigen::Vector2d d(std::cos(angle), std::sin(angle));
+    // p + t d on the circle |x - mate| = 0.3: the nearer root.
+    const double b = d.dot(p - mate), c = (p - mate).squaredNorm() - 0.09, disc = b * b - c;
+    if (disc < 0) continue;
+    const double t = -b - std::sqrt(disc);
+    if (t > 0 && t < ranges[i]) {
+      ranges[i] = static_cast<float>(t);
+      ++on_mate;
+    }
+  }
+  REQUIRE(on_mate > 10);
+  SensedMap with = MapOf(PlanConfig()), without = MapOf(PlanConfig());
+  without.Integrate(p, ranges.data(), kRays, kRange);
+  with.Integrate(p, ranges.data(), kRays, kRange, {mate}, 0.4);
+  CHECK(without.Occupied({1.2, 0.0}));  // the teammate's near face, mapped as a wall
+  for (double x = 1.0; x <= 2.0; x += 0.05)
+    for (double y = -0.5; y <= 0.5; y += 0.05) CHECK_FALSE(with.Occupied({x, y}));
+  // The wall outside the teammate's shadow is still mapped, the shadow itself is not joined over.
+  for (double y : {-1.9, -1.0, 1.0, 1.9}) CHECK((with.Occupied({2.9, y}) || with.Occupied({3.1, y})));
+  CHECK_FALSE((with.Occupied({2.9, 0.0}) || with.Occupied({3.1, 0.0})));
+  CHECK(with.num_occupied() < without.num_occupied());
+}
+
+TEST_CASE("NavEnv: plan_skip_teammates ends the symmetric livelock of two UAVs that map each other as walls",
+          "[task][sensed_map]") {
+  // Scripted greedy + the shipped team's override and filter options on maze_03 without noise:
+  // pair p2 is mirror-symmetric and its two UAVs meet head-on; with each mapped as a wall on the
+  // other's map they plan back, then forward, for the rest of the episode (docs/task.md).
+  TaskConfig task = LoadTaskConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/eval/scripted_shipped.json");
+  REQUIRE(task.intervention.plan_cell > 0.0);
+  REQUIRE(task.safety.enabled);
+  const SimConfig sim;  // no start jitter or noise: every variant is one deterministic flight
+  task.intervention.plan_skip_teammates = false;
+  NavEnv mapped(sim, task);
+  task.intervention.plan_skip_teammates = true;
+  NavEnv skipped(sim, task);
+  const int maze = skipped.ScenarioIndex("maze_03");
+  REQUIRE(mapped.ScenarioIndex("maze_03") == maze);
+  GreedyPolicy greedy(skipped.model(maze).scenario().diagonal());
+  Rng rng(1);
+  const int variants = static_cast<int>(skipped.model(maze).variants().size());
+  int arrived_mapped = 0, arrived_skipped = 0;
+  for (int v = 0; v < variants; ++v) {
+    for (NavEnv* env : {&mapped, &skipped}) {
+      const MultiAgentObs* obs = &env->Reset(5, maze, v);
+      Eigen::MatrixX3d actions(env->num_agents(), 3);
+      while (!env->done()) {
+        greedy.Act(*obs, rng, &actions);
+        obs = &env->Step(actions).obs;
+        for (int i = 0; i < env->num_agents(); ++i)
+          for (const char c : env->last_step().info.collisions[i]) CHECK(c == 0);
+      }
+      for (int i = 0; i < env->num_agents(); ++i) (env == &skipped ? arrived_skipped : arrived_mapped) += env->state().arrived[i];
+    }
+  }
+  INFO("arrived with teammates mapped " << arrived_mapped << ", left out " << arrived_skipped << " of " << 2 * variants);
+  CHECK(arrived_skipped == 2 * variants);
+  CHECK(arrived_mapped < arrived_skipped);  // the livelock this option is for (pair p2: 0 of 8 when written)
 }

@@ -32,7 +32,7 @@ constexpr double kBig = 1e6;  // generous upper bound for coefficients: catches 
   BOOL(rescore_each_step) NUM(switch_margin, 0, kBig) NUM(speed, 0, 1) NUM(altitude_gain, 0, 100) NUM(motion_decay, 0, 1) NUM(goal_regress, 0, kBig) \
   BOOL(stall) BOOL(sight_beyond_range) BOOL(openings) NUM(opening_depth, 0.01, 1000) NUM(opening_half_width, 0, 100) NUM(approach_clearance, 0, 1000) \
   NUM(plan_cell, 0, 100) NUM(plan_clearance, 0, 100) NUM(plan_margin, 0, 100) NUM(plan_lookahead, 0, 100) INT(plan_every, 1, 100000) \
-  BOOL(graded_release)
+  BOOL(plan_skip_teammates) BOOL(graded_release)
 
 #define COOPNAV_SAFETY_FIELDS(NUM, INT, BOOL)                                                               \
   BOOL(enabled) NUM(gamma, 1e-6, 1) NUM(margin, 0, 10) INT(neighbourhood, 1, 1000) NUM(jump, 0, 100) BOOL(agents) \

@@ -153,8 +153,7 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
     monitors_[i].Reset();
     if (!maps_.empty()) {
       maps_[i].Reset();
-      maps_[i].Integrate(state_.position[i].head<2>(), state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
-                         sim_.lidar.range);
+      IntegrateScan(i);
     }
     motion_[i].setZero();
     approaching_[i] = 0;
@@ -222,6 +221,16 @@ void NavEnv::BuildObservations() {
     in.memory = memory_[i].Features(monitors_[i].active());
     result_.obs.current.row(i) = BuildObservation(in, scales, task_.obs.theta).transpose();
   }
+}
+
+void NavEnv::IntegrateScan(int i) {
+  teammates_.clear();
+  if (task_.intervention.plan_skip_teammates)
+    for (int j = 0; j < num_agents(); ++j)
+      if (j != i) teammates_.push_back(state_.position[j].head<2>());
+  // 0.1 m beyond the body: the LiDAR's range noise and a return at the sphere's horizontal edge.
+  maps_[i].Integrate(state_.position[i].head<2>(), state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
+                     sim_.lidar.range, teammates_, sim_.uav.radius + 0.1);
 }
 
 bool NavEnv::PlanEscape(int i, bool replan) {
@@ -304,9 +313,7 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
   prev_sectors_ = state_.lidar_sectors;
   m.Step(command_, &state_);
   for (std::size_t i = 0; i < maps_.size(); ++i)
-    if (!state_.arrived[i])
-      maps_[i].Integrate(state_.position[i].head<2>(), state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
-                         sim_.lidar.range);
+    if (!state_.arrived[i]) IntegrateScan(static_cast<int>(i));
   if (task_.obs.passage_half_width > 0.0) {
     prev_passages_.swap(passages_);
     ComputePassages();

@@ -86,7 +86,8 @@ void SensedMap::Mark(const Eigen::Vector2d& p) {
   }
 }
 
-void SensedMap::Integrate(const Eigen::Vector2d& position, const float* ranges, int num_rays, double lidar_range) {
+void SensedMap::Integrate(const Eigen::Vector2d& position, const float* ranges, int num_rays, double lidar_range,
+                          const std::vector<Eigen::Vector2d>& skip, double skip_radius) {
   Rays(num_rays);
   ++scan_;
   // Returns of neighbouring rays that lie closer together than kConnectRatio times their range
@@ -104,6 +105,13 @@ void SensedMap::Integrate(const Eigen::Vector2d& position, const float* ranges, 
       continue;
     }
     const Eigen::Vector2d hit = position + static_cast<double>(ranges[i]) * ray_directions_[i];
+    const bool on_skipped = std::any_of(skip.begin(), skip.end(), [&](const Eigen::Vector2d& c) {
+      return (hit - c).squaredNorm() <= skip_radius * skip_radius;
+    });
+    if (on_skipped) {  // a teammate, not a wall: neither marked nor joined to its neighbours
+      previous = false;
+      continue;
+    }
     if (k < num_rays) Mark(hit);
     if (previous) {
       const double gap = (hit - last).norm();

@@ -113,6 +113,13 @@ struct InterventionConfig {
   double plan_margin = 1.0;       // m, nearer a return than this a cell costs up to twice its length (centre of corridors); in [plan_clearance, 64 plan_cell]
   double plan_lookahead = 2.0;    // m, how far along the path the override aims
   int plan_every = 5;             // steps between replans while an override follows a path
+  // Teammates off the map (ours; off by default, so every earlier run reproduces): returns within
+  // the UAV radius + 0.1 m of another UAV's position (known to the team, as the safety filter's
+  // agent constraints use it) do not enter the sensed map. Without it a teammate is mapped as a
+  // wall where it stood: two UAVs meeting head-on in a symmetric corridor each planned back from
+  // the other, then forward once their cells were seen through, and repeated that for the rest of
+  // the episode (maze_03 pair p2 without start jitter; docs/task.md, "Planned escape").
+  bool plan_skip_teammates = false;
   // Graded release (ours; off by default): a visible goal releases an override of escalation
   // level L only after min_override + (L - 1) * duration steps. Without it the release makes the
   // graded duration moot in open space: a policy that flies into a corner away from a goal 50 m

@@ -115,6 +115,7 @@ class NavEnv {
   // The planned escape's bearing into the monitor (intervention.plan_cell > 0); false when the
   // agent's map shows no path to its goal (the scored escape flies then).
   bool PlanEscape(int agent, bool replan);
+  void IntegrateScan(int agent);  // the agent's scan into its sensed map
 
   SimConfig sim_;
   TaskConfig task_;
@@ -126,6 +127,7 @@ class NavEnv {
   std::vector<Eigen::Vector2d> passage_points_;
   std::vector<VisitMemory> memory_;
   std::vector<SensedMap> maps_;  // (N) with intervention.plan_cell > 0, else empty
+  std::vector<Eigen::Vector2d> teammates_;  // IntegrateScan's buffer: the other agents' positions
   std::vector<LocalOptimaMonitor> monitors_;
   std::vector<ObservationWindow> windows_;
   std::unique_ptr<RewardTracker> tracker_;

@@ -11,7 +11,7 @@
 // arena's bounds it also knows for the visit memory.
 //
 //   SensedMap map(bounds_min, bounds_max, intervention_config);
-//   map.Integrate(position, ranges, num_rays, lidar_range);  // after every scan
+//   map.Integrate(position, ranges, num_rays, lidar_range);  // after every scan (+ teammates to leave out)
 //   if (auto bearing = map.PlanBearing(position, goal, ranges, num_rays, lidar_range)) fly(*bearing);
 #pragma once
 
@@ -36,8 +36,11 @@ class SensedMap {
   // neighbouring rays that lie closer together than 0.15 times their range (one surface, seen
   // at a grazing angle). Ray i points at 2 pi i / num_rays (S4); a ray reading lidar_range or
   // more has no return. Does not allocate once every cell has been
-  // seen at most once per episode (the list of occupied cells keeps its capacity).
-  void Integrate(const Eigen::Vector2d& position, const float* ranges, int num_rays, double lidar_range);
+  // seen at most once per episode (the list of occupied cells keeps its capacity). Returns within
+  // skip_radius of one of `skip` (the teammates' positions, with plan_skip_teammates) are left
+  // out, and no surface is joined across them.
+  void Integrate(const Eigen::Vector2d& position, const float* ranges, int num_rays, double lidar_range,
+                 const std::vector<Eigen::Vector2d>& skip = {}, double skip_radius = 0.0);
 
   // The bearing (rad from +x) of the planned escape: the farthest point of the path within
   // plan_lookahead metres that the UAV can fly to in a straight line clear of the returns.
