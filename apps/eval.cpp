@@ -1,6 +1,6 @@
 // coopnav-eval (--run RUN_DIR | --checkpoint FILE | --policy builtin|greedy|random)
 //              --scenario NAME_OR_FILE --episodes N --seed N [--json OUT.json] [--svg OUT.svg]
-//              [--intervention on|off] [--safety on|off] [--sim FILE] [--task FILE]
+//              [--replay OUT.html] [--intervention on|off] [--safety on|off] [--sim FILE] [--task FILE]
 // Evaluates a team over the scenario's pair variants (round-robin) with the metrics of S12.
 #include <CLI/CLI.hpp>
 #include <filesystem>
@@ -12,6 +12,7 @@
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
 #include "coopnav/env/scenario.hpp"
+#include "coopnav/task/replay.hpp"
 #include "coopnav/task/rollout.hpp"
 #include "coopnav/train/run.hpp"
 
@@ -37,7 +38,7 @@ std::string BuiltinPolicyDir() {
 
 int main(int argc, char** argv) {
   CLI::App app{"coopnav-eval: evaluate a trained or scripted team"};
-  std::string run, checkpoint, policy_name, scenario, json_path, svg_path, intervention, safety, sim_patch, task_patch;
+  std::string run, checkpoint, policy_name, scenario, json_path, svg_path, replay_path, intervention, safety, sim_patch, task_patch;
   int episodes = 20;
   std::uint64_t seed = 0;
   auto* g = app.add_option_group("policy");
@@ -50,6 +51,7 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "base seed");
   app.add_option("--json", json_path, "write the metrics as one JSON object");
   app.add_option("--svg", svg_path, "draw the first episode's trajectories (top view and height profile)");
+  app.add_option("--replay", replay_path, "write every episode as one self-contained HTML replay page (docs/replay.md)");
   app.add_option("--intervention", intervention, "local-optima intervention on|off (default: the run's eval.intervention: on for the full framework, off for MAPPO and the ablations without it; on for scripted policies)")
       ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--safety", safety, "execution-level safety filter on|off (default: the run's safety.enabled; off for scripted policies)")
@@ -75,8 +77,10 @@ int main(int argc, char** argv) {
     const bool with_intervention = intervention.empty() ? team->default_intervention() : intervention == "on";
     std::optional<bool> with_safety;
     if (!safety.empty()) with_safety = safety == "on";
-    const coopnav::RolloutReport r =
-        team->Evaluate(scenario, episodes, seed, with_intervention, svg_path.empty() ? -1 : 0, with_safety);
+    std::optional<coopnav::ReplayRecorder> replay;
+    if (!replay_path.empty()) replay.emplace();
+    const coopnav::RolloutReport r = team->Evaluate(scenario, episodes, seed, with_intervention, svg_path.empty() ? -1 : 0,
+                                                    with_safety, replay ? &*replay : nullptr);
     const coopnav::MetricSummary& s = r.summary;
     // As the JSON's null: no episode had every agent arrive, so there is no gap to report.
     std::ostringstream gap;
@@ -98,6 +102,8 @@ int main(int argc, char** argv) {
                                 (ep.record.AllArrived() ? " (all arrived)" : " (not all arrived)");
       coopnav::WriteFileAtomic(svg_path, coopnav::RolloutTrajectorySvg(coopnav::LoadScenario(coopnav::ExpandScenarioPool(scenario).front(), team->sim().uav.radius), ep, title));
     }
+    if (replay)
+      coopnav::WriteReplayPage(replay_path, replay->replay(), coopnav::ReplayTitle(r, seed));
   } catch (const std::exception& e) {
     std::cerr << "coopnav-eval: " << e.what() << "\n";
     return 1;

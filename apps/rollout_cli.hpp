@@ -1,9 +1,11 @@
 // The `rollout` subcommand of coopnav-inspect (S13):
 //   coopnav-inspect rollout SCENARIO --policy greedy|random [--intervention on|off]
 //                   [--safety on|off] [--task FILE] [--sim FILE] [--episodes N] [--seed N] [--json FILE] [--svg FILE]
+//                   [--replay FILE]
 // Prints eta, xi, mean terminal distance, arrival gap and intervention rate; --json writes them
 // as one object (keys eta, xi, terminal_distance, arrival_gap, intervention_rate, episodes);
-// --svg draws the trajectories of the first episode. Call AddRolloutCommand(app) before parsing;
+// --svg draws the trajectories of the first episode; --replay writes every episode as one HTML
+// replay page (docs/replay.md). Call AddRolloutCommand(app) before parsing;
 // the callback runs the rollouts; an error prints one line and exits 1 through CLI11.
 #pragma once
 
@@ -14,9 +16,11 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "coopnav/core/io.hpp"
+#include "coopnav/task/replay.hpp"
 #include "coopnav/task/rollout.hpp"
 
 namespace coopnav_apps {
@@ -32,6 +36,7 @@ struct RolloutArgs {
   std::uint64_t seed = 0;
   std::string json;
   std::string svg;
+  std::string replay;
 };
 
 inline void RunRolloutCommand(const RolloutArgs& a) {
@@ -45,7 +50,9 @@ inline void RunRolloutCommand(const RolloutArgs& a) {
   options.episodes = a.episodes;
   options.seed = a.seed;
   options.record_episode = a.svg.empty() ? -1 : 0;
-  const coopnav::RolloutReport r = coopnav::RunRollouts(options);
+  std::optional<coopnav::ReplayRecorder> replay;
+  if (!a.replay.empty()) replay.emplace();
+  const coopnav::RolloutReport r = coopnav::RunRollouts(options, replay ? &*replay : nullptr);
   std::cout << std::fixed << std::setprecision(3) << r.scenario << " policy=" << r.policy
             << " intervention=" << (r.intervention ? "on" : "off") << " safety=" << (r.safety ? "on" : "off")
             << " episodes=" << r.episodes << "\n"
@@ -66,6 +73,8 @@ inline void RunRolloutCommand(const RolloutArgs& a) {
                               (rec.AllArrived() ? " (all arrived)" : " (not all arrived)");
     coopnav::WriteFileAtomic(a.svg, coopnav::RolloutTrajectorySvg(s, ep, title));
   }
+  if (replay)
+    coopnav::WriteReplayPage(a.replay, replay->replay(), coopnav::ReplayTitle(r, a.seed));
 }
 
 // Registers `rollout` on `app`. The returned subcommand runs when selected.
@@ -84,6 +93,7 @@ inline CLI::App* AddRolloutCommand(CLI::App& app) {
   cmd->add_option("--seed", args->seed, "base seed");
   cmd->add_option("--json", args->json, "write the metrics as one JSON object");
   cmd->add_option("--svg", args->svg, "draw the trajectories of the first episode");
+  cmd->add_option("--replay", args->replay, "write every episode as one self-contained HTML replay page (docs/replay.md)");
   cmd->callback([args]() {
     try {
       RunRolloutCommand(*args);

@@ -13,10 +13,20 @@ add_custom_command(
   DEPENDS ${scenario_json} ${PROJECT_SOURCE_DIR}/cmake/EmbedScenarios.cmake
   COMMENT "Embedding built-in scenarios")
 
+# The replay page's HTML template, edited as src/task/replay_page.html (task/replay.hpp).
+set(replay_page ${CMAKE_CURRENT_SOURCE_DIR}/src/task/replay_page.html)
+set(replay_page_cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/replay_page.cpp)
+add_custom_command(
+  OUTPUT ${replay_page_cpp}
+  COMMAND ${CMAKE_COMMAND} -DINPUT=${replay_page} -DOUTPUT=${replay_page_cpp} -DFUNCTION=ReplayPageTemplate
+          -DHEADER=task/replay_page.hpp -P ${PROJECT_SOURCE_DIR}/cmake/EmbedTextFile.cmake
+  DEPENDS ${replay_page} ${PROJECT_SOURCE_DIR}/cmake/EmbedTextFile.cmake
+  COMMENT "Embedding the replay page template")
+
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/core/version.hpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/coopnav_version_gen.hpp @ONLY)
 
-add_library(coopnav ${coopnav_sources} ${embedded_cpp})
+add_library(coopnav ${coopnav_sources} ${embedded_cpp} ${replay_page_cpp})
 add_library(coopnav::coopnav ALIAS coopnav)
 coopnav_target_flags(coopnav)
 target_include_directories(coopnav

@@ -20,6 +20,8 @@ packages=(g++ cmake ninja-build pkg-config python3 libeigen3-dev libfcl-dev libc
 fuzz_seconds="${FUZZ_SECONDS:-60}"
 # The test command's sanitizer/fuzz step needs clang and its libFuzzer/sanitizer runtimes (Debian 12: clang 14).
 [ "$mode" = test ] && [ "$fuzz_seconds" != 0 ] && packages+=(clang libclang-rt-14-dev)
+# The test command's replay page check (test/replay_browser_test.py) runs headless Chromium.
+[ "$mode" = test ] && packages+=(chromium)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -23,3 +23,9 @@ if(COOPNAV_BUILD_APPS)
   # Two processes per thread count with the same seed write identical per-update parameter traces.
   add_test(NAME cli:determinism_trace COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/determinism_trace.sh ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR})
 endif()
+if(COOPNAV_BUILD_APPS)
+  # The replay page of a short rollout in headless Chromium: two screenshots, the page's data
+  # attributes, no console messages. Skipped (exit 77) with the reason when Chromium is absent.
+  add_test(NAME cli:replay_browser COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/replay_browser_test.py ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli:replay_browser PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+endif()

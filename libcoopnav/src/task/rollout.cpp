@@ -7,16 +7,17 @@
 #include "coopnav/core/error.hpp"
 #include "coopnav/env/planning.hpp"
 #include "coopnav/env/render.hpp"
+#include "coopnav/task/replay.hpp"
 
 namespace coopnav {
 
 RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episodes, std::uint64_t seed,
-                          int record_episode) {
-  return RunRollouts(env, std::vector<int>{scenario}, policy, episodes, seed, record_episode);
+                          int record_episode, ReplayRecorder* replay) {
+  return RunRollouts(env, std::vector<int>{scenario}, policy, episodes, seed, record_episode, replay);
 }
 
 RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy* policy, int episodes,
-                          std::uint64_t seed, int record_episode) {
+                          std::uint64_t seed, int record_episode, ReplayRecorder* replay) {
   COOPNAV_THROW_UNLESS(episodes >= 1, "rollout: episodes must be >= 1, got " << episodes);
   COOPNAV_THROW_UNLESS(!scenarios.empty(), "rollout: expected at least one scenario");
   const int num_scenarios = static_cast<int>(scenarios.size());
@@ -63,6 +64,7 @@ RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy
     const MultiAgentObs* obs = &env->Reset(ep.seed, scenario, variant);
     const int n = env->num_agents();
     policy->Reset(n);
+    if (replay) replay->BeginEpisode(*env, policy->name(), ep.seed);
     const bool record = e == record_episode;
     if (record) ep.trajectories.assign(n, {});
     rec.path_length.assign(n, 0.0);
@@ -77,7 +79,9 @@ RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy
         for (int i = 0; i < n; ++i)
           for (Eigen::Index k = 0; k < gate->cols(); ++k) rec.gate_weight_sum[i][k] += (*gate)(i, k);
       }
+      if (replay) replay->RecordDecision(*obs, policy->gate_weights());
       const StepResult& r = env->Step(actions);
+      if (replay) replay->RecordStep(*env, r);
       obs = &r.obs;
       ep.team_return += r.reward;
       RecordSafetyStep(r.info, &rec);
@@ -135,13 +139,13 @@ void RecordEpisodeEnd(const WorldState& s, EpisodeRecord* rec) {
   }
 }
 
-RolloutReport RunRollouts(const RolloutOptions& options) {
+RolloutReport RunRollouts(const RolloutOptions& options, ReplayRecorder* replay) {
   TaskConfig task = options.task;
   task.intervention.enabled = options.intervention;
   NavEnv env(options.sim, task);
   const std::vector<int> scenarios = env.ScenarioPool(options.scenario);
   const auto policy = MakeScriptedPolicy(options.policy, env.GoalZScale(scenarios.front()));
-  RolloutReport report = RunRollouts(&env, scenarios, policy.get(), options.episodes, options.seed, options.record_episode);
+  RolloutReport report = RunRollouts(&env, scenarios, policy.get(), options.episodes, options.seed, options.record_episode, replay);
   report.scenario = options.scenario;
   return report;
 }

@@ -165,7 +165,7 @@ std::unique_ptr<EvalTeam> EvalTeam::Scripted(const std::string& policy, SimConfi
 }
 
 RolloutReport EvalTeam::Evaluate(const std::string& scenario, int episodes, std::uint64_t seed, bool intervention,
-                                 int record_episode, std::optional<bool> safety) {
+                                 int record_episode, std::optional<bool> safety, ReplayRecorder* replay) {
   TaskConfig task = task_;
   task.intervention.enabled = intervention;
   if (safety) task.safety.enabled = *safety;
@@ -179,7 +179,7 @@ RolloutReport EvalTeam::Evaluate(const std::string& scenario, int episodes, std:
   } else {
     policy = MakeScriptedPolicy(name_, env.GoalZScale(pool.front()));
   }
-  RolloutReport r = RunRollouts(&env, pool, policy.get(), episodes, seed, record_episode);
+  RolloutReport r = RunRollouts(&env, pool, policy.get(), episodes, seed, record_episode, replay);
   r.scenario = scenario;
   return r;
 }

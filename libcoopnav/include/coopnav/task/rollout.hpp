@@ -16,6 +16,8 @@
 
 namespace coopnav {
 
+class ReplayRecorder;  // task/replay.hpp
+
 // One rollout episode: the shared S12 record (task/metrics.hpp) plus what only rollouts keep.
 struct RolloutEpisode {
   EpisodeRecord record;
@@ -41,7 +43,8 @@ struct RolloutReport {
 
 // Runs `episodes` episodes of `policy` in `env`'s scenario `scenario`, episode e on pair
 // variant e mod (number of variants) with seed SplitMix64-derived from `seed` and e.
-// `record_episode` >= 0 keeps that episode's trajectories.
+// `record_episode` >= 0 keeps that episode's trajectories; a non-null `replay` records every
+// episode step by step for the replay page.
 // The end-of-episode fields of `record` from the finished episode's world state: steps,
 // arrived, arrival_step, terminal_distance, collisions (per agent) and collisions_by_type.
 // Shared by the evaluator and the trainer.
@@ -50,11 +53,11 @@ void RecordEpisodeEnd(const WorldState& state, EpisodeRecord* record);
 void RecordSafetyStep(const StepInfo& info, EpisodeRecord* record);
 
 RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episodes, std::uint64_t seed,
-                          int record_episode = -1);
+                          int record_episode = -1, ReplayRecorder* replay = nullptr);
 // The same over a pool of scenarios (NavEnv::ScenarioPool): episode e flies member e mod S on
 // that member's variant (e / S) mod V, so a pool of one is the call above.
 RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy* policy, int episodes,
-                          std::uint64_t seed, int record_episode = -1);
+                          std::uint64_t seed, int record_episode = -1, ReplayRecorder* replay = nullptr);
 
 struct RolloutOptions {
   std::string scenario = "maze_01";  // built-in name or path
@@ -66,7 +69,7 @@ struct RolloutOptions {
   SimConfig sim;
   TaskConfig task;
 };
-RolloutReport RunRollouts(const RolloutOptions& options);
+RolloutReport RunRollouts(const RolloutOptions& options, ReplayRecorder* replay = nullptr);
 
 // The evaluation as one JSON object (the `coopnav-eval --json` contract, also written by
 // `coopnav-inspect rollout`): scenario, policy, intervention, episodes, eta, xi,

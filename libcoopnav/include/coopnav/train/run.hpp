@@ -100,9 +100,11 @@ class EvalTeam {
   // `episodes` episodes on `scenario` (built-in name or path), pair variants round-robin, with
   // the intervention on or off; `record_episode` >= 0 keeps that episode's trajectories.
   // `safety` switches the safety filter on or off (its other settings are the team's, or the
-  // defaults); unset = the team's own task.safety.enabled.
+  // defaults); unset = the team's own task.safety.enabled. A non-null `replay` records every
+  // episode for the replay page (task/replay.hpp).
   RolloutReport Evaluate(const std::string& scenario, int episodes, std::uint64_t seed, bool intervention,
-                         int record_episode = -1, std::optional<bool> safety = std::nullopt);
+                         int record_episode = -1, std::optional<bool> safety = std::nullopt,
+                         ReplayRecorder* replay = nullptr);
 
  private:
   EvalTeam() = default;
