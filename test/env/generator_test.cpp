@@ -14,7 +14,7 @@ using namespace coopnav;
 
 namespace {
 
-constexpr int kSeeds = 30;
+constexpr int kSeeds = 200;  // issue 20: 200 seeds of each type
 const ScenarioType kTypes[] = {ScenarioType::kBasic, ScenarioType::kLocalOptima, ScenarioType::kDynamic,
                                ScenarioType::kTest};
 

@@ -10,39 +10,31 @@
 
 using namespace coopnav;
 
-TEST_CASE("Greedy flight without intervention fails on most variants of generated local_optima mazes",
+TEST_CASE("Greedy flight without intervention fails on generated local_optima mazes (200 seeds)",
           "[task][generator]") {
   TaskConfig task;
   task.intervention.enabled = false;
   NavEnv env(SimConfig{}, task);
-  int episodes = 0, failed = 0;
-  for (std::uint64_t seed = 0; seed < 10; ++seed) {
-    const int sc = env.AddScenario(GenerateScenario(ScenarioType::kLocalOptima, seed));
-    GreedyPolicy greedy(env.GoalZScale(sc));
-    const int variants = static_cast<int>(env.model(sc).variants().size());
-    const RolloutReport report = RunRollouts(&env, sc, &greedy, variants, seed);
-    int maze_failed = 0;
-    for (const RolloutEpisode& e : report.records) maze_failed += e.record.AllArrived() ? 0 : 1;
-    INFO("seed " << seed << ": greedy failed " << maze_failed << " of " << variants << " variants");
-    CHECK(2 * maze_failed > variants);  // most variants of every maze
-    episodes += variants;
-    failed += maze_failed;
-  }
-  INFO("greedy failed " << failed << " of " << episodes << " episodes");
-  CHECK(failed >= 0.9 * episodes);
+  // One episode on each of seeds 0-199 (pair variants round-robin over the pool's members).
+  const std::vector<int> pool = env.ScenarioPool("generated:local_optima:0-199");
+  REQUIRE(pool.size() == 200);
+  GreedyPolicy greedy(env.GoalZScale(pool.front()));
+  const RolloutReport report = RunRollouts(&env, pool, &greedy, 200, 1);
+  int failed = 0;
+  for (const RolloutEpisode& e : report.records) failed += e.record.AllArrived() ? 0 : 1;
+  INFO("greedy failed " << failed << " of 200 mazes");  // 200 of 200 when written
+  CHECK(failed >= 190);
 }
 
-TEST_CASE("Greedy flight with the intervention escapes the pockets of generated local_optima mazes", "[task][generator]") {
+TEST_CASE("Greedy flight with the intervention escapes the pockets of generated local_optima mazes (200 seeds)",
+          "[task][generator]") {
   NavEnv env;  // intervention on by default
   REQUIRE(env.task_config().intervention.enabled);
-  int episodes = 0, arrived = 0;
-  for (std::uint64_t seed = 0; seed < 5; ++seed) {
-    const int sc = env.AddScenario(GenerateScenario(ScenarioType::kLocalOptima, seed));
-    GreedyPolicy greedy(env.GoalZScale(sc));
-    const RolloutReport report = RunRollouts(&env, sc, &greedy, 8, seed);
-    for (const RolloutEpisode& e : report.records) arrived += e.record.AllArrived() ? 1 : 0;
-    episodes += 8;
-  }
-  INFO("greedy + intervention brought the team home in " << arrived << " of " << episodes << " episodes");
-  CHECK(arrived >= 0.7 * episodes);
+  const std::vector<int> pool = env.ScenarioPool("generated:local_optima:0-199");
+  GreedyPolicy greedy(env.GoalZScale(pool.front()));
+  const RolloutReport report = RunRollouts(&env, pool, &greedy, 200, 1);
+  int arrived = 0;
+  for (const RolloutEpisode& e : report.records) arrived += e.record.AllArrived() ? 1 : 0;
+  INFO("greedy + intervention brought the team home in " << arrived << " of 200 mazes");  // 178 when written
+  CHECK(arrived >= 150);  // most: the traps are escapable, not walls across the arena
 }
