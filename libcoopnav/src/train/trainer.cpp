@@ -7,7 +7,6 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
@@ -21,11 +20,18 @@
 #include "coopnav/train/learned_policy.hpp"
 #include "core/json.hpp"
 #include "rl/tensor_io.hpp"
+#include "train/checkpoint.hpp"
 #include "train/recent_outcomes.hpp"
 
 namespace coopnav {
 namespace fs = std::filesystem;
+using detail::Fnv1a;
+using detail::Hex;
 using detail::Json;
+using detail::ReadLatestCheckpoint;
+using detail::RequireFinite;
+using detail::RngFromJson;
+using detail::RngJson;
 
 namespace {
 
@@ -34,61 +40,6 @@ constexpr const char* kEpisodeCsvHeader =
     "env_steps,updates,critic_loss,actor_loss,bc_loss,alpha,beta_coop,replay_size,coop_occupancy,ind_occupancy,"
     "safety_rate,safety_correction,seconds";
 constexpr const char* kParamTraceHeader = "update,learner_fnv1a";
-
-// Rewrites the CSV log at `path` (atomically) to its header and the rows whose first column, an
-// integer count (episode or update), is <= `limit`: the rows a cut-off run logged after the
-// checkpoint it resumes from are dropped, so the log continues exactly where the state does. A
-// kill can also leave a half-written last row: only complete rows (newline-terminated, with the
-// header's column count) are kept.
-void KeepLogRowsUpTo(const std::string& path, const std::string& header, std::int64_t limit) {
-  const std::string text = ReadFile(path, std::size_t{1} << 30);
-  const auto columns = std::count(header.begin(), header.end(), ',');
-  const std::string header_start = header.substr(0, header.find(',') + 1);
-  std::string kept = header + "\n";
-  std::size_t begin = 0;
-  for (std::size_t end; (end = text.find('\n', begin)) != std::string::npos; begin = end + 1) {
-    const std::string line = text.substr(begin, end - begin);
-    if (std::count(line.begin(), line.end(), ',') != columns || line.rfind(header_start, 0) == 0) continue;
-    const std::string first = line.substr(0, line.find(','));
-    if (!first.empty() && first.size() < 19 && first.find_first_not_of("0123456789") == std::string::npos &&
-        std::stoll(first) <= limit) {
-      kept += line + "\n";
-    }
-  }
-  WriteFileAtomic(path, kept);
-}
-
-// Rewrites events.jsonl (atomically) to the events a resumed checkpoint has seen: the complete
-// JSON lines up to the "checkpoint" event of `checkpoint_name`. Without that event (a kill between
-// writing LATEST and logging it), the lines whose "episode" is <= `episode` and, for events logged
-// during an episode (they carry "update"), whose "update" is <= `updates`. Events a killed run
-// logged after its newest checkpoint (passes, prefills, a startup evaluation of its own) are
-// dropped, so the log continues exactly where the state does.
-void KeepEventsUpTo(const std::string& path, const std::string& checkpoint_name, std::int64_t episode,
-                    std::int64_t updates) {
-  const std::string text = ReadFile(path, std::size_t{1} << 30);
-  std::vector<std::string> lines;
-  std::vector<Json> events;
-  std::size_t cut = std::string::npos;  // index of the checkpoint's own event
-  std::size_t begin = 0;
-  for (std::size_t end; (end = text.find('\n', begin)) != std::string::npos; begin = end + 1) {
-    Json e = Json::parse(text.substr(begin, end - begin), nullptr, /*allow_exceptions=*/false);
-    if (!e.is_object() || !e.contains("episode") || !e["episode"].is_number_integer()) continue;  // half-written
-    if (e.value("event", "") == "checkpoint" && e.value("path", "") == checkpoint_name) cut = events.size();
-    lines.push_back(text.substr(begin, end - begin));
-    events.push_back(std::move(e));
-  }
-  std::string kept;
-  for (std::size_t k = 0; k < events.size(); ++k) {
-    const Json& e = events[k];
-    const bool seen = cut != std::string::npos
-                          ? k <= cut
-                          : e["episode"].get<std::int64_t>() <= episode &&
-                                !(e.contains("update") && e["update"].is_number_integer() && e["update"].get<std::int64_t>() > updates);
-    if (seen) kept += lines[k] + "\n";
-  }
-  WriteFileAtomic(path, kept);
-}
 
 // Stage names of `stages` (indices into `names`), for events.
 Json StageNamesJson(const std::vector<std::string>& names, const std::vector<int>& stages) {
@@ -106,45 +57,6 @@ Json StageResultsJson(const std::vector<std::string>& names, const CurriculumEve
                    {"xi", e.retrospective_results[k].xi}});
   }
   return out;
-}
-
-// Refuses to write a network holding a non-finite value, naming the tensor: what is on disk
-// stays a policy that can be flown (`what`: "checkpoint", ...).
-void RequireFinite(const nn::TensorMap& tensors, const std::string& run_dir, const char* what, int episode) {
-  for (const auto& [tensor_name, tensor] : tensors) {
-    for (float v : tensor.data) {
-      COOPNAV_THROW_UNLESS(std::isfinite(v), run_dir << ": refusing to " << what << " episode " << episode << ": tensor "
-                                                     << tensor_name << " holds a non-finite value");
-    }
-  }
-}
-
-std::uint64_t Fnv1a(const std::string& bytes, std::uint64_t h = 1469598103934665603ULL) {
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
-
-std::string Hex(std::uint64_t x) {
-  std::ostringstream s;
-  s << std::hex << x;
-  return s.str();
-}
-
-Json RngJson(const Rng& rng) {
-  Json a = Json::array();
-  for (std::uint64_t w : rng.state()) a.push_back(Hex(w));
-  return a;
-}
-
-Rng::State RngFromJson(const detail::JsonView& v) {
-  v.ExpectArray();
-  if (v.Size() != 4) v.Fail("expected 4 hex words");
-  Rng::State s{};
-  for (std::size_t k = 0; k < 4; ++k) s[k] = std::stoull(v[k].String(), nullptr, 16);
-  return s;
 }
 
 }  // namespace
@@ -567,12 +479,6 @@ TrainSummary Trainer::Run(int max_episodes, const std::atomic<bool>* stop, const
 
 void Trainer::SaveCheckpoint() {
   Impl& m = *impl_;
-  // Never write into a directory LATEST may name: a second save at the same episode (e.g. right
-  // after a resume) goes to checkpoint-<episode>_<k>, so a kill mid-save leaves the old one whole.
-  std::string name = "checkpoint-" + std::to_string(episode_);
-  for (int k = 2; fs::exists(run_dir_ + "/" + name); ++k) name = "checkpoint-" + std::to_string(episode_) + "_" + std::to_string(k);
-  const std::string dir = run_dir_ + "/" + name;
-  fs::create_directories(dir);
   const nn::TensorMap learner_tensors = m.learner.StateTensors();
   // A non-finite network is never checkpointed: the last good checkpoint stays LATEST.
   RequireFinite(learner_tensors, run_dir_, "checkpoint", episode_);
@@ -581,8 +487,6 @@ void Trainer::SaveCheckpoint() {
   m.replay.SaveTensors("replay.", &buffers);
   m.demos.SaveTensors("demo.", &buffers);
   const std::string buffer_bytes = nn::EncodeSafetensors(buffers);
-  WriteFileAtomic(dir + "/learner.safetensors", learner_bytes);
-  WriteFileAtomic(dir + "/buffers.safetensors", buffer_bytes);
   Json state = {{"episode", episode_},
                 {"env_steps", env_steps_},
                 {"updates", updates_},
@@ -598,51 +502,18 @@ void Trainer::SaveCheckpoint() {
   Json recent = Json::array();
   for (const auto& [a, c] : m.recent) recent.push_back({a, c});
   state["recent"] = recent;
-  const std::string body = state.dump(2);
-  // The checksum covers the state itself, so a torn or edited state.json is refused.
-  const Json wrapped = {{"state", state}, {"state_fnv1a", Hex(Fnv1a(body))}};
-  WriteFileAtomic(dir + "/state.json", wrapped.dump(2) + "\n");
-  WriteFileAtomic(run_dir_ + "/LATEST", name + "\n");
-  // Older checkpoints are removed only after LATEST names the new one.
-  for (const auto& entry : fs::directory_iterator(run_dir_)) {
-    const std::string f = entry.path().filename().string();
-    if (entry.is_directory() && f.rfind("checkpoint-", 0) == 0 && f != name) fs::remove_all(entry.path());
-  }
+  const std::string name = detail::WriteCheckpoint(
+      run_dir_, episode_, {{"learner.safetensors", learner_bytes}, {"buffers.safetensors", buffer_bytes}}, state);
   LogEvent(Json({{"event", "checkpoint"}, {"episode", episode_}, {"path", name}}).dump());
 }
-
-namespace {
-// Reads LATEST and checks the state checksum; returns the checkpoint directory and its state.
-std::pair<std::string, Json> ReadLatestCheckpoint(const std::string& run_dir) {
-  const std::string latest_path = run_dir + "/LATEST";
-  COOPNAV_THROW_UNLESS(fs::exists(latest_path), run_dir << ": no checkpoint to resume from (LATEST is missing)");
-  std::string name = ReadFile(latest_path, 4096);
-  while (!name.empty() && (name.back() == '\n' || name.back() == ' ')) name.pop_back();
-  COOPNAV_THROW_UNLESS(name.rfind("checkpoint-", 0) == 0 && name.find('/') == std::string::npos,
-                       latest_path << ": not a checkpoint name: \"" << name << "\"");
-  const std::string dir = run_dir + "/" + name;
-  const std::string state_path = dir + "/state.json";
-  const Json wrapped = detail::ParseJsonStrict(ReadFile(state_path), state_path);
-  const detail::JsonView root(wrapped, state_path);
-  root.ExpectOnlyKeys({"state", "state_fnv1a"});
-  const Json& state = root["state"].json();
-  COOPNAV_THROW_UNLESS(Hex(Fnv1a(state.dump(2))) == root["state_fnv1a"].String(),
-                       state_path << ": checksum mismatch (the file is corrupt or was edited)");
-  return {dir, state};
-}
-}  // namespace
 
 void Trainer::Resume() {
   Impl& m = *impl_;
   const auto [dir, state] = ReadLatestCheckpoint(run_dir_);
   const std::string source = dir + "/state.json";
   const detail::JsonView v(state, source);
-  const std::string learner_bytes = ReadFile(dir + "/learner.safetensors", std::size_t{4} << 30);
-  const std::string buffer_bytes = ReadFile(dir + "/buffers.safetensors", std::size_t{16} << 30);
-  COOPNAV_THROW_UNLESS(Hex(Fnv1a(learner_bytes)) == v["learner_fnv1a"].String(),
-                       dir << "/learner.safetensors: checksum mismatch with state.json");
-  COOPNAV_THROW_UNLESS(Hex(Fnv1a(buffer_bytes)) == v["buffers_fnv1a"].String(),
-                       dir << "/buffers.safetensors: checksum mismatch with state.json");
+  const std::string learner_bytes = detail::ReadCheckedFile(dir, "learner.safetensors", v, "learner_fnv1a", std::size_t{4} << 30);
+  const std::string buffer_bytes = detail::ReadCheckedFile(dir, "buffers.safetensors", v, "buffers_fnv1a", std::size_t{16} << 30);
   m.learner.LoadStateTensors(nn::DecodeSafetensors(learner_bytes, dir + "/learner.safetensors").tensors,
                              dir + "/learner.safetensors");
   const nn::TensorMap buffers = nn::DecodeSafetensors(buffer_bytes, dir + "/buffers.safetensors").tensors;
@@ -668,9 +539,9 @@ void Trainer::Resume() {
   m.recent.clear();
   const detail::JsonView recent = v["recent"];
   for (std::size_t k = 0; k < recent.Size(); ++k) m.recent.emplace_back(recent[k][0].Bool(), recent[k][1].Bool());
-  KeepLogRowsUpTo(run_dir_ + "/episodes.csv", kEpisodeCsvHeader, episode_);
-  if (fs::exists(run_dir_ + "/param_trace.csv")) KeepLogRowsUpTo(run_dir_ + "/param_trace.csv", kParamTraceHeader, updates_);
-  if (fs::exists(run_dir_ + "/events.jsonl")) KeepEventsUpTo(run_dir_ + "/events.jsonl", fs::path(dir).filename().string(), episode_, updates_);
+  detail::KeepLogRowsUpTo(run_dir_ + "/episodes.csv", kEpisodeCsvHeader, episode_);
+  if (fs::exists(run_dir_ + "/param_trace.csv")) detail::KeepLogRowsUpTo(run_dir_ + "/param_trace.csv", kParamTraceHeader, updates_);
+  if (fs::exists(run_dir_ + "/events.jsonl")) detail::KeepEventsUpTo(run_dir_ + "/events.jsonl", fs::path(dir).filename().string(), episode_, updates_);
   LogEvent(Json({{"event", "resume"}, {"episode", episode_}, {"checkpoint", dir}}).dump());
   // Startup evaluation (Algorithm 1): mastered stages are re-checked and prefilled.
   const CurriculumEvent e = curriculum_.StartupEvaluation([this](int s) { return EvaluateStage(s); });

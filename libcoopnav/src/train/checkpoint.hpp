@@ -1,0 +1,62 @@
+// The run-directory checkpoint layout both trainers share (MASAC: train/trainer.cpp, MAPPO:
+// train/mappo_trainer.cpp; docs/training.md, "The run directory"):
+//   checkpoint-<episode>/ (checkpoint-<episode>_<k>/ for a second save at the same episode) with
+//   the trainer's tensor files and state.json = {"state": {...}, "state_fnv1a": FNV-1a of the
+//   state's dump}; LATEST names the newest complete checkpoint. Every file is written atomically,
+//   the directory is complete before LATEST names it, and older checkpoints are removed after.
+// On resume, the logs are cut back to what the checkpoint has seen (KeepLogRowsUpTo,
+// KeepEventsUpTo), so a resumed run's logs continue exactly where its state does.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "coopnav/core/rng.hpp"
+#include "coopnav/nn/safetensors.hpp"
+#include "core/json.hpp"
+
+namespace coopnav::detail {
+
+std::uint64_t Fnv1a(const std::string& bytes, std::uint64_t h = 1469598103934665603ULL);
+std::string Hex(std::uint64_t x);
+
+// An RNG state as 4 hex words, and back (throws naming the JSON pointer).
+Json RngJson(const Rng& rng);
+Rng::State RngFromJson(const JsonView& v);
+
+// Refuses to write a network holding a non-finite value, naming the tensor: what is on disk
+// stays a policy that can be flown (`what`: "checkpoint", ...).
+void RequireFinite(const nn::TensorMap& tensors, const std::string& run_dir, const char* what, int episode);
+
+// Writes checkpoint-<episode>[_k]/ under `run_dir` with `files` (file name, bytes) and
+// state.json wrapping `state` with its checksum, then LATEST, then removes older checkpoints.
+// Returns the checkpoint's directory name (what LATEST holds).
+std::string WriteCheckpoint(const std::string& run_dir, int episode,
+                            const std::vector<std::pair<std::string, std::string>>& files, const Json& state);
+
+// Reads LATEST and checks the state checksum; returns the checkpoint directory and its state.
+std::pair<std::string, Json> ReadLatestCheckpoint(const std::string& run_dir);
+
+// The bytes of `dir`/`file`, checked against the hex FNV-1a the state holds under `key`.
+std::string ReadCheckedFile(const std::string& dir, const std::string& file, const JsonView& state, const char* key,
+                            std::size_t max_bytes);
+
+// Rewrites the CSV log at `path` (atomically) to its header and the rows whose first column, an
+// integer count (episode or update), is <= `limit`: the rows a cut-off run logged after the
+// checkpoint it resumes from are dropped, so the log continues exactly where the state does. A
+// kill can also leave a half-written last row: only complete rows (newline-terminated, with the
+// header's column count) are kept.
+void KeepLogRowsUpTo(const std::string& path, const std::string& header, std::int64_t limit);
+
+// Rewrites events.jsonl (atomically) to the events a resumed checkpoint has seen: the complete
+// JSON lines up to the "checkpoint" event of `checkpoint_name`. Without that event (a kill between
+// writing LATEST and logging it), the lines whose "episode" is <= `episode` and, for events logged
+// during an episode (they carry "update"), whose "update" is <= `updates`. Events a killed run
+// logged after its newest checkpoint (passes, prefills, a startup evaluation of its own) are
+// dropped, so the log continues exactly where the state does.
+void KeepEventsUpTo(const std::string& path, const std::string& checkpoint_name, std::int64_t episode,
+                    std::int64_t updates);
+
+}  // namespace coopnav::detail
