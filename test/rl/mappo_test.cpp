@@ -266,6 +266,79 @@ TEST_CASE("MAPPO updates are deterministic and checkpoints round-trip", "[rl][ma
   CHECK_THROWS_WITH(learner.Update(buffer), Contains("inside an episode"));
 }
 
+TEST_CASE("MAPPO value normalisation: GAE on de-normalised values, statistics in checkpoints", "[rl][mappo][value_norm]") {
+  coopnav::MappoConfig cfg;
+  cfg.hidden = 16;
+  cfg.critic_hidden = 16;
+  cfg.epochs = 1;
+  cfg.num_minibatches = 1;
+  cfg.value_norm = true;
+  CHECK_FALSE(coopnav::MappoConfig{}.value_norm);  // off by default: earlier runs are unchanged
+  CHECK(coopnav::ParseMappoConfig(R"({"value_norm": true})", "t.json").value_norm);
+  CHECK_THROWS_WITH(coopnav::ParseMappoConfig(R"({"value_norm": 1})", "t.json"), Contains("t.json") && Contains("/value_norm"));
+  coopnav::MappoRolloutBuffer buffer(2);
+  FillRandomRollout(2, 77, &buffer);
+  coopnav::Rng rng(9);
+  coopnav::MappoLearner learner(cfg, 2, rng);
+  // Before the first update the statistics are mean 0, variance 0.01: GAE sees 0.1 * V_critic.
+  const int t_len = buffer.size();
+  RlMatrix v, v_next;
+  learner.Values(buffer.states().topRows(t_len), &v);
+  learner.Values(buffer.next_states().topRows(t_len), &v_next);
+  std::vector<float> r(t_len), vals(t_len), nexts(t_len), adv, ret;
+  std::vector<char> term(buffer.terminated().begin(), buffer.terminated().begin() + t_len);
+  std::vector<char> ends(buffer.ends().begin(), buffer.ends().begin() + t_len);
+  for (int t = 0; t < t_len; ++t) {
+    r[t] = cfg.reward_scale * buffer.rewards()[t];
+    vals[t] = 0.1f * v(t, 0);
+    nexts[t] = 0.1f * v_next(t, 0);
+  }
+  coopnav::ComputeGae(r, vals, nexts, term, ends, cfg.gamma, cfg.gae_lambda, &adv, &ret);
+  double expected_mean = 0.0;
+  for (float x : ret) expected_mean += x;
+  expected_mean /= t_len;
+  const coopnav::MappoUpdateStats s = learner.Update(buffer);
+  // One minibatch, one epoch: one ValueNorm update, whose debiased mean is the batch mean.
+  CHECK(learner.value_norm().mean() == Approx(expected_mean).epsilon(1e-6));
+  CHECK(s.return_mean == Approx(expected_mean).epsilon(1e-5));
+  CHECK(learner.value_norm().debiasing_term() > 0.0);
+  // The statistics travel with the learner file and the restored learner keeps updating alike.
+  const std::string dir = TempDir("value_norm_ckpt");
+  std::filesystem::create_directories(dir);
+  learner.Save(dir + "/learner.safetensors");
+  coopnav::Rng other_rng(10);
+  coopnav::MappoLearner restored(cfg, 2, other_rng);
+  restored.Load(dir + "/learner.safetensors");
+  CHECK(restored.value_norm().running_mean() == learner.value_norm().running_mean());
+  CHECK(restored.value_norm().running_mean_sq() == learner.value_norm().running_mean_sq());
+  CHECK(restored.value_norm().debiasing_term() == learner.value_norm().debiasing_term());
+  CHECK(restored.Hash() == learner.Hash());
+  learner.Update(buffer);
+  restored.Update(buffer);
+  CHECK(restored.Hash() == learner.Hash());
+  CHECK(restored.value_norm().running_mean() == learner.value_norm().running_mean());
+  // A file and a config that disagree about value_norm are refused, naming the file.
+  coopnav::MappoConfig off = cfg;
+  off.value_norm = false;
+  coopnav::Rng off_rng(9);
+  coopnav::MappoLearner plain(off, 2, off_rng);
+  CHECK_THROWS_WITH(plain.Load(dir + "/learner.safetensors"),
+                    Contains("learner.safetensors") && Contains("rl.value_norm off"));
+  plain.Save(dir + "/plain.safetensors");
+  CHECK_THROWS_WITH(restored.Load(dir + "/plain.safetensors"),
+                    Contains("plain.safetensors") && Contains("missing tensor value_norm"));
+  // With value_norm the same rollout trains a different critic than without.
+  coopnav::Rng a_rng(9), b_rng(9);
+  coopnav::MappoLearner with(cfg, 2, a_rng), without(off, 2, b_rng);
+  with.Update(buffer);
+  without.Update(buffer);
+  RlMatrix v_with, v_without;
+  with.Values(buffer.states().topRows(1), &v_with);
+  without.Values(buffer.states().topRows(1), &v_without);
+  CHECK(v_with(0, 0) != v_without(0, 0));
+  std::filesystem::remove_all(dir);
+}
+
 namespace {
 
 using coopnav::test::PointMass;

@@ -22,7 +22,7 @@ constexpr float kLog2Pi = 1.8378770664093453f;
   NUM(log_std_min, -20, 5) NUM(log_std_max, -20, 5) INT(rollout_episodes, 1, 100000) INT(epochs, 1, 10000)    \
   INT(num_minibatches, 1, 100000) NUM(gamma, 0, 1) NUM(gae_lambda, 0, 1) NUM(clip_ratio, 0, 10)               \
   NUM(value_clip, -kBig, kBig) NUM(entropy_coef, -kBig, kBig) NUM(value_coef, 0, kBig) NUM(reward_scale, 0, kBig) \
-  BOOL(normalize_advantages) NUM(actor_lr, 0, 1) NUM(critic_lr, 0, 1) NUM(max_grad_norm, -kBig, kBig)
+  BOOL(value_norm) BOOL(normalize_advantages) NUM(actor_lr, 0, 1) NUM(critic_lr, 0, 1) NUM(max_grad_norm, -kBig, kBig)
 
 #define COOPNAV_READ_NUM(name, lo, hi) r.Number(#name, &config.name, lo, hi);
 #define COOPNAV_READ_INT(name, lo, hi) r.Integer(#name, &config.name, lo, hi);
@@ -339,10 +339,13 @@ MappoUpdateStats MappoLearner::Update(const MappoRolloutBuffer& buffer, const Ma
   std::vector<float> rewards(t_len), values(t_len), next_values(t_len), adv, ret;
   std::vector<char> terminated(buffer.terminated().begin(), buffer.terminated().begin() + t_len);
   std::vector<char> ends(buffer.ends().begin(), buffer.ends().begin() + t_len);
+  // With value_norm the critic's outputs are normalised: GAE and the returns work with the
+  // de-normalised values, value clipping with the normalised ones (as the reference).
+  const bool vn = config_.value_norm;
   for (int t = 0; t < t_len; ++t) {
     rewards[t] = scale * buffer.rewards()[static_cast<std::size_t>(t)];
-    values[t] = v_old(t, 0);
-    next_values[t] = v_next(t, 0);
+    values[t] = vn ? value_norm_.Denormalize(v_old(t, 0)) : v_old(t, 0);
+    next_values[t] = vn ? value_norm_.Denormalize(v_next(t, 0)) : v_next(t, 0);
   }
   ComputeGae(rewards, values, next_values, terminated, ends, config_.gamma, config_.gae_lambda, &adv, &ret);
   for (int t = 0; t < t_len; ++t) {
@@ -408,6 +411,16 @@ MappoUpdateStats MappoLearner::Update(const MappoRolloutBuffer& buffer, const Ma
         mb_states.row(r) = buffer.states().row(t);
         mb_vold(r, 0) = values[t];
         mb_ret(r, 0) = ret[t];
+      }
+      if (vn) {
+        // As the reference's cal_value_loss: the statistics take this minibatch's returns, then
+        // the critic regresses the normalised returns; V_old is the critic's own (normalised) output.
+        value_norm_.Update(mb_ret.data(), m);
+        for (int r = 0; r < m; ++r) {
+          const int t = order[static_cast<std::size_t>(begin + r)];
+          mb_vold(r, 0) = v_old(t, 0);
+          mb_ret(r, 0) = value_norm_.Normalize(ret[t]);
+        }
       }
       tape_.Reset();
       const nn::Var v = critic_.Forward(tape_, tape_.Constant(mb_states));
@@ -506,6 +519,7 @@ nn::TensorMap MappoLearner::StateTensors() const {
   out["act_rng"] = RngTensor(act_rng_);
   out["update_rng"] = RngTensor(update_rng_);
   out["updates"] = detail::PackU64({static_cast<std::uint64_t>(updates_)});
+  if (config_.value_norm) value_norm_.SaveTensors("value_norm", &out);
   return out;
 }
 
@@ -525,6 +539,12 @@ void MappoLearner::LoadStateTensors(const nn::TensorMap& tensors, const std::str
   act_rng_.set_state(RngFromTensor(detail::NeedTensor(tensors, "act_rng", source), source, "act_rng"));
   update_rng_.set_state(RngFromTensor(detail::NeedTensor(tensors, "update_rng", source), source, "update_rng"));
   updates_ = static_cast<long>(detail::UnpackU64(detail::NeedTensor(tensors, "updates", source), 1, source + ": updates")[0]);
+  if (config_.value_norm) {
+    value_norm_.LoadTensors(tensors, "value_norm", source);
+  } else {
+    COOPNAV_THROW_UNLESS(tensors.count("value_norm") == 0,
+                         source << ": holds value_norm statistics but this config has rl.value_norm off");
+  }
 }
 
 void MappoLearner::Save(const std::string& path) const {

@@ -39,6 +39,7 @@
 #include "coopnav/nn/safetensors.hpp"
 #include "coopnav/obs/layout.hpp"
 #include "coopnav/rl/replay_buffer.hpp"
+#include "coopnav/rl/value_norm.hpp"
 #include "coopnav/task/policy.hpp"
 
 namespace coopnav {
@@ -65,6 +66,11 @@ struct MappoConfig {
   float entropy_coef = 0.01f;
   float value_coef = 1.0f;        // weight of the value loss (own optimiser, so a pure scale)
   float reward_scale = 0.1f;      // rewards are multiplied by this before GAE (S7 bonuses are O(10))
+  // Value normalisation (the reference implementation's ValueNorm, rl/value_norm.hpp): the
+  // critic regresses (R - mean) / std of the running return statistics, its outputs are
+  // de-normalised for GAE, and value_clip is then in normalised units. Off: the critic regresses
+  // the scaled returns directly (every run before the switch existed).
+  bool value_norm = false;
   bool normalize_advantages = true;
 
   // ---- optimiser ----
@@ -194,7 +200,8 @@ class MappoLearner {
   // One PPO update over the whole episodes of `buffer` (buffer.complete() must hold).
   MappoUpdateStats Update(const MappoRolloutBuffer& buffer, const MappoUpdateNoise* noise = nullptr);
 
-  // Actors, critic, log stds, Adam moments and RNG streams.
+  // Actors, critic, log stds, Adam moments, RNG streams, update count and (with
+  // config.value_norm only, so files without it are unchanged) the value-normalisation statistics.
   nn::TensorMap StateTensors() const;
   void LoadStateTensors(const nn::TensorMap& tensors, const std::string& source);
   void Save(const std::string& path) const;
@@ -211,6 +218,8 @@ class MappoLearner {
   nn::Parameter& log_std(int k);
   nn::Mlp& critic() { return critic_; }
   long updates() const { return updates_; }
+  // The return statistics (updated only with config.value_norm).
+  const ValueNorm& value_norm() const { return value_norm_; }
   // Test hook called before every optimiser step ("critic", "actor<k>").
   void set_gradient_hook(nn::GradientHook hook) { gradient_hook_ = std::move(hook); }
 
@@ -225,6 +234,7 @@ class MappoLearner {
   Rng update_rng_{0};
   nn::Tape tape_;
   long updates_ = 0;
+  ValueNorm value_norm_;
   // Scratch of Act.
   RlMatrix views_, eps_, mu_;
   nn::MlpWorkspace act_ws_;
