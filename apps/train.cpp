@@ -1,8 +1,8 @@
 // coopnav-train --config FILE --out RUN_DIR [--seed N] [--episodes N] [--resume]
 // Trains the MASAC team with the curriculum of the config (paper Algorithm 1), or the MAPPO
 // baseline when the config says "algorithm": "mappo". Ctrl-C (or SIGTERM) saves a checkpoint
-// and exits cleanly; --resume continues a MASAC run from the newest checkpoint of RUN_DIR (a
-// MAPPO run is refused: it keeps no resumable state).
+// and exits cleanly; --resume continues a run (MASAC or MAPPO) from the newest checkpoint of
+// RUN_DIR.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>

@@ -77,7 +77,8 @@ bool RunCell(const ExperimentPlan& plan, const std::string& out_dir, const PlanC
   if (v.trained()) {
     const std::string run_dir = dir + "/run";
     TrainRunOptions options;
-    // Only the MASAC trainer checkpoints; a MAPPO run (or one without a checkpoint) restarts.
+    // A MASAC cell with a checkpoint resumes; a MAPPO cell (MappoTrainer::Resume is not wired in
+    // here yet) or one without a checkpoint restarts.
     options.resume = v.algorithm == "masac" && fs::is_regular_file(run_dir + "/LATEST");
     const std::string source = plan.source + ": variant '" + v.name + "' seed " + std::to_string(cell.seed);
     auto progress = [&](const TrainProgress& p) {

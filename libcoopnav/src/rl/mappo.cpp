@@ -183,6 +183,63 @@ void MappoRolloutBuffer::Add(const MappoStep& s) {
   ends_[static_cast<std::size_t>(t)] = s.end || s.terminated;
 }
 
+void MappoRolloutBuffer::DropUnfinishedEpisode() {
+  while (size_ > 0 && !ends_[static_cast<std::size_t>(size_ - 1)]) --size_;
+}
+
+void MappoRolloutBuffer::SaveTensors(const std::string& prefix, nn::TensorMap* out) const {
+  (*out)[prefix + "states"] = detail::MatrixTensor(states_.topRows(size_));
+  (*out)[prefix + "next_states"] = detail::MatrixTensor(next_states_.topRows(size_));
+  (*out)[prefix + "views"] = detail::MatrixTensor(views_.topRows(size_));
+  (*out)[prefix + "raw_actions"] = detail::MatrixTensor(raw_actions_.topRows(size_));
+  (*out)[prefix + "log_probs"] = detail::MatrixTensor(log_probs_.topRows(size_));
+  (*out)[prefix + "active"] = detail::MatrixTensor(active_.topRows(size_));
+  std::vector<float> rewards(rewards_.begin(), rewards_.begin() + size_), terminated, ends;
+  for (int t = 0; t < size_; ++t) {
+    terminated.push_back(terminated_[static_cast<std::size_t>(t)]);
+    ends.push_back(ends_[static_cast<std::size_t>(t)]);
+  }
+  (*out)[prefix + "rewards"] = detail::VectorTensor(rewards);
+  (*out)[prefix + "terminated"] = detail::VectorTensor(terminated);
+  (*out)[prefix + "ends"] = detail::VectorTensor(ends);
+  (*out)[prefix + "meta"] = detail::VectorTensor({static_cast<float>(size_), static_cast<float>(num_agents_)});
+}
+
+void MappoRolloutBuffer::LoadTensors(const nn::TensorMap& in, const std::string& prefix, const std::string& source) {
+  const nn::Tensor& meta = detail::NeedTensor(in, prefix + "meta", source);
+  COOPNAV_THROW_UNLESS(meta.data.size() == 2, source << ": " << prefix << "meta: expected 2 values");
+  const int size = static_cast<int>(meta.data[0]);
+  COOPNAV_THROW_UNLESS(static_cast<int>(meta.data[1]) == num_agents_,
+                       source << ": rollout of " << meta.data[1] << " agents, this run has " << num_agents_);
+  COOPNAV_THROW_UNLESS(size >= 0 && static_cast<float>(size) == meta.data[0], source << ": " << prefix << "meta: bad size " << meta.data[0]);
+  if (size > states_.rows()) Grow(size);
+  RlMatrix m;
+  auto block = [&](const char* name, RlMatrix* dst) {
+    detail::TensorMatrix(detail::NeedTensor(in, prefix + name, source), size, dst->cols(), source + ": " + prefix + name, &m);
+    dst->topRows(size) = m;
+  };
+  block("states", &states_);
+  block("next_states", &next_states_);
+  block("views", &views_);
+  block("raw_actions", &raw_actions_);
+  block("log_probs", &log_probs_);
+  block("active", &active_);
+  auto vec = [&](const char* name) -> const std::vector<float>& {
+    const nn::Tensor& t = detail::NeedTensor(in, prefix + name, source);
+    COOPNAV_THROW_UNLESS(static_cast<int>(t.data.size()) == size, source << ": " << prefix << name << ": expected " << size << " values");
+    return t.data;
+  };
+  const auto& rewards = vec("rewards");
+  const auto& terminated = vec("terminated");
+  const auto& ends = vec("ends");
+  for (int t = 0; t < size; ++t) {
+    rewards_[static_cast<std::size_t>(t)] = rewards[static_cast<std::size_t>(t)];
+    terminated_[static_cast<std::size_t>(t)] = terminated[static_cast<std::size_t>(t)] != 0.0f;
+    ends_[static_cast<std::size_t>(t)] = ends[static_cast<std::size_t>(t)] != 0.0f;
+  }
+  size_ = size;
+}
+
 // ---- losses -------------------------------------------------------------------------------------
 
 nn::Var GaussianLogProb(nn::Tape& tape, const nn::Matrix& u, nn::Var mu, nn::Var log_sigma) {

@@ -16,6 +16,7 @@
 #include "core/json.hpp"
 #include "env/config_json.hpp"
 #include "task/config_json.hpp"
+#include "train/checkpoint.hpp"
 #include "train/recent_outcomes.hpp"
 
 namespace coopnav {
@@ -101,6 +102,7 @@ MappoTrainConfig ParseMappoTrainConfig(const std::string& json_text, const std::
     tr.Integer("max_episode_steps", &c.train.max_episode_steps, 0, 1000000);
     tr.Integer("max_nonfinite_updates", &c.train.max_nonfinite_updates, 1, 1000000);
     if (tr.Has("final_eval")) c.train.final_eval = ReadStrings(t["final_eval"]);
+    tr.Integer("checkpoint_interval", &c.train.checkpoint_interval, 1, 1000000);
     tr.Finish();
   }
   r.Has("description");  // free text, ignored
@@ -132,7 +134,8 @@ std::string MappoTrainConfigToJson(const MappoTrainConfig& c) {
   j["train"] = {{"log_window", c.train.log_window},
                 {"max_episode_steps", c.train.max_episode_steps},
                 {"max_nonfinite_updates", c.train.max_nonfinite_updates},
-                {"final_eval", c.train.final_eval}};
+                {"final_eval", c.train.final_eval},
+                {"checkpoint_interval", c.train.checkpoint_interval}};
   return j.dump(2) + "\n";
 }
 
@@ -197,12 +200,14 @@ MappoTrainer::MappoTrainer(const MappoTrainConfig& config, std::string run_dir)
   COOPNAV_THROW_UNLESS(!ec && fs::is_directory(run_dir_),
                        run_dir_ << ": cannot create the run directory (" << ec.message() << ")");
   WriteFileAtomic(run_dir_ + "/config.json", MappoTrainConfigToJson(config_));
-  WriteFileAtomic(run_dir_ + "/episodes.csv", std::string(kMappoCsvHeader) + "\n");
+  if (!fs::exists(run_dir_ + "/episodes.csv")) WriteFileAtomic(run_dir_ + "/episodes.csv", std::string(kMappoCsvHeader) + "\n");
 }
 
 MappoTrainer::~MappoTrainer() = default;
 
 MappoLearner& MappoTrainer::learner() { return impl_->learner; }
+
+long MappoTrainer::updates() const { return impl_->updates; }
 
 void MappoTrainer::LogEvent(const std::string& json_line) {
   std::ofstream out(run_dir_ + "/events.jsonl", std::ios::app);
@@ -324,8 +329,13 @@ MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* s
       }
       m.learner.Save(run_dir_ + "/policy.safetensors");
     }
+    if (episode_ % config_.train.checkpoint_interval == 0) SaveCheckpoint();
   }
   summary.interrupted = interrupted;
+  // Before the final evaluation, which advances the acting stream: a resumed run continues from
+  // the state an uninterrupted one had here. Not twice for the same state (a budget that is a
+  // multiple of train.checkpoint_interval, or a resumed run with nothing left to do).
+  if (interrupted || checkpoint_episode_ != episode_) SaveCheckpoint();
   m.learner.Save(run_dir_ + "/policy.safetensors");
   if (!interrupted) {
     for (const auto& name : config_.train.final_eval) {
@@ -346,6 +356,106 @@ MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* s
                  {"interrupted", interrupted}, {"seconds", summary.seconds}})
                .dump());
   return summary;
+}
+
+namespace {
+
+// The latest update's statistics, as state.json holds them (episodes.csv repeats them per row).
+Json UpdateStatsJson(const MappoUpdateStats& u) {
+  return {{"value_loss", u.value_loss},       {"policy_loss", u.policy_loss},
+          {"entropy", u.entropy},             {"approx_kl", u.approx_kl},
+          {"clip_fraction", u.clip_fraction}, {"advantage_mean", u.advantage_mean},
+          {"return_mean", u.return_mean},     {"explained_variance", u.explained_variance},
+          {"steps", u.steps},                 {"nonfinite", u.nonfinite},
+          {"skipped", u.skipped}};
+}
+
+MappoUpdateStats UpdateStatsFromJson(const JsonView& v) {
+  v.ExpectOnlyKeys({"value_loss", "policy_loss", "entropy", "approx_kl", "clip_fraction", "advantage_mean",
+                    "return_mean", "explained_variance", "steps", "nonfinite", "skipped"});
+  // A non-finite statistic is written as null.
+  auto number = [&](const char* key) {
+    const JsonView x = v[key];
+    return x.json().is_null() ? std::nanf("") : static_cast<float>(x.Number());
+  };
+  MappoUpdateStats u;
+  u.value_loss = number("value_loss");
+  u.policy_loss = number("policy_loss");
+  u.entropy = number("entropy");
+  u.approx_kl = number("approx_kl");
+  u.clip_fraction = number("clip_fraction");
+  u.advantage_mean = number("advantage_mean");
+  u.return_mean = number("return_mean");
+  u.explained_variance = number("explained_variance");
+  u.steps = static_cast<int>(v["steps"].Integer());
+  u.nonfinite = v["nonfinite"].String();
+  u.skipped = v["skipped"].Bool();
+  return u;
+}
+
+}  // namespace
+
+void MappoTrainer::SaveCheckpoint() {
+  Impl& m = *impl_;
+  // An episode cut off by a stop request is not part of the state: a resumed run flies a fresh
+  // episode under its number (as the MASAC trainer).
+  m.buffer.DropUnfinishedEpisode();
+  const nn::TensorMap learner_tensors = m.learner.StateTensors();
+  // A non-finite network is never checkpointed: the last good checkpoint stays LATEST.
+  detail::RequireFinite(learner_tensors, run_dir_, "checkpoint", episode_);
+  const std::string learner_bytes = nn::EncodeSafetensors(learner_tensors);
+  nn::TensorMap rollout;
+  m.buffer.SaveTensors("rollout.", &rollout);
+  const std::string rollout_bytes = nn::EncodeSafetensors(rollout);
+  Json recent = Json::array();
+  for (const auto& [a, c] : m.recent) recent.push_back({a, c});
+  const Json state = {{"algorithm", "mappo"},
+                      {"episode", episode_},
+                      {"env_steps", env_steps_},
+                      {"updates", m.updates},
+                      {"evaluations", evaluations_},
+                      {"episodes_in_rollout", m.episodes_in_buffer},
+                      {"nonfinite_in_a_row", m.nonfinite},
+                      {"episode_rng", detail::RngJson(m.episode_rng)},
+                      {"recent", recent},
+                      {"last_update", UpdateStatsJson(m.last)},
+                      {"learner_fnv1a", detail::Hex(detail::Fnv1a(learner_bytes))},
+                      {"rollout_fnv1a", detail::Hex(detail::Fnv1a(rollout_bytes))}};
+  const std::string name = detail::WriteCheckpoint(
+      run_dir_, episode_, {{"learner.safetensors", learner_bytes}, {"rollout.safetensors", rollout_bytes}}, state);
+  LogEvent(Json({{"event", "checkpoint"}, {"episode", episode_}, {"path", name}}).dump());
+  checkpoint_episode_ = episode_;
+}
+
+void MappoTrainer::Resume() {
+  Impl& m = *impl_;
+  const auto [dir, state] = detail::ReadLatestCheckpoint(run_dir_);
+  const std::string source = dir + "/state.json";
+  const JsonView v(state, source);
+  COOPNAV_THROW_UNLESS(v.Has("algorithm") && v["algorithm"].String() == "mappo",
+                       source << ": not a MAPPO checkpoint (a MASAC run directory? its config.json says mappo)");
+  const std::string learner_path = dir + "/learner.safetensors", rollout_path = dir + "/rollout.safetensors";
+  const std::string learner_bytes = detail::ReadCheckedFile(dir, "learner.safetensors", v, "learner_fnv1a", std::size_t{4} << 30);
+  const std::string rollout_bytes = detail::ReadCheckedFile(dir, "rollout.safetensors", v, "rollout_fnv1a", std::size_t{4} << 30);
+  m.learner.LoadStateTensors(nn::DecodeSafetensors(learner_bytes, learner_path).tensors, learner_path);
+  m.buffer.LoadTensors(nn::DecodeSafetensors(rollout_bytes, rollout_path).tensors, "rollout.", rollout_path);
+  COOPNAV_THROW_UNLESS(m.buffer.complete(), rollout_path << ": the rollout ends inside an episode");
+  episode_ = static_cast<int>(v["episode"].IntegerIn(0, INT32_MAX));
+  env_steps_ = v["env_steps"].IntegerIn(0, INT64_MAX);
+  m.updates = v["updates"].IntegerIn(0, INT64_MAX);
+  evaluations_ = static_cast<int>(v["evaluations"].IntegerIn(0, INT32_MAX));
+  m.episodes_in_buffer = static_cast<int>(v["episodes_in_rollout"].IntegerIn(0, config_.rl.rollout_episodes - 1));
+  m.nonfinite = static_cast<int>(v["nonfinite_in_a_row"].IntegerIn(0, INT32_MAX));
+  m.episode_rng.set_state(detail::RngFromJson(v["episode_rng"]));
+  m.recent.clear();
+  const JsonView recent = v["recent"];
+  for (std::size_t k = 0; k < recent.Size(); ++k) m.recent.emplace_back(recent[k][0].Bool(), recent[k][1].Bool());
+  m.last = UpdateStatsFromJson(v["last_update"]);
+  detail::KeepLogRowsUpTo(run_dir_ + "/episodes.csv", kMappoCsvHeader, episode_);
+  if (fs::exists(run_dir_ + "/events.jsonl"))
+    detail::KeepEventsUpTo(run_dir_ + "/events.jsonl", fs::path(dir).filename().string(), episode_, m.updates);
+  LogEvent(Json({{"event", "resume"}, {"episode", episode_}, {"checkpoint", dir}}).dump());
+  checkpoint_episode_ = episode_;
 }
 
 std::unique_ptr<MappoLearner> LoadMappoRun(const std::string& path, MappoTrainConfig* config_out) {

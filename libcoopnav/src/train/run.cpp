@@ -101,14 +101,16 @@ TrainRunSummary TrainFromConfig(const std::string& config_json, const std::strin
   TrainRunSummary out;
   out.algorithm = TrainConfigAlgorithm(text, where);
   if (out.algorithm == "mappo") {
-    COOPNAV_THROW_UNLESS(!options.resume, run_dir << ": --resume is not supported for MAPPO runs; start a new run");
     MappoTrainConfig mc = ParseMappoTrainConfig(text, where);
     CheckConfigScenarios(text, where, out.algorithm, mc.sim.uav.radius);
-    if (options.seed >= 0) mc.seed = static_cast<std::uint64_t>(options.seed);
+    if (options.seed >= 0 && !options.resume) mc.seed = static_cast<std::uint64_t>(options.seed);
     if (options.episodes > 0) mc.episodes = options.episodes;
     MappoTrainer trainer(mc, run_dir);
+    if (options.resume) trainer.Resume();
+    const int first_episode = trainer.episode();
+    const long first_steps = trainer.env_steps();
     const MappoTrainSummary s = trainer.Run(mc.episodes, stop, [&](const MappoEpisodeLog& l) {
-      if (on_progress) on_progress(ProgressOf(l, l.scenario, mc.episodes, 0, 0));
+      if (on_progress) on_progress(ProgressOf(l, l.scenario, mc.episodes, first_episode, first_steps));
     });
     CopyCounters(s, &out);
     return out;

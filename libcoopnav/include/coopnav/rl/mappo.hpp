@@ -119,6 +119,8 @@ class MappoRolloutBuffer {
 
   void Add(const MappoStep& step);
   void Clear() { size_ = 0; }
+  // Drops the steps after the last episode end (an episode cut off by a stop request).
+  void DropUnfinishedEpisode();
   int size() const { return size_; }
   int num_agents() const { return num_agents_; }
   // True if every episode in the buffer has ended (the update needs whole episodes).
@@ -134,6 +136,11 @@ class MappoRolloutBuffer {
   const std::vector<float>& rewards() const { return rewards_; }
   const std::vector<char>& terminated() const { return terminated_; }
   const std::vector<char>& ends() const { return ends_; }
+
+  // The stored steps under `prefix` (checkpoints); Load throws naming `source` and the tensor if
+  // a tensor is missing or its shape does not fit this buffer's agent count.
+  void SaveTensors(const std::string& prefix, nn::TensorMap* out) const;
+  void LoadTensors(const nn::TensorMap& in, const std::string& prefix, const std::string& source);
 
  private:
   void Grow(int capacity);

@@ -15,8 +15,14 @@
 //    "eval": {"interval", "episodes", "intervention", "deterministic"},
 //    "train": {"log_window", "max_episode_steps", "max_nonfinite_updates", "final_eval"}}
 // Run directory: config.json (resolved), episodes.csv (one row per training episode),
-// events.jsonl (evaluations, updates with non-finite losses, final evaluations, end) and
-// policy.safetensors (the MappoLearner state, rewritten at every evaluation and at the end).
+// events.jsonl (evaluations, updates with non-finite losses, checkpoints, resume, final
+// evaluations, end), policy.safetensors (the MappoLearner state, rewritten at every evaluation
+// and at the end), and the MASAC trainer's checkpoint layout (train/checkpoint.hpp):
+// checkpoint-<episode>/ with learner.safetensors (MappoLearner::StateTensors: networks, Adam
+// moments, RNG streams, value-normalisation statistics), rollout.safetensors (the episodes
+// collected since the last update) and state.json (counters, episode RNG, recent outcomes, the
+// latest update's statistics, checksums), and LATEST. Resume() continues from LATEST; a run of
+// 2n episodes equals n + Resume() + n bit for bit (one thread, the same config).
 #pragma once
 
 #include <atomic>
@@ -45,6 +51,7 @@ struct MappoLoopConfig {
   int max_episode_steps = 0;                 // training episodes only, as TrainLoopConfig's
   int max_nonfinite_updates = 5;             // consecutive updates with a non-finite loss before stopping
   std::vector<std::string> final_eval = {};  // scenarios evaluated zero-shot at the end
+  int checkpoint_interval = 50;              // episodes between checkpoints (also one at the end of Run)
 };
 
 // TaskConfig with the intervention switched off, MAPPO's default.
@@ -99,12 +106,21 @@ struct MappoTrainSummary {
 
 class MappoTrainer {
  public:
-  // Creates `run_dir`, writes config.json and the episodes.csv header; builds learner and envs.
+  // Creates `run_dir`, writes config.json and (if absent, as the MASAC trainer) the episodes.csv
+  // header; builds learner and envs.
   MappoTrainer(const MappoTrainConfig& config, std::string run_dir);
   ~MappoTrainer();
 
+  // Continues from the checkpoint LATEST names: learner, rollout, counters and RNG states; drops
+  // the episodes.csv rows and events.jsonl lines logged after it. Throws naming the file when the
+  // checkpoint is missing, corrupt (checksums) or does not fit this config.
+  void Resume();
+  // Writes a checkpoint of the current state (Run does, every train.checkpoint_interval episodes
+  // and before it returns). An episode cut off by a stop is not in it.
+  void SaveCheckpoint();
+
   // Trains until `max_episodes` training episodes (<= 0: the config's budget) or *stop is set
-  // (checked between steps). Writes policy.safetensors before returning.
+  // (checked between steps). Writes a checkpoint and policy.safetensors before returning.
   MappoTrainSummary Run(int max_episodes = 0, const std::atomic<bool>* stop = nullptr,
                         const std::function<void(const MappoEpisodeLog&)>& on_episode = {});
 
@@ -115,6 +131,7 @@ class MappoTrainer {
   const std::string& run_dir() const { return run_dir_; }
   int episode() const { return episode_; }
   long env_steps() const { return env_steps_; }
+  long updates() const;
   MappoLearner& learner();
 
  private:
@@ -127,6 +144,7 @@ class MappoTrainer {
   int episode_ = 0;
   long env_steps_ = 0;
   int evaluations_ = 0;
+  int checkpoint_episode_ = -1;  // the episode of the newest checkpoint written or resumed from
 };
 
 // Loads a trained MAPPO team: `path` is a run directory (config.json + policy.safetensors) or a

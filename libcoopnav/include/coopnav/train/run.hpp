@@ -1,7 +1,7 @@
 // One training run from a config, whichever trainer it needs, and the evaluation of a trained or
 // scripted team: the pieces `coopnav-train`, `coopnav-eval` and the experiment runner share.
 //   TrainFromConfig: dispatches on the config's "algorithm" (MASAC Trainer with the curriculum, or
-//     MappoTrainer), applies seed/budget overrides, resumes a MASAC run directory on request.
+//     MappoTrainer), applies seed/budget overrides, resumes a run directory of either on request.
 //   EvalTeam: a policy together with the simulator/task config it was trained with, evaluated by
 //     RunRollouts (task/rollout.hpp) with the S12 metrics.
 #pragma once
@@ -27,7 +27,7 @@ class MappoLearner;
 struct TrainRunOptions {
   std::int64_t seed = -1;  // >= 0 overrides the config's seed (ignored on resume)
   int episodes = 0;        // > 0 overrides the episode budget
-  bool resume = false;     // continue the newest checkpoint of the run directory (MASAC only)
+  bool resume = false;     // continue the newest checkpoint of the run directory (either trainer)
 };
 
 // What the progress callback sees after each training episode (both trainers).
