@@ -47,18 +47,20 @@ TEST_CASE("The shipped experiment plans load and list their cells variant by see
   CHECK(paper.episodes == 1500);
   CHECK(paper.train_scenarios == std::vector<std::string>{"maze_05"});
   CHECK(paper.eval_scenarios == std::vector<std::string>{"maze_05", "maze_mix"});
-  REQUIRE(paper.variants.size() == 12);
+  REQUIRE(paper.variants.size() == 13);
   CHECK(paper.variants[0].paper == "full");
   CHECK(paper.variants[1].name == "full_safety");
   CHECK(paper.variants[1].paper.empty());  // beyond the paper: no paper row to compare with
   CHECK(paper.variants[2].algorithm == "mappo");
   CHECK(paper.variants[3].algorithm == "mappo");
   CHECK(paper.variants[3].name == "mappo_safety");
-  CHECK(paper.variants[10].scripted == "greedy+intervention");
-  CHECK(paper.variants[10].paper == "greedy+intervention");
-  CHECK(paper.variants[11].scripted == "greedy+intervention+safety");
+  CHECK(paper.variants[4].name == "mappo_value_norm");
+  CHECK(paper.variants[4].algorithm == "mappo");
+  CHECK(paper.variants[11].scripted == "greedy+intervention");
+  CHECK(paper.variants[11].paper == "greedy+intervention");
+  CHECK(paper.variants[12].scripted == "greedy+intervention+safety");
   const auto cells = PlanCells(paper);
-  REQUIRE(cells.size() == 36);
+  REQUIRE(cells.size() == 39);
   CHECK(cells[7].variant == 2);
   CHECK(cells[7].seed == 2);
   CHECK(cells[7].dir == "cells/mappo/seed-2");
