@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The main job of the README's first command: validate the built-in scenarios, train a team on
-# maze_01 with data/configs/quick.json (about 4-5 minutes on 2 cores, docs/notebook.md), and evaluate it next to
+# maze_01 with data/configs/quick.json (about 6 minutes on 2 cores, docs/notebook.md), and evaluate it next to
 # the scripted baselines, then fly the shipped team (data/policies/builtin, trained through the
 # full curriculum with the safety filter) beside it on the unseen maze_mix. DEMO_EPISODES
 # overrides the training budget.
