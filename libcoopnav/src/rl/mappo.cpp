@@ -214,21 +214,14 @@ void MappoRolloutBuffer::LoadTensors(const nn::TensorMap& in, const std::string&
   COOPNAV_THROW_UNLESS(size >= 0 && static_cast<float>(size) == meta.data[0], source << ": " << prefix << "meta: bad size " << meta.data[0]);
   if (size > states_.rows()) Grow(size);
   RlMatrix m;
-  auto block = [&](const char* name, RlMatrix* dst) {
-    detail::TensorMatrix(detail::NeedTensor(in, prefix + name, source), size, dst->cols(), source + ": " + prefix + name, &m);
-    dst->topRows(size) = m;
-  };
+  auto block = [&](const char* name, RlMatrix* dst) { detail::LoadRows(in, prefix + name, size, source, &m, dst); };
   block("states", &states_);
   block("next_states", &next_states_);
   block("views", &views_);
   block("raw_actions", &raw_actions_);
   block("log_probs", &log_probs_);
   block("active", &active_);
-  auto vec = [&](const char* name) -> const std::vector<float>& {
-    const nn::Tensor& t = detail::NeedTensor(in, prefix + name, source);
-    COOPNAV_THROW_UNLESS(static_cast<int>(t.data.size()) == size, source << ": " << prefix << name << ": expected " << size << " values");
-    return t.data;
-  };
+  auto vec = [&](const char* name) -> const std::vector<float>& { return detail::NeedValues(in, prefix + name, size, source); };
   const auto& rewards = vec("rewards");
   const auto& terminated = vec("terminated");
   const auto& ends = vec("ends");

@@ -161,17 +161,10 @@ void ReplayBuffer::LoadTensors(const nn::TensorMap& in, const std::string& prefi
                               << " agents, this run has " << capacity_ << " for " << num_agents_);
   COOPNAV_THROW_UNLESS(size >= 0 && size <= capacity_ && head >= 0 && head < capacity_, source << ": bad replay meta");
   RlMatrix m;
-  detail::TensorMatrix(detail::NeedTensor(in, prefix + "obs", source), size, obs_.cols(), source + ": " + prefix + "obs", &m);
-  obs_.topRows(size) = m;
-  detail::TensorMatrix(detail::NeedTensor(in, prefix + "next_obs", source), size, next_obs_.cols(), source + ": " + prefix + "next_obs", &m);
-  next_obs_.topRows(size) = m;
-  detail::TensorMatrix(detail::NeedTensor(in, prefix + "actions", source), size, actions_.cols(), source + ": " + prefix + "actions", &m);
-  actions_.topRows(size) = m;
-  auto vec = [&](const char* name) -> const std::vector<float>& {
-    const nn::Tensor& t = detail::NeedTensor(in, prefix + name, source);
-    COOPNAV_THROW_UNLESS(static_cast<int>(t.data.size()) == size, source << ": " << prefix << name << ": expected " << size << " values");
-    return t.data;
-  };
+  detail::LoadRows(in, prefix + "obs", size, source, &m, &obs_);
+  detail::LoadRows(in, prefix + "next_obs", size, source, &m, &next_obs_);
+  detail::LoadRows(in, prefix + "actions", size, source, &m, &actions_);
+  auto vec = [&](const char* name) -> const std::vector<float>& { return detail::NeedValues(in, prefix + name, size, source); };
   const auto& reward = vec("reward");
   const auto& done = vec("done");
   const auto& scenario = vec("scenario");

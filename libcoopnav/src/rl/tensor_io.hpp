@@ -76,4 +76,20 @@ inline void TensorMatrix(const nn::Tensor& t, std::int64_t rows, std::int64_t co
   std::copy(t.data.begin(), t.data.end(), out->data());
 }
 
+// The buffers' Load: tensor `name` of `in` as the first `rows` rows of `dst` (its column count
+// checked), through the scratch matrix `scratch`.
+inline void LoadRows(const nn::TensorMap& in, const std::string& name, int rows, const std::string& source,
+                     nn::Matrix* scratch, nn::Matrix* dst) {
+  TensorMatrix(NeedTensor(in, name, source), rows, dst->cols(), source + ": " + name, scratch);
+  dst->topRows(rows) = *scratch;
+}
+
+// The buffers' Load: tensor `name` of `in`, which must hold exactly `size` values.
+inline const std::vector<float>& NeedValues(const nn::TensorMap& in, const std::string& name, int size,
+                                            const std::string& source) {
+  const nn::Tensor& t = NeedTensor(in, name, source);
+  COOPNAV_THROW_UNLESS(static_cast<int>(t.data.size()) == size, source << ": " << name << ": expected " << size << " values");
+  return t.data;
+}
+
 }  // namespace coopnav::detail
