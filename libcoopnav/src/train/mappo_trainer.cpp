@@ -360,33 +360,29 @@ MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* s
 
 namespace {
 
-// The latest update's statistics, as state.json holds them (episodes.csv repeats them per row).
+// The latest update's statistics, as state.json holds them (episodes.csv repeats them per row):
+// the float fields by name, then steps, nonfinite and skipped. A non-finite one is written as null.
+constexpr std::pair<const char*, float MappoUpdateStats::*> kUpdateFloats[] = {
+    {"value_loss", &MappoUpdateStats::value_loss},       {"policy_loss", &MappoUpdateStats::policy_loss},
+    {"entropy", &MappoUpdateStats::entropy},             {"approx_kl", &MappoUpdateStats::approx_kl},
+    {"clip_fraction", &MappoUpdateStats::clip_fraction}, {"advantage_mean", &MappoUpdateStats::advantage_mean},
+    {"return_mean", &MappoUpdateStats::return_mean},     {"explained_variance", &MappoUpdateStats::explained_variance}};
+
 Json UpdateStatsJson(const MappoUpdateStats& u) {
-  return {{"value_loss", u.value_loss},       {"policy_loss", u.policy_loss},
-          {"entropy", u.entropy},             {"approx_kl", u.approx_kl},
-          {"clip_fraction", u.clip_fraction}, {"advantage_mean", u.advantage_mean},
-          {"return_mean", u.return_mean},     {"explained_variance", u.explained_variance},
-          {"steps", u.steps},                 {"nonfinite", u.nonfinite},
-          {"skipped", u.skipped}};
+  Json j = {{"steps", u.steps}, {"nonfinite", u.nonfinite}, {"skipped", u.skipped}};
+  for (const auto& [key, field] : kUpdateFloats) j[key] = u.*field;
+  return j;
 }
 
 MappoUpdateStats UpdateStatsFromJson(const JsonView& v) {
-  v.ExpectOnlyKeys({"value_loss", "policy_loss", "entropy", "approx_kl", "clip_fraction", "advantage_mean",
-                    "return_mean", "explained_variance", "steps", "nonfinite", "skipped"});
-  // A non-finite statistic is written as null.
-  auto number = [&](const char* key) {
-    const JsonView x = v[key];
-    return x.json().is_null() ? std::nanf("") : static_cast<float>(x.Number());
-  };
+  std::vector<std::string> keys = {"steps", "nonfinite", "skipped"};
+  for (const auto& f : kUpdateFloats) keys.push_back(f.first);
+  v.ExpectOnlyKeys(keys);
   MappoUpdateStats u;
-  u.value_loss = number("value_loss");
-  u.policy_loss = number("policy_loss");
-  u.entropy = number("entropy");
-  u.approx_kl = number("approx_kl");
-  u.clip_fraction = number("clip_fraction");
-  u.advantage_mean = number("advantage_mean");
-  u.return_mean = number("return_mean");
-  u.explained_variance = number("explained_variance");
+  for (const auto& [key, field] : kUpdateFloats) {
+    const JsonView x = v[key];
+    u.*field = x.json().is_null() ? std::nanf("") : static_cast<float>(x.Number());
+  }
   u.steps = static_cast<int>(v["steps"].Integer());
   u.nonfinite = v["nonfinite"].String();
   u.skipped = v["skipped"].Bool();
