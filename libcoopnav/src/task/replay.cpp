@@ -43,9 +43,20 @@ void AppendNumber(double x, int decimals, std::string* out) {
   out->append(buf, static_cast<std::size_t>(len));
 }
 
+// JSON text that can sit inside a <script> element: "</script" or "<!--" would change how the
+// HTML parser reads it. '<' occurs only inside JSON strings, where \u003c is the same character.
+std::string ScriptSafe(const std::string& json) {
+  std::string out;
+  out.reserve(json.size());
+  for (char c : json) {
+    if (c == '<') out += "\\u003c"; else out += c;
+  }
+  return out;
+}
+
 void AppendString(const std::string& s, std::string* out) {
   // Invalid UTF-8 (a scenario named after a file) becomes U+FFFD instead of throwing.
-  *out += Json(s).dump(-1, ' ', false, Json::error_handler_t::replace);
+  *out += ScriptSafe(Json(s).dump(-1, ' ', false, Json::error_handler_t::replace));
 }
 
 void AppendKey(const char* key, std::string* out) {
@@ -85,17 +96,6 @@ void AppendPerFrame(const char* key, const std::vector<ReplayFrame>& frames, std
     *out += ']';
   }
   *out += ']';
-}
-
-// JSON text that can sit inside a <script> element: "</script" or "<!--" would change how the
-// HTML parser reads it. '<' occurs only inside JSON strings, where \u003c is the same character.
-std::string ScriptSafe(const std::string& json) {
-  std::string out;
-  out.reserve(json.size());
-  for (char c : json) {
-    if (c == '<') out += "\\u003c"; else out += c;
-  }
-  return out;
 }
 
 void AppendScene(const Scenario& s, std::string* out) {
@@ -331,7 +331,7 @@ std::string ReplayJson(const Replay& replay) {
   Json team = Json::array();
   for (int k = 0; k < kNumTeamRewardTerms; ++k) team.push_back(ToString(static_cast<TeamRewardTerm>(k)));
   head["team_terms"] = team;
-  out = head.dump(-1, ' ', false, Json::error_handler_t::replace);
+  out = ScriptSafe(head.dump(-1, ' ', false, Json::error_handler_t::replace));
   out.pop_back();  // the closing brace; scenes and episodes follow
   out += ',';
   AppendKey("scenes", &out);
@@ -364,7 +364,7 @@ std::string ReplayHtml(const Replay& replay, const std::string& title) {
   out.append(page, 0, title_at);
   out += ScriptSafe(Json(title).dump());
   out.append(page, title_at + title_marker.size(), data_at - title_at - title_marker.size());
-  out += ScriptSafe(ReplayJson(replay));
+  out += ReplayJson(replay);  // script-safe as written: every string in it went through ScriptSafe
   out.append(page, data_at + data_marker.size(), std::string::npos);
   return out;
 }

@@ -105,7 +105,8 @@ class ReplayRecorder {
 };
 
 // The replay as JSON (the page's data; docs/replay.md lists the keys). Numbers rounded: metres
-// to mm (LiDAR ranges to cm), everything else to 3 decimals.
+// to mm (LiDAR ranges to cm), everything else to 3 decimals. Every "<" in a string is written
+// as \u003c, so the text can sit in a <script> element as it is.
 std::string ReplayJson(const Replay& replay);
 // The page: the HTML template (src/task/replay_page.html) with ReplayJson embedded. `title`
 // heads the page.
