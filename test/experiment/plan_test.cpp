@@ -47,7 +47,7 @@ TEST_CASE("The shipped experiment plans load and list their cells variant by see
   CHECK(paper.episodes == 1500);
   CHECK(paper.train_scenarios == std::vector<std::string>{"maze_05"});
   CHECK(paper.eval_scenarios == std::vector<std::string>{"maze_05", "maze_mix"});
-  REQUIRE(paper.variants.size() == 13);
+  REQUIRE(paper.variants.size() == 14);
   CHECK(paper.variants[0].paper == "full");
   CHECK(paper.variants[1].name == "full_safety");
   CHECK(paper.variants[1].paper.empty());  // beyond the paper: no paper row to compare with
@@ -56,17 +56,38 @@ TEST_CASE("The shipped experiment plans load and list their cells variant by see
   CHECK(paper.variants[3].name == "mappo_safety");
   CHECK(paper.variants[4].name == "mappo_value_norm");
   CHECK(paper.variants[4].algorithm == "mappo");
-  CHECK(paper.variants[11].scripted == "greedy+intervention");
-  CHECK(paper.variants[11].paper == "greedy+intervention");
-  CHECK(paper.variants[12].scripted == "greedy+intervention+safety");
+  CHECK(paper.variants[5].name == "mappo_mlp");
+  CHECK(paper.variants[5].paper.empty());
+  CHECK(paper.variants[12].scripted == "greedy+intervention");
+  CHECK(paper.variants[12].paper == "greedy+intervention");
+  CHECK(paper.variants[13].scripted == "greedy+intervention+safety");
+  // The plan's MAPPO is the recurrent one over the plan's MASAC window; its MLP row beside it.
+  const MappoTrainConfig rmappo = ParseMappoTrainConfig(paper.variants[2].config_json, "mappo");
+  CHECK(rmappo.rl.recurrent);
+  CHECK(rmappo.rl.value_norm);
+  CHECK(rmappo.rl.window == 8);
+  CHECK(rmappo.rl.window == ParseTrainConfig(paper.variants[0].config_json, "full").rl.window);
+  const MappoTrainConfig mlp = ParseMappoTrainConfig(paper.variants[5].config_json, "mappo_mlp");
+  CHECK_FALSE(mlp.rl.recurrent);
+  CHECK_FALSE(mlp.rl.value_norm);
+  CHECK(mlp.rl.reward_scale == Approx(0.1));
+  CHECK(ParseMappoTrainConfig(paper.variants[4].config_json, "vn").rl.value_norm);
+  CHECK_FALSE(ParseMappoTrainConfig(paper.variants[4].config_json, "vn").rl.recurrent);
   const auto cells = PlanCells(paper);
-  REQUIRE(cells.size() == 39);
+  REQUIRE(cells.size() == 42);
   CHECK(cells[7].variant == 2);
   CHECK(cells[7].seed == 2);
   CHECK(cells[7].dir == "cells/mappo/seed-2");
 
   const ExperimentPlan smoke = LoadPlan(kData + "/experiments/smoke.json");
   CHECK(PlanCells(smoke).size() == 6);
+
+  // The recurrent MAPPO sweep: one factor at a time around configs/mappo.json.
+  const ExperimentPlan sweep = LoadPlan(kData + "/experiments/mappo_sweep.json");
+  REQUIRE(sweep.variants.size() == 8);
+  CHECK(sweep.variants[0].name == "base");
+  for (const auto& v : sweep.variants) CHECK(v.algorithm == "mappo");
+  CHECK(ParseMappoTrainConfig(sweep.variants[2].config_json, "lr").rl.actor_lr == Approx(1e-3));
 }
 
 TEST_CASE("A cell's training config is the variant's config with the plan's overrides, budget and scenarios", "[experiment][plan]") {

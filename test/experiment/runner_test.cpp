@@ -21,13 +21,14 @@ namespace fs = std::filesystem;
 namespace {
 const std::string kData = std::string(COOPNAV_SOURCE_DIR) + "/data";
 
-// smoke.json cut down to the full framework and greedy, one seed, maze_01 only.
-std::string TinyPlan(const std::string& dir) {
+// smoke.json cut down to the full framework and greedy (or MAPPO), one seed, maze_01 only.
+std::string TinyPlan(const std::string& dir, bool mappo = false) {
   nlohmann::json j = nlohmann::json::parse(ReadFile(kData + "/experiments/smoke.json"));
   j["seeds"] = {5};
   j["episodes"] = 3;
   j["eval"]["scenarios"] = {"maze_01"};
   j["variants"] = {{{"name", "full"}, {"config", kData + "/configs/paper.json"}}, {{"name", "greedy"}, {"scripted", "greedy"}}};
+  if (mappo) j["variants"] = {{{"name", "mappo"}, {"config", kData + "/configs/mappo.json"}}};
   fs::create_directories(dir);
   const std::string path = dir + "/plan.json";
   std::ofstream(path) << j.dump(2);
@@ -91,6 +92,29 @@ TEST_CASE("Finished cells are skipped and a half-written cell resumes its traini
   changed.eval_episodes = 3;
   CHECK_THROWS_WITH(CheckCellSpec(changed, out, cells[1]), Catch::Contains("different plan"));
   CHECK_THROWS_WITH(WriteExperimentReport(changed, out), Catch::Contains(cells[0].dir));
+}
+
+TEST_CASE("A half-written MAPPO cell resumes its training from the checkpoint", "[experiment][runner][mappo]") {
+  const std::string root = std::string(COOPNAV_BINARY_DIR) + "/test_runs/experiment_runner_mappo";
+  fs::remove_all(root);
+  const ExperimentPlan plan = LoadPlan(TinyPlan(root, /*mappo=*/true));
+  const std::string out = root + "/out";
+  const auto cells = PlanCells(plan);
+  REQUIRE(cells.size() == 1);
+  CHECK(RunCell(plan, out, cells[0]));
+  const std::string dir = out + "/" + cells[0].dir;
+  const std::string policy = ReadFile(dir + "/run/policy.safetensors");
+  CHECK(fs::exists(dir + "/run/LATEST"));
+  fs::remove(dir + "/DONE");
+  std::vector<std::string> lines;
+  CHECK(RunCell(plan, out, cells[0], nullptr, [&](const std::string& l) { lines.push_back(l); }));
+  bool resumed = false;
+  for (const auto& l : lines) resumed = resumed || l.find("resuming from checkpoint-") != std::string::npos;
+  CHECK(resumed);
+  const CellResult r = ParseCellResult(ReadFile(dir + "/result.json"), "result.json");
+  CHECK(r.algorithm == "mappo");
+  CHECK(r.train_episodes == 3);
+  CHECK(ReadFile(dir + "/run/policy.safetensors") == policy);  // nothing left to train
 }
 
 TEST_CASE("A stop request before a cell finishes leaves it unfinished", "[experiment][runner]") {

@@ -72,6 +72,10 @@ TEST_CASE("MappoConfig has documented defaults and strict parsing", "[rl][mappo]
   CHECK(d.clip_ratio == Approx(0.2));
   CHECK(d.gae_lambda == Approx(0.95));
   CHECK(d.shared_actor);
+  CHECK_FALSE(d.recurrent);
+  CHECK(d.window == 16);
+  CHECK(d.chunk_length == 10);
+  CHECK_FALSE(d.value_norm);
   const coopnav::MappoConfig c = coopnav::ParseMappoConfig(R"({"hidden": 32, "epochs": 3, "shared_actor": false})", "t.json");
   CHECK(c.hidden == 32);
   CHECK(c.epochs == 3);
@@ -88,6 +92,14 @@ TEST_CASE("MappoConfig has documented defaults and strict parsing", "[rl][mappo]
   const coopnav::MappoTrainConfig t = coopnav::LoadMappoTrainConfig(path);
   CHECK_FALSE(t.task.intervention.enabled);
   CHECK_FALSE(t.eval.intervention);
+  // As its authors ship it: recurrent over the environment's window, value normalisation.
+  CHECK(t.rl.recurrent);
+  CHECK(t.rl.value_norm);
+  CHECK(t.rl.window == t.task.obs.history);
+  CHECK_THROWS_WITH(coopnav::ParseMappoTrainConfig(R"({"obs": {"history": 8}, "rl": {"recurrent": true}})", "w.json"),
+                    Contains("w.json") && Contains("/rl") && Contains("window (16) must equal obs.history (8)"));
+  CHECK_NOTHROW(coopnav::ParseMappoTrainConfig(R"({"obs": {"history": 8}, "rl": {"recurrent": false}})", "w.json"));
+  CHECK_THROWS_WITH(coopnav::ParseMappoConfig(R"({"chunk_length": 0})", "t.json"), Contains("/chunk_length"));
   CHECK(coopnav::TrainConfigAlgorithm(coopnav::ReadFile(path), path) == "mappo");
   CHECK(coopnav::TrainConfigAlgorithm(R"({"seed": 1})", "m.json") == "masac");
   CHECK_THROWS_WITH(coopnav::TrainConfigAlgorithm(R"({"algorithm": "ppo"})", "m.json"), Contains("/algorithm"));

@@ -26,7 +26,7 @@ namespace {
 // The tiny arena of the MASAC trainer tests (40-step episodes), tiny networks, an update every
 // 2 episodes (so a checkpoint after an odd episode holds a half-filled rollout), evaluations and a
 // zero-shot final evaluation (both advance the acting stream).
-MappoTrainConfig TinyMappo(const std::string& dir, bool value_norm) {
+MappoTrainConfig TinyMappo(const std::string& dir, bool value_norm, bool recurrent = false) {
   const TrainConfig masac = test::TinyConfig(dir);  // writes dir/tiny_arena.json
   MappoTrainConfig c;
   c.seed = 11;
@@ -38,6 +38,10 @@ MappoTrainConfig TinyMappo(const std::string& dir, bool value_norm) {
   c.rl.epochs = 2;
   c.rl.num_minibatches = 2;
   c.rl.value_norm = value_norm;
+  c.rl.recurrent = recurrent;
+  c.task.obs.history = 4;
+  c.rl.window = 4;
+  c.rl.chunk_length = 7;
   c.eval.interval = 2;
   c.eval.episodes = 2;
   c.train.final_eval = c.scenarios;
@@ -68,9 +72,11 @@ std::string Latest(const std::string& run) {
 }  // namespace
 
 TEST_CASE("A MAPPO run of 2n episodes equals n, checkpoint, resume, n more", "[train][mappo][resume]") {
-  const bool value_norm = GENERATE(false, true);
-  const std::string dir = test::TempDir(std::string("mappo_resume") + (value_norm ? "_vn" : ""));
-  const MappoTrainConfig c = TinyMappo(dir, value_norm);
+  // 0: MLP, 1: MLP + value normalisation, 2: recurrent + value normalisation.
+  const int mode = GENERATE(0, 1, 2);
+  const bool value_norm = mode >= 1;
+  const std::string dir = test::TempDir("mappo_resume_" + std::to_string(mode));
+  const MappoTrainConfig c = TinyMappo(dir, value_norm, /*recurrent=*/mode == 2);
   MappoTrainer straight(c, dir + "/straight");
   straight.Run(6);
   {
@@ -173,13 +179,16 @@ TEST_CASE("A corrupt or mismatched MAPPO checkpoint is refused naming the file",
   WriteFileAtomic(run + "/LATEST", "../elsewhere\n");
   refused(c, run + "/LATEST", "not a checkpoint name");
   WriteFileAtomic(run + "/LATEST", fs::path(ckpt).filename().string() + "\n");
-  // A config that does not fit the checkpoint: other network sizes, value_norm switched on.
+  // A config that does not fit the checkpoint: other network sizes, value_norm or recurrent switched on.
   MappoTrainConfig wider = c;
   wider.rl.hidden = 32;
   refused(wider, ckpt + "/learner.safetensors", "actor0");
   MappoTrainConfig normed = c;
   normed.rl.value_norm = true;
   refused(normed, ckpt + "/learner.safetensors", "missing tensor value_norm");
+  MappoTrainConfig recurrent = c;
+  recurrent.rl.recurrent = true;
+  refused(recurrent, ckpt + "/learner.safetensors", "holds an MLP MAPPO learner but this config has rl.recurrent on");
   // A MASAC checkpoint is not a MAPPO one.
   {
     const TrainConfig masac = test::TinyConfig(dir);

@@ -77,9 +77,8 @@ bool RunCell(const ExperimentPlan& plan, const std::string& out_dir, const PlanC
   if (v.trained()) {
     const std::string run_dir = dir + "/run";
     TrainRunOptions options;
-    // A MASAC cell with a checkpoint resumes; a MAPPO cell (MappoTrainer::Resume is not wired in
-    // here yet) or one without a checkpoint restarts.
-    options.resume = v.algorithm == "masac" && fs::is_regular_file(run_dir + "/LATEST");
+    // A cell with a checkpoint resumes (MASAC or MAPPO); one without restarts.
+    options.resume = fs::is_regular_file(run_dir + "/LATEST");
     const std::string source = plan.source + ": variant '" + v.name + "' seed " + std::to_string(cell.seed);
     auto progress = [&](const TrainProgress& p) {
       if (p.episode % 10 != 0 && p.episode != p.budget) return;

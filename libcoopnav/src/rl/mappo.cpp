@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
@@ -19,8 +20,9 @@ constexpr float kLog2Pi = 1.8378770664093453f;
 // One list serves the reader and the writer. NUM(name, lo, hi), INT(name, lo, hi), BOOL(name).
 #define COOPNAV_MAPPO_FIELDS(NUM, INT, BOOL)                                                                 \
   INT(hidden, 1, 65536) INT(critic_hidden, 1, 65536) BOOL(shared_actor) NUM(initial_log_std, -20, 5)          \
-  NUM(log_std_min, -20, 5) NUM(log_std_max, -20, 5) INT(rollout_episodes, 1, 100000) INT(epochs, 1, 10000)    \
-  INT(num_minibatches, 1, 100000) NUM(gamma, 0, 1) NUM(gae_lambda, 0, 1) NUM(clip_ratio, 0, 10)               \
+  NUM(log_std_min, -20, 5) NUM(log_std_max, -20, 5) BOOL(recurrent) INT(window, 1, 4096)                      \
+  INT(rollout_episodes, 1, 100000) INT(epochs, 1, 10000) INT(num_minibatches, 1, 100000)                      \
+  INT(chunk_length, 1, 100000) NUM(gamma, 0, 1) NUM(gae_lambda, 0, 1) NUM(clip_ratio, 0, 10)               \
   NUM(value_clip, -kBig, kBig) NUM(entropy_coef, -kBig, kBig) NUM(value_coef, 0, kBig) NUM(reward_scale, 0, kBig) \
   BOOL(value_norm) BOOL(normalize_advantages) NUM(actor_lr, 0, 1) NUM(critic_lr, 0, 1) NUM(max_grad_norm, -kBig, kBig)
 
@@ -38,6 +40,25 @@ Rng::State RngFromTensor(const nn::Tensor& t, const std::string& source, const s
   const std::vector<std::uint64_t> w = detail::UnpackU64(t, 4, source + ": " + name);
   return Rng::State{w[0], w[1], w[2], w[3]};
 }
+
+// Rows of the recurrent inputs: entry e of `index` (MappoWindowRows) picks row index[e] of
+// `rows_of`, or -1 row e / window of `next_rows_of`; columns [col, col + width).
+void GatherWindows(const RlMatrix& rows_of, const RlMatrix& next_rows_of, const std::vector<int>& index, int window,
+                   Eigen::Index col, Eigen::Index width, RlMatrix* out) {
+  out->resize(static_cast<Eigen::Index>(index.size()), width);
+  for (std::size_t e = 0; e < index.size(); ++e) {
+    const int s = index[e];
+    const Eigen::Index row = static_cast<Eigen::Index>(e);
+    if (s >= 0) {
+      out->row(row) = rows_of.block(s, col, 1, width);
+    } else {
+      out->row(row) = next_rows_of.block(row / window, col, 1, width);
+    }
+  }
+}
+
+// Windows per recurrent inference call: bounds the LSTM workspace (4 H x windows * K floats per buffer).
+constexpr Eigen::Index kInferBlock = 512;
 
 std::uint64_t Fnv1a(const void* data, std::size_t n, std::uint64_t h) {
   const auto* p = static_cast<const unsigned char*>(data);
@@ -62,6 +83,8 @@ void MappoConfig::Validate(const std::string& source) const {
   COOPNAV_THROW_UNLESS(rollout_episodes >= 1, source << ": /rollout_episodes: expected >= 1, got " << rollout_episodes);
   COOPNAV_THROW_UNLESS(epochs >= 1, source << ": /epochs: expected >= 1, got " << epochs);
   COOPNAV_THROW_UNLESS(num_minibatches >= 1, source << ": /num_minibatches: expected >= 1, got " << num_minibatches);
+  COOPNAV_THROW_UNLESS(window >= 1, source << ": /window: expected >= 1, got " << window);
+  COOPNAV_THROW_UNLESS(chunk_length >= 1, source << ": /chunk_length: expected >= 1, got " << chunk_length);
   COOPNAV_THROW_UNLESS(gamma >= 0.0f && gamma <= 1.0f, source << ": /gamma: expected in [0, 1], got " << gamma);
   COOPNAV_THROW_UNLESS(gae_lambda >= 0.0f && gae_lambda <= 1.0f,
                        source << ": /gae_lambda: expected in [0, 1], got " << gae_lambda);
@@ -135,6 +158,39 @@ void ComputeGae(const std::vector<float>& rewards, const std::vector<float>& val
     (*returns)[k] = static_cast<float>(adv + values[k]);
     next_adv = adv;
   }
+}
+
+std::vector<std::pair<int, int>> MappoChunks(const std::vector<char>& ends, int size, int length) {
+  COOPNAV_THROW_UNLESS(length >= 1, "MappoChunks: length: expected >= 1, got " << length);
+  COOPNAV_THROW_UNLESS(size >= 0 && static_cast<std::size_t>(size) <= ends.size(), "MappoChunks: size " << size << " out of range");
+  COOPNAV_THROW_UNLESS(size == 0 || ends[static_cast<std::size_t>(size - 1)], "MappoChunks: the last step must end its episode");
+  std::vector<std::pair<int, int>> chunks;
+  int first = 0;
+  for (int t = 0; t < size; ++t) {
+    if (t + 1 - first == length || ends[static_cast<std::size_t>(t)]) {
+      chunks.emplace_back(first, t + 1 - first);
+      first = t + 1;
+    }
+  }
+  return chunks;
+}
+
+std::vector<int> MappoWindowRows(const std::vector<char>& ends, int size, int window, bool next) {
+  COOPNAV_THROW_UNLESS(window >= 1, "MappoWindowRows: window: expected >= 1, got " << window);
+  COOPNAV_THROW_UNLESS(size >= 0 && static_cast<std::size_t>(size) <= ends.size(), "MappoWindowRows: size " << size << " out of range");
+  std::vector<int> rows(static_cast<std::size_t>(size) * static_cast<std::size_t>(window));
+  int episode_start = 0;
+  for (int t = 0; t < size; ++t) {
+    // Slot k of step t's window holds step t - (K - 1) + k (next: one later), never before the
+    // episode's first step; the newest slot of the next window is step t's next_obs.
+    const int newest = next ? t + 1 : t;
+    for (int k = 0; k < window; ++k) {
+      const int source = newest - (window - 1) + k;
+      rows[static_cast<std::size_t>(t) * window + k] = next && source == t + 1 ? -1 : std::max(source, episode_start);
+    }
+    if (ends[static_cast<std::size_t>(t)]) episode_start = t + 1;
+  }
+  return rows;
 }
 
 // ---- rollout buffer -----------------------------------------------------------------------------
@@ -279,7 +335,8 @@ void SquashCorrection(const nn::Matrix& u, nn::Matrix* out) {
 // ---- learner ------------------------------------------------------------------------------------
 
 struct MappoLearner::Actor {
-  nn::Mlp mlp;
+  nn::Lstm lstm;  // recurrent only
+  nn::Mlp mlp;    // recurrent: the head on the LSTM's last hidden state
   nn::Parameter log_std{1, kActionDim, {kActionDim}};
   std::unique_ptr<nn::Adam> adam;
 };
@@ -295,20 +352,36 @@ MappoLearner::MappoLearner(const MappoConfig& config, int num_agents, Rng& rng)
   for (int k = 0; k < num_actors; ++k) {
     Rng init = rng.Fork(static_cast<std::uint64_t>(10 + k));
     auto a = std::make_unique<Actor>();
-    a->mlp = nn::Mlp({kMappoObsDim, h, h, kActionDim}, init);
+    std::vector<nn::NamedParameter> params;
+    if (config_.recurrent) {
+      a->lstm = nn::Lstm(kMappoObsDim, h, init);
+      a->mlp = nn::Mlp({h, h, kActionDim}, init);
+      a->lstm.CollectParameters("lstm.", &params);
+    } else {
+      a->mlp = nn::Mlp({kMappoObsDim, h, h, kActionDim}, init);
+    }
     a->log_std.value.setConstant(config_.initial_log_std);
     a->log_std.grad.setZero();
-    std::vector<nn::NamedParameter> params = a->mlp.NamedParameters();
+    for (const nn::NamedParameter& p : a->mlp.NamedParameters()) params.push_back(p);
     params.push_back({"log_std", &a->log_std});
     a->adam = std::make_unique<nn::Adam>(params, actor_adam);
     actors_.push_back(std::move(a));
   }
   Rng critic_init = rng.Fork(2);
   const nn::Index ch = config_.critic_hidden;
-  critic_ = nn::Mlp({static_cast<nn::Index>(num_agents) * kObsDim, ch, ch, 1}, critic_init);
+  const nn::Index state_dim = static_cast<nn::Index>(num_agents) * kObsDim;
+  std::vector<nn::NamedParameter> critic_params;
+  if (config_.recurrent) {
+    critic_lstm_ = nn::Lstm(state_dim, ch, critic_init);
+    critic_ = nn::Mlp({ch, ch, 1}, critic_init);
+    critic_lstm_.CollectParameters("lstm.", &critic_params);
+  } else {
+    critic_ = nn::Mlp({state_dim, ch, ch, 1}, critic_init);
+  }
+  for (const nn::NamedParameter& p : critic_.NamedParameters()) critic_params.push_back(p);
   nn::AdamConfig critic_adam{config_.critic_lr};
   critic_adam.max_grad_norm = config_.max_grad_norm;
-  critic_adam_ = std::make_unique<nn::Adam>(critic_.NamedParameters(), critic_adam);
+  critic_adam_ = std::make_unique<nn::Adam>(critic_params, critic_adam);
   act_rng_ = rng.Fork(3);
   update_rng_ = rng.Fork(4);
 }
@@ -316,20 +389,57 @@ MappoLearner::MappoLearner(const MappoConfig& config, int num_agents, Rng& rng)
 MappoLearner::~MappoLearner() = default;
 
 nn::Mlp& MappoLearner::actor(int k) { return actors_.at(static_cast<std::size_t>(k))->mlp; }
+nn::Lstm& MappoLearner::actor_lstm(int k) { return actors_.at(static_cast<std::size_t>(k))->lstm; }
 nn::Parameter& MappoLearner::log_std(int k) { return actors_.at(static_cast<std::size_t>(k))->log_std; }
+
+nn::Var MappoLearner::ActorForward(Actor& a, const nn::Matrix& input) {
+  const nn::Var x = tape_.Constant(input);
+  return a.mlp.Forward(tape_, config_.recurrent ? a.lstm.Forward(tape_, x, config_.window) : x);
+}
 
 void MappoLearner::Act(const RlMatrix& obs, bool deterministic, RlMatrix* actions, RlMatrix* raw, RlMatrix* log_prob) {
   const int n = num_agents_;
   COOPNAV_THROW_UNLESS(obs.rows() == n && obs.cols() == kObsDim,
                        "MappoLearner::Act: expected (" << n << " x " << kObsDim << ") observations, got (" << obs.rows()
                                                        << " x " << obs.cols() << ")");
+  COOPNAV_THROW_UNLESS(!config_.recurrent, "MappoLearner::Act: a recurrent learner acts on the history (MultiAgentObs)");
   MappoViews(obs, &views_);
+  Sample(deterministic, actions, raw, log_prob);
+}
+
+void MappoLearner::Act(const MultiAgentObs& obs, bool deterministic, RlMatrix* actions, RlMatrix* raw,
+                       RlMatrix* log_prob) {
+  if (!config_.recurrent) {
+    obs_ = obs.current;
+    Act(obs_, deterministic, actions, raw, log_prob);
+    return;
+  }
+  const int n = num_agents_, kw = config_.window;
+  COOPNAV_THROW_UNLESS(obs.num_agents() == n && static_cast<int>(obs.history.size()) == n,
+                       "MappoLearner::Act: expected the histories of " << n << " agents, got " << obs.history.size());
+  views_.resize(static_cast<Eigen::Index>(n) * kw, kMappoObsDim);
+  for (int i = 0; i < n; ++i) {
+    const ObsMatrix& h = obs.history[static_cast<std::size_t>(i)];
+    COOPNAV_THROW_UNLESS(h.rows() == kw, "MappoLearner::Act: agent " << i << "'s history holds " << h.rows()
+                                                                     << " observations, rl.window is " << kw);
+    obs_ = h;
+    MappoViews(obs_, &window_views_);
+    views_.middleRows(static_cast<Eigen::Index>(i) * kw, kw) = window_views_;
+  }
+  Sample(deterministic, actions, raw, log_prob);
+}
+
+void MappoLearner::Sample(bool deterministic, RlMatrix* actions, RlMatrix* raw, RlMatrix* log_prob) {
+  const int n = num_agents_, kw = config_.window;
   actions->resize(n, kActionDim);
   if (raw) raw->resize(n, kActionDim);
   if (log_prob) log_prob->resize(n, 1);
   for (int i = 0; i < n; ++i) {
     const Actor& a = *actors_[static_cast<std::size_t>(actor_of(i))];
-    const nn::Matrix& mu = a.mlp.Infer(views_.row(i), &act_ws_);
+    const nn::Matrix& mu =
+        config_.recurrent
+            ? a.mlp.Infer(a.lstm.Infer(views_.middleRows(static_cast<Eigen::Index>(i) * kw, kw), kw, &act_lstm_ws_), &act_ws_)
+            : a.mlp.Infer(views_.row(i), &act_ws_);
     double lp = 0.0;
     for (int j = 0; j < kActionDim; ++j) {
       const float ls = std::clamp(a.log_std.value(0, j), config_.log_std_min, config_.log_std_max);
@@ -347,7 +457,20 @@ void MappoLearner::Act(const RlMatrix& obs, bool deterministic, RlMatrix* action
 
 void MappoLearner::Values(const RlMatrix& states, RlMatrix* values) const {
   nn::MlpWorkspace ws;
-  *values = critic_.Infer(states, &ws);
+  if (!config_.recurrent) {
+    *values = critic_.Infer(states, &ws);
+    return;
+  }
+  const Eigen::Index kw = config_.window;
+  COOPNAV_THROW_UNLESS(states.rows() % kw == 0, "MappoLearner::Values: " << states.rows()
+                                                    << " rows are not whole windows of " << kw);
+  const Eigen::Index batch = states.rows() / kw;
+  values->resize(batch, 1);
+  nn::LstmWorkspace lstm_ws;
+  for (Eigen::Index b = 0; b < batch; b += kInferBlock) {
+    const Eigen::Index m = std::min(kInferBlock, batch - b);
+    values->middleRows(b, m) = critic_.Infer(critic_lstm_.Infer(states.middleRows(b * kw, m * kw), kw, &lstm_ws), &ws);
+  }
 }
 
 MappoUpdateStats MappoLearner::Update(const MappoRolloutBuffer& buffer, const MappoUpdateNoise* noise) {
@@ -382,13 +505,40 @@ MappoUpdateStats MappoLearner::Update(const MappoRolloutBuffer& buffer, const Ma
     if (!what.empty()) return stop(what);
   }
 
-  // 1. Values with the pre-update critic, GAE.
-  RlMatrix v_old, v_next;
-  Values(buffer.states().topRows(t_len), &v_old);
-  Values(buffer.next_states().topRows(t_len), &v_next);
-  std::vector<float> rewards(t_len), values(t_len), next_values(t_len), adv, ret;
   std::vector<char> terminated(buffer.terminated().begin(), buffer.terminated().begin() + t_len);
   std::vector<char> ends(buffer.ends().begin(), buffer.ends().begin() + t_len);
+  // Recurrent inputs: every step's K-window of states, of next states and of each agent's views
+  // (rows t*K .. t*K + K - 1), rebuilt from the episodes as the environment built them.
+  const bool rec = config_.recurrent;
+  const int kw = rec ? config_.window : 1;
+  RlMatrix state_windows, next_state_windows;
+  std::vector<RlMatrix> view_windows(rec ? static_cast<std::size_t>(n) : 0);
+  if (rec) {
+    const std::vector<int> rows = MappoWindowRows(ends, t_len, kw, /*next=*/false);
+    const std::vector<int> next_rows = MappoWindowRows(ends, t_len, kw, /*next=*/true);
+    GatherWindows(buffer.states(), buffer.next_states(), rows, kw, 0, n * kObsDim, &state_windows);
+    GatherWindows(buffer.states(), buffer.next_states(), next_rows, kw, 0, n * kObsDim, &next_state_windows);
+    for (int i = 0; i < n; ++i)
+      GatherWindows(buffer.views(), buffer.views(), rows, kw, i * kMappoObsDim, kMappoObsDim,
+                    &view_windows[static_cast<std::size_t>(i)]);
+  }
+  // The critic's and agent i's input rows of step t.
+  const RlMatrix& state_input = rec ? state_windows : buffer.states();
+  auto view_rows = [&](int t, int i) -> Eigen::Block<const RlMatrix> {
+    if (rec) return {view_windows[static_cast<std::size_t>(i)], static_cast<Eigen::Index>(t) * kw, 0, kw, kMappoObsDim};
+    return {buffer.views(), t, i * kMappoObsDim, 1, kMappoObsDim};
+  };
+
+  // 1. Values with the pre-update critic, GAE.
+  RlMatrix v_old, v_next;
+  if (rec) {
+    Values(state_windows, &v_old);
+    Values(next_state_windows, &v_next);
+  } else {
+    Values(buffer.states().topRows(t_len), &v_old);
+    Values(buffer.next_states().topRows(t_len), &v_next);
+  }
+  std::vector<float> rewards(t_len), values(t_len), next_values(t_len), adv, ret;
   // With value_norm the critic's outputs are normalised: GAE and the returns work with the
   // de-normalised values, value clipping with the normalised ones (as the reference).
   const bool vn = config_.value_norm;
@@ -429,36 +579,54 @@ MappoUpdateStats MappoLearner::Update(const MappoRolloutBuffer& buffer, const Ma
     for (float& a : adv_used) a = static_cast<float>((a - adv_mean) / (adv_std + 1e-8));
   }
 
-  // 3. Epochs of minibatches of team steps.
-  const int num_mb = std::min(config_.num_minibatches, t_len);
-  std::vector<int> order(static_cast<std::size_t>(t_len));
+  // 3. Epochs of minibatches of team steps (recurrent: of whole chunks). Minibatch mb holds the
+  // steps order[bounds[mb] .. bounds[mb + 1]).
+  const std::vector<std::pair<int, int>> chunks = rec ? MappoChunks(ends, t_len, config_.chunk_length)
+                                                      : std::vector<std::pair<int, int>>{};
+  const int units = rec ? static_cast<int>(chunks.size()) : t_len;
+  const int num_mb = std::min(config_.num_minibatches, units);
+  std::vector<int> perm(static_cast<std::size_t>(units)), order(static_cast<std::size_t>(t_len));
+  std::vector<int> bounds(static_cast<std::size_t>(num_mb) + 1);
   nn::Matrix mb_states, mb_vold, mb_ret, mb_views, mb_u, mb_logp, mb_adv;
   int value_terms = 0, policy_terms = 0;
   double value_loss = 0.0, policy_loss = 0.0;
   for (int epoch = 0; epoch < config_.epochs; ++epoch) {
     if (noise && static_cast<int>(noise->permutations.size()) > epoch) {
-      order = noise->permutations[static_cast<std::size_t>(epoch)];
-      COOPNAV_THROW_UNLESS(static_cast<int>(order.size()) == t_len, "MappoLearner::Update: permutation of the wrong length");
+      perm = noise->permutations[static_cast<std::size_t>(epoch)];
+      COOPNAV_THROW_UNLESS(static_cast<int>(perm.size()) == units, "MappoLearner::Update: permutation of the wrong length");
     } else {
-      for (int t = 0; t < t_len; ++t) order[static_cast<std::size_t>(t)] = t;
-      for (int t = t_len - 1; t > 0; --t) {  // Fisher-Yates
+      for (int t = 0; t < units; ++t) perm[static_cast<std::size_t>(t)] = t;
+      for (int t = units - 1; t > 0; --t) {  // Fisher-Yates
         const int j = static_cast<int>(update_rng_.UniformInt(static_cast<std::uint64_t>(t + 1)));
-        std::swap(order[static_cast<std::size_t>(t)], order[static_cast<std::size_t>(j)]);
+        std::swap(perm[static_cast<std::size_t>(t)], perm[static_cast<std::size_t>(j)]);
       }
+    }
+    if (!rec) {
+      order = perm;
+      for (int mb = 0; mb <= num_mb; ++mb) bounds[static_cast<std::size_t>(mb)] = static_cast<int>(static_cast<long>(t_len) * mb / num_mb);
+    } else {
+      // The chunks in shuffled order, split evenly by chunk count.
+      int pos = 0, next_bound = 0;
+      for (int c = 0; c < units; ++c) {
+        while (next_bound <= num_mb && static_cast<long>(units) * next_bound / num_mb == c)
+          bounds[static_cast<std::size_t>(next_bound++)] = pos;
+        const auto [first, steps] = chunks[static_cast<std::size_t>(perm[static_cast<std::size_t>(c)])];
+        for (int s = 0; s < steps; ++s) order[static_cast<std::size_t>(pos++)] = first + s;
+      }
+      while (next_bound <= num_mb) bounds[static_cast<std::size_t>(next_bound++)] = pos;
     }
     const bool last_epoch = epoch == config_.epochs - 1;
     double kl_sum = 0.0, clipped = 0.0, kl_count = 0.0;
     for (int mb = 0; mb < num_mb; ++mb) {
-      const int begin = static_cast<int>(static_cast<long>(t_len) * mb / num_mb);
-      const int end = static_cast<int>(static_cast<long>(t_len) * (mb + 1) / num_mb);
-      const int m = end - begin;
+      const int begin = bounds[static_cast<std::size_t>(mb)];
+      const int m = bounds[static_cast<std::size_t>(mb) + 1] - begin;
       // Value step.
-      mb_states.resize(m, n * kObsDim);
+      mb_states.resize(static_cast<Eigen::Index>(m) * kw, n * kObsDim);
       mb_vold.resize(m, 1);
       mb_ret.resize(m, 1);
       for (int r = 0; r < m; ++r) {
         const int t = order[static_cast<std::size_t>(begin + r)];
-        mb_states.row(r) = buffer.states().row(t);
+        mb_states.middleRows(static_cast<Eigen::Index>(r) * kw, kw) = state_input.middleRows(static_cast<Eigen::Index>(t) * kw, kw);
         mb_vold(r, 0) = values[t];
         mb_ret(r, 0) = ret[t];
       }
@@ -473,7 +641,8 @@ MappoUpdateStats MappoLearner::Update(const MappoRolloutBuffer& buffer, const Ma
         }
       }
       tape_.Reset();
-      const nn::Var v = critic_.Forward(tape_, tape_.Constant(mb_states));
+      const nn::Var states_in = tape_.Constant(mb_states);
+      const nn::Var v = critic_.Forward(tape_, rec ? critic_lstm_.Forward(tape_, states_in, kw) : states_in);
       const nn::Var vloss = ClippedValueLoss(tape_, v, mb_vold, mb_ret, config_.value_clip);
       tape_.Backward(vloss * config_.value_coef);
       std::string refused = detail::GuardedStep(critic_adam_.get(), vloss.value()(0, 0), "critic", gradient_hook_);
@@ -490,7 +659,7 @@ MappoUpdateStats MappoLearner::Update(const MappoRolloutBuffer& buffer, const Ma
           for (int i = 0; i < n; ++i)
             if (actor_of(i) == k && buffer.active()(order[static_cast<std::size_t>(begin + r)], i) > 0.5f) ++rows;
         if (rows == 0) continue;
-        mb_views.resize(rows, kMappoObsDim);
+        mb_views.resize(static_cast<Eigen::Index>(rows) * kw, kMappoObsDim);
         mb_u.resize(rows, kActionDim);
         mb_logp.resize(rows, 1);
         mb_adv.resize(rows, 1);
@@ -499,7 +668,7 @@ MappoUpdateStats MappoLearner::Update(const MappoRolloutBuffer& buffer, const Ma
           const int t = order[static_cast<std::size_t>(begin + r)];
           for (int i = 0; i < n; ++i) {
             if (actor_of(i) != k || buffer.active()(t, i) <= 0.5f) continue;
-            mb_views.row(row) = buffer.views().block(t, i * kMappoObsDim, 1, kMappoObsDim);
+            mb_views.middleRows(static_cast<Eigen::Index>(row) * kw, kw) = view_rows(t, i);
             mb_u.row(row) = buffer.raw_actions().block(t, i * kActionDim, 1, kActionDim);
             mb_logp(row, 0) = buffer.log_probs()(t, i);
             mb_adv(row, 0) = adv_used[static_cast<std::size_t>(t)];
@@ -507,7 +676,7 @@ MappoUpdateStats MappoLearner::Update(const MappoRolloutBuffer& buffer, const Ma
           }
         }
         tape_.Reset();
-        const nn::Var mu = a.mlp.Forward(tape_, tape_.Constant(mb_views));
+        const nn::Var mu = ActorForward(a, mb_views);
         const nn::Var ls = nn::Clamp(tape_.Param(&a.log_std), config_.log_std_min, config_.log_std_max);
         const nn::Var logp = GaussianLogProb(tape_, mb_u, mu, ls);
         const nn::Var surrogate = ClippedSurrogateLoss(tape_, logp, mb_logp, mb_adv, config_.clip_ratio);
@@ -561,10 +730,12 @@ nn::TensorMap MappoLearner::StateTensors() const {
     const Actor& a = *actors_[static_cast<std::size_t>(k)];
     const std::string p = std::to_string(k);
     merge(nn::ModuleTensors(a.mlp, "actor" + p + "."));
+    if (config_.recurrent) merge(nn::ModuleTensors(a.lstm, "actor_lstm" + p + "."));
     out["log_std" + p] = nn::Tensor{{kActionDim}, std::vector<float>(a.log_std.value.data(), a.log_std.value.data() + kActionDim)};
     merge(a.adam->StateTensors("actor_adam" + p + "."));
   }
   merge(nn::ModuleTensors(critic_, "critic."));
+  if (config_.recurrent) merge(nn::ModuleTensors(critic_lstm_, "critic_lstm."));
   merge(critic_adam_->StateTensors("critic_adam."));
   out["act_rng"] = RngTensor(act_rng_);
   out["update_rng"] = RngTensor(update_rng_);
@@ -574,10 +745,15 @@ nn::TensorMap MappoLearner::StateTensors() const {
 }
 
 void MappoLearner::LoadStateTensors(const nn::TensorMap& tensors, const std::string& source) {
+  const bool file_recurrent = tensors.count("critic_lstm.weight_ih_l0") != 0;
+  COOPNAV_THROW_UNLESS(file_recurrent == config_.recurrent,
+                       source << ": holds " << (file_recurrent ? "a recurrent" : "an MLP") << " MAPPO learner but this config has rl.recurrent "
+                              << (config_.recurrent ? "on" : "off"));
   for (int k = 0; k < num_actors(); ++k) {
     Actor& a = *actors_[static_cast<std::size_t>(k)];
     const std::string p = std::to_string(k);
     nn::AssignModuleTensors(tensors, "actor" + p + ".", source, &a.mlp);
+    if (config_.recurrent) nn::AssignModuleTensors(tensors, "actor_lstm" + p + ".", source, &a.lstm);
     const nn::Tensor& ls = detail::NeedTensor(tensors, "log_std" + p, source);
     COOPNAV_THROW_UNLESS(ls.data.size() == static_cast<std::size_t>(kActionDim),
                          source << ": log_std" << p << ": expected shape [" << kActionDim << "]");
@@ -585,6 +761,7 @@ void MappoLearner::LoadStateTensors(const nn::TensorMap& tensors, const std::str
     a.adam->LoadStateTensors(tensors, "actor_adam" + p + ".", source);
   }
   nn::AssignModuleTensors(tensors, "critic.", source, &critic_);
+  if (config_.recurrent) nn::AssignModuleTensors(tensors, "critic_lstm.", source, &critic_lstm_);
   critic_adam_->LoadStateTensors(tensors, "critic_adam.", source);
   act_rng_.set_state(RngFromTensor(detail::NeedTensor(tensors, "act_rng", source), source, "act_rng"));
   update_rng_.set_state(RngFromTensor(detail::NeedTensor(tensors, "update_rng", source), source, "update_rng"));
@@ -598,10 +775,12 @@ void MappoLearner::LoadStateTensors(const nn::TensorMap& tensors, const std::str
 }
 
 void MappoLearner::Save(const std::string& path) const {
-  nn::SaveSafetensors(path, StateTensors(),
-                      {{"format", "coopnav.mappo.v1"},
-                       {"num_agents", std::to_string(num_agents_)},
-                       {"shared_actor", config_.shared_actor ? "1" : "0"}});
+  nn::Metadata metadata{{"format", "coopnav.mappo.v1"},
+                        {"num_agents", std::to_string(num_agents_)},
+                        {"shared_actor", config_.shared_actor ? "1" : "0"}};
+  // Only for recurrent learners, so MLP files stay byte-for-byte what they were.
+  if (config_.recurrent) metadata["recurrent_window"] = std::to_string(config_.window);
+  nn::SaveSafetensors(path, StateTensors(), metadata);
 }
 
 void MappoLearner::Load(const std::string& path) {
@@ -632,8 +811,7 @@ void MappoPolicy::Act(const MultiAgentObs& obs, Rng& /*rng: the learner's acting
   COOPNAV_THROW_UNLESS(obs.num_agents() == learner_->num_agents(),
                        "MappoPolicy: " << obs.num_agents() << " agents in the observation, the policy was trained for "
                                        << learner_->num_agents());
-  obs_ = obs.current;
-  learner_->Act(obs_, deterministic_, &actions_);
+  learner_->Act(obs, deterministic_, &actions_);
   *actions = actions_.cast<double>();
 }
 

@@ -107,6 +107,10 @@ MappoTrainConfig ParseMappoTrainConfig(const std::string& json_text, const std::
   }
   r.Has("description");  // free text, ignored
   r.Finish();
+  if (c.rl.recurrent && c.rl.window != c.task.obs.history) {
+    view["rl"].Fail("window (" + std::to_string(c.rl.window) + ") must equal obs.history (" +
+                    std::to_string(c.task.obs.history) + ") for the recurrent actor");
+  }
   return c;
 }
 
@@ -246,7 +250,7 @@ MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* s
       }
       obs_now = obs->current;
       for (int i = 0; i < n; ++i) active[static_cast<std::size_t>(i)] = !env.state().arrived[static_cast<std::size_t>(i)];
-      m.learner.Act(obs_now, /*deterministic=*/false, &action, &raw, &log_prob);
+      m.learner.Act(*obs, /*deterministic=*/false, &action, &raw, &log_prob);
       actions = action.cast<double>();
       const StepResult& r = env.Step(actions);
       obs = &r.obs;

@@ -6,7 +6,12 @@
 // normalisation, Adam with global-norm gradient clipping.
 //
 // Policy of agent i (choices written down in docs/mappo.md):
-//   mu = MLP(view_i) (21 -> hidden -> hidden -> 3, ReLU), log_sigma: one learned (1 x 3) vector
+//   mu = MLP(view_i) (21 -> hidden -> hidden -> 3, ReLU), or with `recurrent` (rMAPPO, the
+//   reference implementation's usual configuration) mu = MLP(LSTM(window_i)) over the agent's
+//   K-window of views (K x 21 -> LSTM hidden -> hidden -> 3), zero initial state for every
+//   window, the window padded with the episode's first observation as the environment pads the
+//   MASAC actor's (S6); the value function is then V(LSTM(window of s)) likewise.
+//   log_sigma: one learned (1 x 3) vector
 //   per actor, state-independent (as in the MAPPO reference implementation), clamped to
 //   [log_std_min, log_std_max];  u = mu + sigma * eps,  a = tanh(u)  (tanh squashing).
 //   The buffer stores the pre-squash sample u. The tanh correction of log pi(a) depends on u
@@ -19,7 +24,8 @@
 //        A_t     = delta_t + gamma lambda (1 - end_t) A_{t+1},   R_t = A_t + V(s_t)
 //      (a truncated last step bootstraps from V of its final state, a terminal one does not);
 //   2. advantages normalised over all active agent-steps of the rollout;
-//   3. `epochs` passes, each over `num_minibatches` shuffled minibatches of team steps:
+//   3. `epochs` passes, each over `num_minibatches` shuffled minibatches of team steps (recurrent:
+//      of whole chunks of `chunk_length` consecutive steps of one episode, MappoChunks):
 //        value loss  = mean 0.5 max((V - R)^2, (V_old + clip(V - V_old, -c_v, c_v) - R)^2)
 //        policy loss = -mean min(rho A, clip(rho, 1 - c, 1 + c) A) - entropy_coef * H,
 //        rho = exp(log pi(u) - log pi_old(u)), over the agent-steps where the agent was active
@@ -31,6 +37,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "coopnav/core/rng.hpp"
@@ -38,6 +45,7 @@
 #include "coopnav/nn/optim.hpp"
 #include "coopnav/nn/safetensors.hpp"
 #include "coopnav/obs/layout.hpp"
+#include "coopnav/obs/observation.hpp"
 #include "coopnav/rl/replay_buffer.hpp"
 #include "coopnav/rl/value_norm.hpp"
 #include "coopnav/task/policy.hpp"
@@ -52,11 +60,16 @@ struct MappoConfig {
   float initial_log_std = -0.5f;  // log sigma at start (sigma ~ 0.61 before tanh)
   float log_std_min = -5.0f;    // the clamp of log sigma (as the MoE actor of S9)
   float log_std_max = 2.0f;
+  // rMAPPO: LSTM actor and critic over the K-window (`window` must equal obs.history, checked
+  // where both are known: ParseMappoTrainConfig). Off: the MLP on the current view and state.
+  bool recurrent = false;
+  int window = 16;              // K, the observations of each recurrent input (oldest first)
 
   // ---- schedule ----
   int rollout_episodes = 4;     // whole team episodes collected per update
   int epochs = 5;               // passes over the rollout per update
   int num_minibatches = 4;      // minibatches per epoch (team steps split evenly)
+  int chunk_length = 10;        // recurrent only: steps per chunk (the reference's data_chunk_length)
 
   // ---- objective ----
   float gamma = 0.99f;
@@ -99,6 +112,18 @@ void ComputeGae(const std::vector<float>& rewards, const std::vector<float>& val
                 const std::vector<float>& next_values, const std::vector<char>& terminated,
                 const std::vector<char>& ends, float gamma, float lambda, std::vector<float>* advantages,
                 std::vector<float>* returns);
+
+// The chunks of a rollout: runs of at most `length` consecutive steps that never cross an episode
+// end (ends[t]: step t ends its episode; the last step must). Returns (first step, steps) pairs
+// in step order; every step is in exactly one chunk.
+std::vector<std::pair<int, int>> MappoChunks(const std::vector<char>& ends, int size, int length);
+
+// The K-window of every step of a rollout of whole episodes, as source rows: entry t * K + k
+// (k = K - 1 newest) is the step whose observation fills slot k of step t's window, clamped to
+// the first step of t's episode (the environment fills the window with the first observation at
+// reset, S6). With `next`, the window after step t: the same shifted by one, its newest slot
+// (entry t * K + K - 1) holding -1 for "next_obs of step t".
+std::vector<int> MappoWindowRows(const std::vector<char>& ends, int size, int window, bool next);
 
 // One team step as collected.
 struct MappoStep {
@@ -154,7 +179,8 @@ class MappoRolloutBuffer {
 
 // Injected noise for a reproducible Update: the minibatch order of every epoch.
 struct MappoUpdateNoise {
-  std::vector<std::vector<int>> permutations;  // (epochs) each a permutation of 0..T-1
+  // (epochs) each a permutation of 0..T-1 (recurrent: of the chunk indices of MappoChunks).
+  std::vector<std::vector<int>> permutations;
 };
 
 struct MappoUpdateStats {
@@ -197,11 +223,17 @@ class MappoLearner {
   MappoLearner(const MappoLearner&) = delete;
   MappoLearner& operator=(const MappoLearner&) = delete;
 
-  // obs: (N x 33) current observations. actions (N x 3) = tanh(u) (deterministic: tanh(mu));
-  // raw (N x 3) u and log_prob (N x 1) Gaussian log-density of u may be null.
+  // obs: (N x 33) current observations (MLP actors only). actions (N x 3) = tanh(u)
+  // (deterministic: tanh(mu)); raw (N x 3) u and log_prob (N x 1) Gaussian log-density of u may
+  // be null.
   void Act(const RlMatrix& obs, bool deterministic, RlMatrix* actions, RlMatrix* raw = nullptr,
            RlMatrix* log_prob = nullptr);
-  // V(s) for (B x N*33) states -> (B x 1).
+  // The same from what the environment returns: the current observations, or with `recurrent`
+  // each agent's (K x 33) history.
+  void Act(const MultiAgentObs& obs, bool deterministic, RlMatrix* actions, RlMatrix* raw = nullptr,
+           RlMatrix* log_prob = nullptr);
+  // V(s) -> (B x 1): MLP critic on (B x N*33) states; recurrent critic on (B*K x N*33) windows
+  // (row b*K + k, k = K - 1 newest).
   void Values(const RlMatrix& states, RlMatrix* values) const;
 
   // One PPO update over the whole episodes of `buffer` (buffer.complete() must hold).
@@ -221,9 +253,12 @@ class MappoLearner {
   const MappoConfig& config() const { return config_; }
   // Agent i's actor index (0 when shared).
   int actor_of(int agent) const { return config_.shared_actor ? 0 : agent; }
+  // The MLP of actor k (recurrent: the head after its LSTM) and, recurrent only, its LSTM.
   nn::Mlp& actor(int k);
+  nn::Lstm& actor_lstm(int k);
   nn::Parameter& log_std(int k);
   nn::Mlp& critic() { return critic_; }
+  nn::Lstm& critic_lstm() { return critic_lstm_; }
   long updates() const { return updates_; }
   // The return statistics (updated only with config.value_norm).
   const ValueNorm& value_norm() const { return value_norm_; }
@@ -235,7 +270,12 @@ class MappoLearner {
   MappoConfig config_;
   int num_agents_;
   std::vector<std::unique_ptr<Actor>> actors_;
+  // mu of actor `a` for (B x 21) views, or recurrent (B*K x 21) windows.
+  nn::Var ActorForward(Actor& a, const nn::Matrix& input);
+  // Acting from views_ ((N x 21), recurrent (N*K x 21)): draws every agent's noise.
+  void Sample(bool deterministic, RlMatrix* actions, RlMatrix* raw, RlMatrix* log_prob);
   nn::Mlp critic_;
+  nn::Lstm critic_lstm_;  // recurrent only
   std::unique_ptr<nn::Adam> critic_adam_;
   Rng act_rng_{0};
   Rng update_rng_{0};
@@ -243,8 +283,9 @@ class MappoLearner {
   long updates_ = 0;
   ValueNorm value_norm_;
   // Scratch of Act.
-  RlMatrix views_, eps_, mu_;
+  RlMatrix obs_, views_, window_views_, eps_, mu_;
   nn::MlpWorkspace act_ws_;
+  nn::LstmWorkspace act_lstm_ws_;
   nn::GradientHook gradient_hook_;
 };
 
@@ -261,7 +302,7 @@ class MappoPolicy : public Policy {
   MappoLearner* learner_;
   bool deterministic_;
   std::string name_;
-  RlMatrix obs_, actions_;
+  RlMatrix actions_;
 };
 
 }  // namespace coopnav
