@@ -84,7 +84,7 @@ TEST_CASE("The shipped experiment plans load and list their cells variant by see
 
   // The recurrent MAPPO sweep: one factor at a time around configs/mappo.json.
   const ExperimentPlan sweep = LoadPlan(kData + "/experiments/mappo_sweep.json");
-  REQUIRE(sweep.variants.size() == 8);
+  REQUIRE(sweep.variants.size() == 9);
   CHECK(sweep.variants[0].name == "base");
   for (const auto& v : sweep.variants) CHECK(v.algorithm == "mappo");
   CHECK(ParseMappoTrainConfig(sweep.variants[2].config_json, "lr").rl.actor_lr == Approx(1e-3));
