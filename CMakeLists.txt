@@ -13,6 +13,7 @@ option(COOPNAV_NATIVE "Compile for this machine's CPU (-march=native), for bench
 set(COOPNAV_ARCH "x86-64-v3" CACHE STRING "Portable -march level used when COOPNAV_NATIVE is OFF (empty = compiler default)")
 set(COOPNAV_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined or thread")
 option(COOPNAV_MPI "Build coopnav-experiment with MPI: under mpirun the ranks share the plan's cells" OFF)
+set(COOPNAV_PYTHON AUTO CACHE STRING "Build the coopnav Python package: ON, OFF or AUTO (on when python3-pybind11 and python3-numpy are installed)")
 option(COOPNAV_FUZZ "Build the libFuzzer targets in test/fuzz (clang; use with COOPNAV_SANITIZE=address,undefined)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
@@ -47,6 +48,11 @@ if(COOPNAV_BUILD_APPS)
 endif()
 if(COOPNAV_BUILD_EXAMPLES)
   add_subdirectory(examples)
+endif()
+# The Python package (python/, docs/python.md); a sanitizer build's library cannot be loaded by
+# an uninstrumented interpreter.
+if(NOT COOPNAV_SANITIZE)
+  add_subdirectory(python)
 endif()
 if(COOPNAV_BUILD_TESTS)
   enable_testing()

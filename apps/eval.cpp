@@ -16,26 +16,6 @@
 #include "coopnav/task/rollout.hpp"
 #include "coopnav/train/run.hpp"
 
-#ifndef COOPNAV_DATA_DIR
-#define COOPNAV_DATA_DIR "data"
-#endif
-#ifndef COOPNAV_SOURCE_DATA_DIR
-#define COOPNAV_SOURCE_DATA_DIR "data"
-#endif
-
-namespace {
-
-std::string BuiltinPolicyDir() {
-  // The shipped policy (data/policies/builtin): installed, or in the source tree this was built from.
-  for (const std::string& d : {std::string(COOPNAV_DATA_DIR) + "/policies/builtin",
-                              std::string(COOPNAV_SOURCE_DATA_DIR) + "/policies/builtin"}) {
-    if (std::filesystem::exists(d + "/policy.safetensors")) return d;
-  }
-  COOPNAV_THROW("--policy builtin: no shipped policy found (data/policies/builtin/policy.safetensors)");
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
   CLI::App app{"coopnav-eval: evaluate a trained or scripted team"};
   std::string run, checkpoint, policy_name, scenario, json_path, svg_path, replay_path, intervention, safety, sim_patch, task_patch;
@@ -63,7 +43,7 @@ int main(int argc, char** argv) {
     std::unique_ptr<coopnav::EvalTeam> team =
         !run.empty()              ? coopnav::EvalTeam::FromRun(run)
         : !checkpoint.empty()     ? coopnav::EvalTeam::FromRun(checkpoint)
-        : policy_name == "builtin" ? coopnav::EvalTeam::FromRun(BuiltinPolicyDir(), "builtin")
+        : policy_name == "builtin" ? coopnav::EvalTeam::FromRun(coopnav::BuiltinPolicyDir(), "builtin")
                                    : coopnav::EvalTeam::Scripted(policy_name);
     if (!sim_patch.empty()) team->set_sim(coopnav::PatchSimConfig(team->sim(), coopnav::ReadFile(sim_patch), sim_patch));
     if (!task_patch.empty()) {

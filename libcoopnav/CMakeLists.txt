@@ -40,6 +40,9 @@ target_link_libraries(coopnav
   PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE fcl nlohmann_json::nlohmann_json)
 target_compile_features(coopnav PUBLIC cxx_std_17)
+# Where BuiltinPolicyDir (train/run.hpp) looks for the shipped team: installed, then the source tree.
+target_compile_definitions(coopnav PRIVATE COOPNAV_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/coopnav"
+                           COOPNAV_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 # Eigen's heap alignment depends on the instruction set (AVX: 32 bytes, AVX-512: 64). Matrices
 # cross the library boundary (allocated on one side, freed on the other), so the library and
 # every consumer must agree: the value is part of the public interface.

@@ -29,3 +29,11 @@ if(COOPNAV_BUILD_APPS)
   add_test(NAME cli:replay_browser COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/replay_browser_test.py ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli:replay_browser PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 endif()
+if(COOPNAV_PYTHON_BUILT)
+  # The Python package's pytest suite (test/python; docs/python.md): the parallel-API rules, bit
+  # equality with NavEnv, VecEnv, the shipped team against coopnav-eval, the PyTorch actor
+  # (skipped with the reason without torch), bad input.
+  add_test(NAME python:pytest COMMAND ${COOPNAV_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python:pytest PROPERTIES TIMEOUT 300 ENVIRONMENT
+    "PYTHONPATH=${PROJECT_BINARY_DIR}/python;COOPNAV_BUILD_DIR=${PROJECT_BINARY_DIR};COOPNAV_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endif()

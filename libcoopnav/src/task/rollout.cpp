@@ -28,87 +28,117 @@ RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy
   report.intervention = env->task_config().intervention.enabled;
   report.safety = env->task_config().safety.enabled;
   report.episodes = episodes;
-  // A* lengths for SPL, once per (scenario, variant) flown (obstacles inflated by the UAV radius, S5).
+  // A* lengths for SPL, once per (scenario, variant) flown.
   std::vector<std::vector<std::vector<double>>> shortest(static_cast<std::size_t>(num_scenarios));
-  auto shortest_of = [&](int k) -> const std::vector<std::vector<double>>& {
-    auto& lengths = shortest[static_cast<std::size_t>(k)];
-    if (!lengths.empty()) return lengths;
-    const WorldModel& model = env->model(scenarios[static_cast<std::size_t>(k)]);
-    const OccupancyGrid grid(model.scenario(), env->sim_config().uav.takeoff_z, env->sim_config().uav.radius);
-    lengths.resize(model.variants().size());
-    for (std::size_t v = 0; v < model.variants().size(); ++v) {
-      const PairVariant& pv = model.variants()[v];
-      for (std::size_t i = 0; i < pv.starts.size(); ++i) {
-        const auto path = grid.ShortestPath(pv.starts[i], pv.goals[i]);
-        lengths[v].push_back(path ? path->length : 0.0);
-      }
-    }
-    return lengths;
-  };
   std::uint64_t seed_stream = seed;
   Eigen::MatrixX3d actions;
-  std::vector<EpisodeRecord> records;
+  EpisodeRecorder recorder;
   for (int e = 0; e < episodes; ++e) {
-    RolloutEpisode ep;
-    EpisodeRecord& rec = ep.record;
-    ep.seed = SplitMix64(seed_stream);
+    const std::uint64_t episode_seed = SplitMix64(seed_stream);
     // Members round-robin; within a member, its variants round-robin (a pool of one: variant e mod V).
     const int k = e % num_scenarios;
     const int scenario = scenarios[static_cast<std::size_t>(k)];
     const WorldModel& model = env->model(scenario);
     const int variant = (e / num_scenarios) % static_cast<int>(model.variants().size());
-    const std::vector<std::vector<double>>& lengths = shortest_of(k);
-    rec.scenario = model.scenario().name;
-    rec.variant = model.variants()[variant].id;
-    Rng rng(ep.seed ^ 0x9e3779b97f4a7c15ull);  // the policy's own stream, apart from the world's
-    const MultiAgentObs* obs = &env->Reset(ep.seed, scenario, variant);
-    const int n = env->num_agents();
-    policy->Reset(n);
-    if (replay) replay->BeginEpisode(*env, policy->name(), ep.seed);
-    const bool record = e == record_episode;
-    if (record) ep.trajectories.assign(n, {});
-    rec.path_length.assign(n, 0.0);
-    rec.intervention_steps.assign(n, 0);
-    std::vector<Eigen::Vector3d> last = env->state().position;
-    if (record)
-      for (int i = 0; i < n; ++i) ep.trajectories[i].push_back(last[i]);
+    std::vector<std::vector<double>>& lengths = shortest[static_cast<std::size_t>(k)];
+    if (lengths.empty()) lengths = ShortestPathLengths(model, env->sim_config());
+    Rng rng(episode_seed ^ 0x9e3779b97f4a7c15ull);  // the policy's own stream, apart from the world's
+    const MultiAgentObs* obs = &env->Reset(episode_seed, scenario, variant);
+    policy->Reset(env->num_agents());
+    if (replay) replay->BeginEpisode(*env, policy->name(), episode_seed);
+    recorder.Begin(*env, episode_seed, lengths[static_cast<std::size_t>(variant)], e == record_episode);
     while (!env->done()) {
       policy->Act(*obs, rng, &actions);
-      if (const Eigen::MatrixXd* gate = policy->gate_weights()) {
-        if (rec.gate_weight_sum.empty()) rec.gate_weight_sum.assign(n, std::vector<double>(gate->cols(), 0.0));
-        for (int i = 0; i < n; ++i)
-          for (Eigen::Index k = 0; k < gate->cols(); ++k) rec.gate_weight_sum[i][k] += (*gate)(i, k);
-      }
+      recorder.Decide(policy->gate_weights());
       if (replay) replay->RecordDecision(*obs, policy->gate_weights());
       const StepResult& r = env->Step(actions);
       if (replay) replay->RecordStep(*env, r);
       obs = &r.obs;
-      ep.team_return += r.reward;
-      RecordSafetyStep(r.info, &rec);
-      for (int i = 0; i < n; ++i) {
-        const Eigen::Vector3d& p = env->state().position[i];
-        rec.path_length[i] += (p - last[i]).norm();
-        last[i] = p;
-        rec.intervention_steps[i] += r.info.intervention_active[i];
-        if (r.info.intervention_active[i])
-          for (char c : r.info.collisions[i]) rec.overridden_collisions += c;
-        if (record) ep.trajectories[i].push_back(p);
-      }
+      recorder.Record(*env, r);
     }
-    RecordEpisodeEnd(env->state(), &rec);
-    rec.shortest_path.assign(n, 0.0);
-    for (int i = 0; i < n && i < static_cast<int>(lengths[variant].size()); ++i) rec.shortest_path[i] = lengths[variant][i];
-    records.push_back(rec);
-    report.records.push_back(std::move(ep));
+    recorder.Finish(*env);
+    report.records.push_back(std::move(recorder.episode()));
   }
-  report.summary = Summarize(records);
-  report.eta = report.summary.eta;
-  report.xi = report.summary.xi;
-  report.terminal_distance = report.summary.terminal_distance;
-  report.arrival_gap = report.summary.arrival_gap_episodes > 0 ? report.summary.arrival_gap
-                                                              : std::numeric_limits<double>::quiet_NaN();
-  report.intervention_rate = report.summary.intervention_rate;
+  SummarizeReport(&report);
   return report;
+}
+
+std::vector<std::vector<double>> ShortestPathLengths(const WorldModel& model, const SimConfig& sim) {
+  const OccupancyGrid grid(model.scenario(), sim.uav.takeoff_z, sim.uav.radius);
+  std::vector<std::vector<double>> lengths(model.variants().size());
+  for (std::size_t v = 0; v < model.variants().size(); ++v) {
+    const PairVariant& pv = model.variants()[v];
+    for (std::size_t i = 0; i < pv.starts.size(); ++i) {
+      const auto path = grid.ShortestPath(pv.starts[i], pv.goals[i]);
+      lengths[v].push_back(path ? path->length : 0.0);
+    }
+  }
+  return lengths;
+}
+
+void EpisodeRecorder::Begin(const NavEnv& env, std::uint64_t seed, std::vector<double> shortest_path,
+                            bool trajectories) {
+  COOPNAV_THROW_UNLESS(env.started(), "EpisodeRecorder::Begin: the environment has not been reset");
+  const int n = env.num_agents();
+  episode_ = RolloutEpisode{};
+  episode_.seed = seed;
+  EpisodeRecord& rec = episode_.record;
+  rec.scenario = env.current_model().scenario().name;
+  rec.variant = env.current_model().variants()[static_cast<std::size_t>(env.state().variant)].id;
+  rec.path_length.assign(n, 0.0);
+  rec.intervention_steps.assign(n, 0);
+  shortest_path_ = std::move(shortest_path);
+  trajectories_ = trajectories;
+  last_ = env.state().position;
+  if (trajectories_) {
+    episode_.trajectories.assign(n, {});
+    for (int i = 0; i < n; ++i) episode_.trajectories[i].push_back(last_[i]);
+  }
+}
+
+void EpisodeRecorder::Decide(const Eigen::MatrixXd* gate) {
+  if (gate == nullptr) return;
+  EpisodeRecord& rec = episode_.record;
+  const Eigen::Index n = gate->rows();
+  if (rec.gate_weight_sum.empty()) rec.gate_weight_sum.assign(n, std::vector<double>(gate->cols(), 0.0));
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index k = 0; k < gate->cols(); ++k) rec.gate_weight_sum[i][k] += (*gate)(i, k);
+}
+
+void EpisodeRecorder::Record(const NavEnv& env, const StepResult& r) {
+  EpisodeRecord& rec = episode_.record;
+  episode_.team_return += r.reward;
+  RecordSafetyStep(r.info, &rec);
+  for (int i = 0; i < env.num_agents(); ++i) {
+    const Eigen::Vector3d& p = env.state().position[i];
+    rec.path_length[i] += (p - last_[i]).norm();
+    last_[i] = p;
+    rec.intervention_steps[i] += r.info.intervention_active[i];
+    if (r.info.intervention_active[i])
+      for (char c : r.info.collisions[i]) rec.overridden_collisions += c;
+    if (trajectories_) episode_.trajectories[i].push_back(p);
+  }
+}
+
+void EpisodeRecorder::Finish(const NavEnv& env) {
+  EpisodeRecord& rec = episode_.record;
+  RecordEpisodeEnd(env.state(), &rec);
+  const int n = env.num_agents();
+  rec.shortest_path.assign(n, 0.0);
+  for (int i = 0; i < n && i < static_cast<int>(shortest_path_.size()); ++i) rec.shortest_path[i] = shortest_path_[i];
+}
+
+void SummarizeReport(RolloutReport* report) {
+  std::vector<EpisodeRecord> records;
+  records.reserve(report->records.size());
+  for (const RolloutEpisode& ep : report->records) records.push_back(ep.record);
+  report->summary = Summarize(records);
+  report->eta = report->summary.eta;
+  report->xi = report->summary.xi;
+  report->terminal_distance = report->summary.terminal_distance;
+  report->arrival_gap = report->summary.arrival_gap_episodes > 0 ? report->summary.arrival_gap
+                                                                : std::numeric_limits<double>::quiet_NaN();
+  report->intervention_rate = report->summary.intervention_rate;
 }
 
 static_assert(kNumCollisionTypes == 3, "EpisodeRecord::collisions_by_type has one entry per CollisionType");

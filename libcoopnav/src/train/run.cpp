@@ -132,6 +132,21 @@ TrainRunSummary TrainFromConfig(const std::string& config_json, const std::strin
   return out;
 }
 
+#ifndef COOPNAV_DATA_DIR
+#define COOPNAV_DATA_DIR "data"
+#endif
+#ifndef COOPNAV_SOURCE_DATA_DIR
+#define COOPNAV_SOURCE_DATA_DIR "data"
+#endif
+
+std::string BuiltinPolicyDir() {
+  for (const std::string& d : {std::string(COOPNAV_DATA_DIR) + "/policies/builtin",
+                              std::string(COOPNAV_SOURCE_DATA_DIR) + "/policies/builtin"}) {
+    if (fs::exists(d + "/policy.safetensors")) return d;
+  }
+  COOPNAV_THROW("--policy builtin: no shipped policy found (data/policies/builtin/policy.safetensors)");
+}
+
 EvalTeam::~EvalTeam() = default;
 
 std::unique_ptr<EvalTeam> EvalTeam::FromRun(const std::string& path, const std::string& name) {

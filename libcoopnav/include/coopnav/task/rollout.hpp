@@ -52,6 +52,39 @@ void RecordEpisodeEnd(const WorldState& state, EpisodeRecord* record);
 // Adds one step's safety-filter work (StepInfo::safety) to `record`'s safety fields.
 void RecordSafetyStep(const StepInfo& info, EpisodeRecord* record);
 
+// The A* length (m) from each agent's start to its goal in every pair variant of `model`
+// (obstacles inflated by the UAV radius, S5): the SPL denominators, (variants, N); 0 where no path.
+std::vector<std::vector<double>> ShortestPathLengths(const WorldModel& model, const SimConfig& sim);
+
+// One episode's record filled step by step, as RunRollouts keeps every episode (the Python
+// package's environments record theirs with it too, so their metrics are coopnav-eval's):
+//   env.Reset(...); recorder.Begin(env, seed, lengths[variant]);
+//   while (!env.done()) { recorder.Decide(policy.gate_weights()); recorder.Record(env, env.Step(a)); }
+//   recorder.Finish(env);
+class EpisodeRecorder {
+ public:
+  // After NavEnv::Reset. `shortest_path` (N) are the episode's A* lengths (empty: unknown, SPL 0);
+  // `trajectories` keeps every position (RolloutEpisode::trajectories).
+  void Begin(const NavEnv& env, std::uint64_t seed, std::vector<double> shortest_path, bool trajectories = false);
+  // The gate weights (N, experts) of the action about to be stepped; null: the policy has none.
+  void Decide(const Eigen::MatrixXd* gate_weights);
+  // After every NavEnv::Step.
+  void Record(const NavEnv& env, const StepResult& step);
+  // After the last step: the end-of-episode fields (RecordEpisodeEnd) and the A* lengths.
+  void Finish(const NavEnv& env);
+  const RolloutEpisode& episode() const { return episode_; }
+  RolloutEpisode& episode() { return episode_; }
+
+ private:
+  RolloutEpisode episode_;
+  std::vector<double> shortest_path_;
+  std::vector<Eigen::Vector3d> last_;  // (N) positions before the step, for the path length
+  bool trajectories_ = false;
+};
+
+// Fills report->summary (Summarize) and the headline fields (eta, xi, ...) from report->records.
+void SummarizeReport(RolloutReport* report);
+
 RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episodes, std::uint64_t seed,
                           int record_episode = -1, ReplayRecorder* replay = nullptr);
 // The same over a pool of scenarios (NavEnv::ScenarioPool): episode e flies member e mod S on

@@ -73,6 +73,10 @@ TrainRunSummary TrainFromConfig(const std::string& config_json, const std::strin
                                 const TrainRunOptions& options, const std::atomic<bool>* stop = nullptr,
                                 const std::function<void(const TrainProgress&)>& on_progress = {});
 
+// The shipped team's directory (data/policies/builtin): the installed copy, or the one in the
+// source tree the library was built from. Throws when neither holds policy.safetensors.
+std::string BuiltinPolicyDir();
+
 // A team to evaluate: a learned policy with the configs it was trained with, or a scripted one.
 class EvalTeam {
  public:

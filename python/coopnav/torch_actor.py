@@ -1,0 +1,145 @@
+"""The MoE-LSTM actor (coopnav::nn::MoeActor, docs/nn.md) in PyTorch, loading our safetensors.
+
+Imported on demand (`import coopnav.torch_actor`); needs torch, which the rest of the package
+does not. The module's state_dict has exactly the C++ parameter names and shapes, so a team's
+weights load with load_state_dict(strict=True):
+
+    window (B, K, 33) -> relu(proj) at every step -> LSTM, last hidden -> relu(fc) = h
+    omega (B, 4) = window[:, -1, 29:33] -> gate MLP (ReLU hidden) -> softmax = g (B, N_e)
+    mu = sum_k g_k mu_k(h);  log_sigma = clamp(sum_k g_k log_sigma_k(h), -5, 2)
+    deterministic action = tanh(mu)
+
+    team = coopnav.torch_actor.load_team("builtin")     # one actor per agent
+    actions, gates = team(torch.from_numpy(history))    # history (agents, K, 33)
+"""
+import json
+import os
+import struct
+
+import numpy as np
+import torch
+from torch import nn
+
+from . import OBS_DIM, OMEGA_BEGIN, Error, builtin_policy_dir
+
+OMEGA_DIM = 4
+ACTION_DIM = 3
+
+
+class ExpertHead(nn.Module):
+    def __init__(self, hidden, action_dim):
+        super().__init__()
+        self.mu = nn.Linear(hidden, action_dim)
+        self.log_sigma = nn.Linear(hidden, action_dim)
+
+
+class MoeActor(nn.Module):
+    """Attribute order = the C++ registry order (proj, lstm, fc, gate, experts)."""
+
+    def __init__(self, obs_dim=OBS_DIM, hidden=128, omega_dim=OMEGA_DIM, num_experts=4, action_dim=ACTION_DIM,
+                 use_moe=True, log_sigma_min=-5.0, log_sigma_max=2.0):
+        super().__init__()
+        self.use_moe = use_moe
+        self.log_sigma_min, self.log_sigma_max = log_sigma_min, log_sigma_max
+        self.proj = nn.Linear(obs_dim, hidden)
+        self.lstm = nn.LSTM(hidden, hidden, batch_first=True)
+        self.fc = nn.Linear(hidden, hidden)
+        if use_moe:
+            self.gate = nn.Sequential(nn.Linear(omega_dim, hidden), nn.ReLU(), nn.Linear(hidden, num_experts))
+        self.experts = nn.ModuleList([ExpertHead(hidden, action_dim) for _ in range(num_experts if use_moe else 1)])
+
+    def forward(self, window, omega=None):
+        """window (B, K, obs_dim), oldest first; omega (B, 4) defaults to the newest row's
+        indices 29-32, as the C++ policy takes it. Returns mu, log_sigma (B, A) and the gate
+        (B, N_e); ones (B, 1) for the single-head variant."""
+        if omega is None:
+            omega = window[:, -1, OMEGA_BEGIN:OMEGA_BEGIN + OMEGA_DIM]
+        p = torch.relu(self.proj(window))
+        h = torch.relu(self.fc(self.lstm(p)[0][:, -1]))
+        if not self.use_moe:
+            head = self.experts[0]
+            gate = torch.ones(window.shape[0], 1, dtype=window.dtype)
+            return head.mu(h), head.log_sigma(h).clamp(self.log_sigma_min, self.log_sigma_max), gate
+        gate = torch.softmax(self.gate(omega), dim=-1)
+        mu = (gate.unsqueeze(-1) * torch.stack([e.mu(h) for e in self.experts], 1)).sum(1)
+        log_sigma = (gate.unsqueeze(-1) * torch.stack([e.log_sigma(h) for e in self.experts], 1)).sum(1)
+        return mu, log_sigma.clamp(self.log_sigma_min, self.log_sigma_max), gate
+
+
+class TorchTeam(nn.Module):
+    """One MoeActor per agent; forward(history (agents, K, 33)) -> (tanh(mu) (agents, 3), gates)."""
+
+    def __init__(self, actors, window):
+        super().__init__()
+        self.actors = nn.ModuleList(actors)
+        self.window = window
+
+    def forward(self, history):
+        actions, gates = [], []
+        for i, actor in enumerate(self.actors):
+            mu, _, gate = actor(history[i:i + 1])
+            actions.append(torch.tanh(mu)[0])
+            gates.append(gate[0])
+        return torch.stack(actions), torch.stack(gates)
+
+
+def read_safetensors(path):
+    """(tensors {name: float32 ndarray}, metadata) of a safetensors file of F32 tensors."""
+    with open(path, "rb") as f:
+        data = f.read()
+    if len(data) < 8:
+        raise Error(f"{path}: header length: the file is shorter than 8 bytes")
+    (n,) = struct.unpack("<Q", data[:8])
+    if 8 + n > len(data):
+        raise Error(f"{path}: header length {n} runs past the end of the file")
+    header = json.loads(data[8:8 + n].decode("utf-8"))
+    metadata = header.pop("__metadata__", {})
+    buffer = memoryview(data)[8 + n:]
+    tensors = {}
+    for name, spec in header.items():
+        if spec["dtype"] != "F32":
+            raise Error(f"{path}: {name}: dtype {spec['dtype']}, only F32 is read")
+        begin, end = spec["data_offsets"]
+        tensors[name] = np.frombuffer(buffer[begin:end], dtype="<f4").reshape(spec["shape"]).copy()
+    return tensors, metadata
+
+
+def _team_files(path):
+    """(weights, config.json) of a team directory, or of a .safetensors file with config.json beside it."""
+    if path == "builtin":
+        path = builtin_policy_dir()
+    path = os.fspath(path)
+    if os.path.isdir(path):
+        weights, directory = os.path.join(path, "policy.safetensors"), path
+    else:
+        weights, directory = path, os.path.dirname(path) or "."
+    config = os.path.join(directory, "config.json")
+    if not os.path.exists(config):
+        config = os.path.join(directory, "..", "config.json")
+    for f in (weights, config):
+        if not os.path.exists(f):
+            raise Error(f"{f}: missing (a team needs its weights and the config it was trained with)")
+    return weights, config
+
+
+def load_team(path="builtin", averaged=True):
+    """The team's actors from a MASAC policy/learner file (names agent<i>.actor.*; with
+    rl.actor_polyak > 0 also agent<i>.actor_avg.*, which deterministic acting flies in C++ and
+    is taken here unless averaged=False). Sizes from the config's rl section."""
+    weights, config_path = _team_files(path)
+    with open(config_path, encoding="utf-8") as f:
+        rl = json.load(f).get("rl", {})
+    tensors, metadata = read_safetensors(weights)
+    num_agents = int(metadata.get("num_agents", 0))
+    if num_agents <= 0:
+        raise Error(f"{weights}: no num_agents in the metadata (not a MASAC learner or policy file)")
+    actors = []
+    for i in range(num_agents):
+        prefix = f"agent{i}.actor_avg." if averaged and f"agent{i}.actor_avg.proj.weight" in tensors else f"agent{i}.actor."
+        actor = MoeActor(hidden=int(rl.get("hidden", 128)), num_experts=int(rl.get("num_experts", 4)),
+                         use_moe=bool(rl.get("moe", True)))
+        state = {k[len(prefix):]: torch.from_numpy(v) for k, v in tensors.items() if k.startswith(prefix)}
+        actor.load_state_dict(state, strict=True)
+        actor.eval()
+        actors.append(actor)
+    return TorchTeam(actors, int(rl.get("window", 16)))
