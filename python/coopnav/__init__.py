@@ -232,6 +232,10 @@ class ParallelEnv:
         """UAV positions (N, 3) in metres."""
         return self._core.positions(0)
 
+    def moving_centers(self):
+        """Moving-obstacle centres (M, 3) in metres."""
+        return self._core.moving_centers(0)
+
     def render(self):
         """The top view (H, W, 3) uint8 at 10 pixels per metre, or None with render_mode=None."""
         if self.render_mode is None:

@@ -724,6 +724,17 @@ PYBIND11_MODULE(_coopnav, m) {
           },
           py::arg("env") = 0, "UAV positions (N, 3), metres")
       .def(
+          "moving_centers",
+          [](BatchEnv& b, int e) {
+            const WorldState& s = b.slot(e).env().state();
+            const py::ssize_t m = static_cast<py::ssize_t>(s.moving_center.size());
+            DoubleArray out(std::vector<py::ssize_t>{m, 3});
+            for (py::ssize_t k = 0; k < m; ++k)
+              for (int c = 0; c < 3; ++c) out.mutable_data()[k * 3 + c] = s.moving_center[k](c);
+            return out;
+          },
+          py::arg("env") = 0, "Moving-obstacle centres (M, 3), metres")
+      .def(
           "decide",
           [](BatchEnv& b, int e, const py::array_t<double, py::array::c_style | py::array::forcecast>& gates) {
             COOPNAV_THROW_UNLESS(gates.ndim() == 2 && gates.shape(0) == b.num_agents(),
