@@ -17,6 +17,8 @@ mode="${1:-build}"
 
 # Debian packages the build needs; only the missing ones are installed.
 packages=(g++ cmake ninja-build pkg-config python3 libeigen3-dev libfcl-dev libccd-dev nlohmann-json3-dev catch2 libcli11-dev)
+# The Python package (python/, docs/python.md) and its pytest suite, which ctest runs.
+packages+=(python3-pybind11 python3-numpy python3-pytest)
 fuzz_seconds="${FUZZ_SECONDS:-60}"
 # The test command's sanitizer/fuzz step needs clang and its libFuzzer/sanitizer runtimes (Debian 12: clang 14).
 [ "$mode" = test ] && [ "$fuzz_seconds" != 0 ] && packages+=(clang libclang-rt-14-dev)
