@@ -59,5 +59,6 @@ for it in range(args.iterations):
         opt.zero_grad()
         loss.backward()
         opt.step()
-    recent = np.mean(returns[-20:]) if returns else float("nan")
-    print(f"iteration {it + 1}: {len(returns)} episodes, mean team return of the last 20 {recent:.1f}")
+    recent = f"{np.mean(returns[-20:]):.1f}" if returns else "none yet"
+    print(f"iteration {it + 1}: mean r_t per step {r.mean().item():.3f}, {len(returns)} episodes ended, "
+          f"mean team return of the last 20: {recent}")
