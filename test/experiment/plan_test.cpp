@@ -71,6 +71,8 @@ TEST_CASE("The shipped experiment plans load and list their cells variant by see
   CHECK_FALSE(mlp.rl.recurrent);
   CHECK_FALSE(mlp.rl.value_norm);
   CHECK(mlp.rl.reward_scale == Approx(0.1));
+  CHECK(mlp.rl.clip_ratio == Approx(0.2));  // the sweep's 0.1 is the recurrent one's
+  CHECK(rmappo.rl.clip_ratio == Approx(0.1));
   CHECK(ParseMappoTrainConfig(paper.variants[4].config_json, "vn").rl.value_norm);
   CHECK_FALSE(ParseMappoTrainConfig(paper.variants[4].config_json, "vn").rl.recurrent);
   const auto cells = PlanCells(paper);
