@@ -16,7 +16,7 @@ class Policy {
   virtual ~Policy() = default;
   virtual std::string name() const = 0;
   // Called at every episode start.
-  virtual void Reset(int num_agents) {}
+  virtual void Reset(int /*num_agents*/) {}
   // One action per agent into `actions` (resized to (N, 3)), in [-1, 1]. Randomness only from `rng`.
   virtual void Act(const MultiAgentObs& obs, Rng& rng, Eigen::MatrixX3d* actions) = 0;
   // The gate weights of the last Act, (N, experts), for policies that have a gate (the MoE
