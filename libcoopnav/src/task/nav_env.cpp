@@ -249,58 +249,78 @@ void NavEnv::ChooseEscape(int i) {
   result_.info.dead_end[i] = escapes_[i].dead_end ? 1 : 0;
 }
 
+// One step in named stages (in the spirit of MuJoCo's mj_step1 / mj_step2): the policy's
+// commands or the escape override (S8), the safety filter, the simulator, then per agent the
+// local-optima monitor and the reward inputs, the rewards (S7) and the observations (S6).
 const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
-  COOPNAV_THROW_UNLESS(current_ >= 0, "NavEnv::Step called before Reset");
-  COOPNAV_THROW_UNLESS(!state_.done, "NavEnv::Step called on a finished episode (call Reset)");
   const int n = num_agents();
   COOPNAV_THROW_UNLESS(actions.rows() == n && actions.cols() == kActionDim,
                        "NavEnv::Step: actions must be (" << n << ", 3), got (" << actions.rows() << ", "
                                                          << actions.cols() << ")");
+  for (int i = 0; i < n; ++i) CommandOrOverride(i, actions);
+  const WorldModel& m = current_model();
+  FilterCommands(m);
+  SimulateStep(m);
+  for (int i = 0; i < n; ++i) {
+    const bool triggered = UpdateMonitor(i);
+    RecordAgent(i, triggered);
+  }
+  tracker_->Compute(reward_inputs_, &rewards_);
+  return FinishStep(m);
+}
+
+// Stage 1, per agent in index order: the clipped command, or while the agent's override runs the
+// escape direction (its approach to a visible goal, its planned path, a re-scored escape when
+// the chosen way has closed or at every step with hysteresis). A non-finite action throws when
+// its agent comes up, as before: the agents before it have had their stage 1.
+void NavEnv::CommandOrOverride(int i, const Eigen::MatrixX3d& actions) {
   StepInfo& info = result_.info;
   const InterventionConfig& ic = task_.intervention;
-  for (int i = 0; i < n; ++i) {
-    for (int c = 0; c < kActionDim; ++c)
-      COOPNAV_THROW_UNLESS(std::isfinite(actions(i, c)),
-                           "actions: agent " << i << " component " << c << " is not finite (" << actions(i, c) << ")");
-    command_.row(i) = actions.row(i).cwiseMax(-1.0).cwiseMin(1.0);
-    const bool override_now = !state_.arrived[i] && monitors_[i].active();
-    info.intervention_active[i] = override_now ? 1 : 0;
-    info.dead_end[i] = 0;
-    if (!state_.arrived[i]) ++active_agent_steps_;
-    if (!override_now) continue;
-    ++override_steps_;
-    // Approaching a visible goal (approach_clearance): its bearing. Otherwise re-score when the
-    // chosen way has closed (a wall, or another UAV, came into it), or at every step with
-    // hysteresis.
-    if (approaching_[i]) {
-      const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];
-      monitors_[i].set_escape_angle(std::atan2(to_goal.y(), to_goal.x()));
-    } else if (!maps_.empty() && PlanEscape(i, /*replan=*/false)) {
-      // The planned escape follows its path (replanning every plan_every steps).
-    } else if (DirectionalClearance(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
-                                    monitors_[i].escape_angle(), ic) < ic.replan_clearance) {
-      ChooseEscape(i);
-    } else if (ic.rescore_each_step) {
-      const double current = monitors_[i].escape_angle();
-      ChooseEscape(i);
-      int k_current = 0;
-      double best_gap = 1e300;
-      const EscapeChoice& escape = escapes_[i];
-      for (int k = 0; k < static_cast<int>(escape.candidates.size()); ++k) {
-        const double gap = std::abs(std::remainder(escape.candidates[k].angle - current, 2.0 * M_PI));
-        if (gap < best_gap) best_gap = gap, k_current = k;
-      }
-      // Keep the way flown: the candidate nearest to it (the same uniform direction, or the
-      // opening it flies, whose direction turns as the UAV nears it).
-      if (escape.candidates[escape.best].score < escape.candidates[k_current].score + ic.switch_margin)
-        monitors_[i].set_escape_angle(escape.candidates[k_current].angle);
+  for (int c = 0; c < kActionDim; ++c)
+    COOPNAV_THROW_UNLESS(std::isfinite(actions(i, c)),
+                         "actions: agent " << i << " component " << c << " is not finite (" << actions(i, c) << ")");
+  command_.row(i) = actions.row(i).cwiseMax(-1.0).cwiseMin(1.0);
+  const bool override_now = !state_.arrived[i] && monitors_[i].active();
+  info.intervention_active[i] = override_now ? 1 : 0;
+  info.dead_end[i] = 0;
+  if (!state_.arrived[i]) ++active_agent_steps_;
+  if (!override_now) return;
+  ++override_steps_;
+  // Approaching a visible goal (approach_clearance): its bearing. Otherwise re-score when the
+  // chosen way has closed (a wall, or another UAV, came into it), or at every step with
+  // hysteresis.
+  if (approaching_[i]) {
+    const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];
+    monitors_[i].set_escape_angle(std::atan2(to_goal.y(), to_goal.x()));
+  } else if (!maps_.empty() && PlanEscape(i, /*replan=*/false)) {
+    // The planned escape follows its path (replanning every plan_every steps).
+  } else if (DirectionalClearance(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
+                                  monitors_[i].escape_angle(), ic) < ic.replan_clearance) {
+    ChooseEscape(i);
+  } else if (ic.rescore_each_step) {
+    const double current = monitors_[i].escape_angle();
+    ChooseEscape(i);
+    int k_current = 0;
+    double best_gap = 1e300;
+    const EscapeChoice& escape = escapes_[i];
+    for (int k = 0; k < static_cast<int>(escape.candidates.size()); ++k) {
+      const double gap = std::abs(std::remainder(escape.candidates[k].angle - current, 2.0 * M_PI));
+      if (gap < best_gap) best_gap = gap, k_current = k;
     }
-    command_.row(i) =
-        OverrideAction(monitors_[i].escape_angle(), state_.position[i].z(), sim_.uav.takeoff_z, ic).transpose();
+    // Keep the way flown: the candidate nearest to it (the same uniform direction, or the
+    // opening it flies, whose direction turns as the UAV nears it).
+    if (escape.candidates[escape.best].score < escape.candidates[k_current].score + ic.switch_margin)
+      monitors_[i].set_escape_angle(escape.candidates[k_current].angle);
   }
-  const WorldModel& m = current_model();
-  // What the simulator will execute before the filter: its clipping, and zero for arrived agents.
-  for (int i = 0; i < n; ++i) {
+  command_.row(i) =
+      OverrideAction(monitors_[i].escape_angle(), state_.position[i].z(), sim_.uav.takeoff_z, ic).transpose();
+}
+
+// Stage 2: what the simulator would execute (its clipping, zero for an arrived agent), then the
+// safety filter's correction when `safety.enabled`.
+void NavEnv::FilterCommands(const WorldModel& m) {
+  StepInfo& info = result_.info;
+  for (int i = 0; i < num_agents(); ++i) {
     if (state_.arrived[i])
       info.proposed_actions.row(i).setZero();
     else
@@ -310,6 +330,10 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
     command_ = info.proposed_actions;
     safety_->Apply(m, state_, &command_, &info.safety);
   }
+}
+
+// Stage 3: the simulator step, each flying agent's scan into its sensed map, the passages.
+void NavEnv::SimulateStep(const WorldModel& m) {
   prev_sectors_ = state_.lidar_sectors;
   m.Step(command_, &state_);
   for (std::size_t i = 0; i < maps_.size(); ++i)
@@ -318,68 +342,84 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
     prev_passages_.swap(passages_);
     ComputePassages();
   }
+}
 
-  for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];
-    const double d = to_goal.norm();
-    const Eigen::Vector2d moved = state_.position[i].head<2>() - memory_[i].window_positions().back();
-    motion_[i] = ic.motion_decay * motion_[i] + (1.0 - ic.motion_decay) * moved;
-    memory_[i].Visit(state_.position[i]);
-    bool triggered = false;
-    if (state_.arrived[i]) {
-      monitors_[i].Stop();
-    } else {
-      const int k = SectorOfDirection(to_goal.x(), to_goal.y());
-      // Line of sight to the goal: the body corridor towards it is free up to the goal (or the
-      // LiDAR range). Only needed while an override runs.
-      const bool goal_visible = monitors_[i].active() && GoalInSight(state_.lidar_ranges.row(i).data(),
-                                                                     sim_.lidar.num_rays, sim_.lidar.range,
-                                                                     to_goal.head<2>(), ic);
-      // With approach_clearance, a visible goal releases only once the policy's own reading of
-      // its sector is clear for that far (or to the goal); until then the override flies the
-      // goal's bearing.
-      const bool release_ready =
-          goal_visible && state_.lidar_sectors(i, k) * sim_.lidar.range >=
-                              std::min(ic.approach_clearance, to_goal.head<2>().norm());
-      const bool hold = ic.hold_until_goal_visible && monitors_[i].active() && !release_ready;
-      triggered = monitors_[i].Update(d, state_.lidar_sectors(i, k), memory_[i], sim_.uav.r_goal, hold);
-      // The planned escape when the agent's map shows a way, else the scored one.
-      if (triggered && ic.enabled && !(!maps_.empty() && PlanEscape(i, /*replan=*/true))) ChooseEscape(i);
-      // With graded_release, an override that follows one without progress (level > 1) runs
-      // `duration` more steps per level before a visible goal can release it.
-      const int minimum = ic.min_override + (ic.graded_release ? ic.duration * (monitors_[i].level() - 1) : 0);
-      const bool past_minimum = !triggered && monitors_[i].active() && monitors_[i].overridden_steps() >= minimum;
-      approaching_[i] = past_minimum && goal_visible && !release_ready;
-      // Task-aware release: the goal in line of sight means the policy can take over again.
-      if (past_minimum && ic.release_on_goal_visible && release_ready) monitors_[i].Release();
-    }
-    info.local_optima_triggered[i] = triggered ? 1 : 0;
-    info.local_optima[i] = monitors_[i].flags();
-    info.collisions[i] = state_.collided[i];
-    info.arrived[i] = state_.arrived[i];
-    info.executed_actions.row(i) = state_.action[i].transpose();
-
-    AgentRewardInput& in = reward_inputs_[i];
-    in.distance = d;
-    in.to_goal = to_goal;
-    in.velocity = state_.velocity[i];
-    in.sectors = state_.lidar_sectors.row(i).transpose();
-    in.min_range = in.sectors.minCoeff() * sim_.lidar.range;
-    if (task_.reward.vertical_proximity) {
-      const Scenario& s = current_model().scenario();
-      const double z = state_.position[i].z();
-      in.min_range = std::min({in.min_range, z - s.bounds_min.z(), s.bounds_max.z() - z});
-    }
-    in.previous_visits = memory_[i].current_previous_visits();
-    in.unique_ratio = memory_[i].UniqueRatio();
-    in.local_optima_triggered = triggered;
-    in.safety_correction = info.safety[i].correction * info.safety[i].correction;
-    in.collided = state_.collided[i];
-    in.arrived = state_.arrived[i] != 0;
-    in.arrival_step = state_.arrival_step[i];
+// Stage 4a, agent i: its motion and visitation memory, then the local-optima monitor (S8):
+// diagnosis, the escape chosen on a trigger, the approach and the release. True if the
+// diagnosis triggered at this step.
+bool NavEnv::UpdateMonitor(int i) {
+  const InterventionConfig& ic = task_.intervention;
+  const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];
+  const double d = to_goal.norm();
+  const Eigen::Vector2d moved = state_.position[i].head<2>() - memory_[i].window_positions().back();
+  motion_[i] = ic.motion_decay * motion_[i] + (1.0 - ic.motion_decay) * moved;
+  memory_[i].Visit(state_.position[i]);
+  bool triggered = false;
+  if (state_.arrived[i]) {
+    monitors_[i].Stop();
+  } else {
+    const int k = SectorOfDirection(to_goal.x(), to_goal.y());
+    // Line of sight to the goal: the body corridor towards it is free up to the goal (or the
+    // LiDAR range). Only needed while an override runs.
+    const bool goal_visible = monitors_[i].active() && GoalInSight(state_.lidar_ranges.row(i).data(),
+                                                                   sim_.lidar.num_rays, sim_.lidar.range,
+                                                                   to_goal.head<2>(), ic);
+    // With approach_clearance, a visible goal releases only once the policy's own reading of
+    // its sector is clear for that far (or to the goal); until then the override flies the
+    // goal's bearing.
+    const bool release_ready =
+        goal_visible && state_.lidar_sectors(i, k) * sim_.lidar.range >=
+                            std::min(ic.approach_clearance, to_goal.head<2>().norm());
+    const bool hold = ic.hold_until_goal_visible && monitors_[i].active() && !release_ready;
+    triggered = monitors_[i].Update(d, state_.lidar_sectors(i, k), memory_[i], sim_.uav.r_goal, hold);
+    // The planned escape when the agent's map shows a way, else the scored one.
+    if (triggered && ic.enabled && !(!maps_.empty() && PlanEscape(i, /*replan=*/true))) ChooseEscape(i);
+    // With graded_release, an override that follows one without progress (level > 1) runs
+    // `duration` more steps per level before a visible goal can release it.
+    const int minimum = ic.min_override + (ic.graded_release ? ic.duration * (monitors_[i].level() - 1) : 0);
+    const bool past_minimum = !triggered && monitors_[i].active() && monitors_[i].overridden_steps() >= minimum;
+    approaching_[i] = past_minimum && goal_visible && !release_ready;
+    // Task-aware release: the goal in line of sight means the policy can take over again.
+    if (past_minimum && ic.release_on_goal_visible && release_ready) monitors_[i].Release();
   }
-  tracker_->Compute(reward_inputs_, &rewards_);
+  return triggered;
+}
 
+// Stage 4b, agent i: its step record in the info and its reward inputs (S7).
+void NavEnv::RecordAgent(int i, bool triggered) {
+  StepInfo& info = result_.info;
+  const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];
+  const double d = to_goal.norm();
+  info.local_optima_triggered[i] = triggered ? 1 : 0;
+  info.local_optima[i] = monitors_[i].flags();
+  info.collisions[i] = state_.collided[i];
+  info.arrived[i] = state_.arrived[i];
+  info.executed_actions.row(i) = state_.action[i].transpose();
+
+  AgentRewardInput& in = reward_inputs_[i];
+  in.distance = d;
+  in.to_goal = to_goal;
+  in.velocity = state_.velocity[i];
+  in.sectors = state_.lidar_sectors.row(i).transpose();
+  in.min_range = in.sectors.minCoeff() * sim_.lidar.range;
+  if (task_.reward.vertical_proximity) {
+    const Scenario& s = current_model().scenario();
+    const double z = state_.position[i].z();
+    in.min_range = std::min({in.min_range, z - s.bounds_min.z(), s.bounds_max.z() - z});
+  }
+  in.previous_visits = memory_[i].current_previous_visits();
+  in.unique_ratio = memory_[i].UniqueRatio();
+  in.local_optima_triggered = triggered;
+  in.safety_correction = info.safety[i].correction * info.safety[i].correction;
+  in.collided = state_.collided[i];
+  in.arrived = state_.arrived[i] != 0;
+  in.arrival_step = state_.arrival_step[i];
+}
+
+// Stage 5: the rewards into the result, the termination flags, the observations and the windows.
+const StepResult& NavEnv::FinishStep(const WorldModel& m) {
+  const int n = num_agents();
+  StepInfo& info = result_.info;
   StepResult& r = result_;
   r.team_reward = rewards_.team_total;
   r.reward = rewards_.total;

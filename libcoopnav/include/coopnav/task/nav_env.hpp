@@ -109,6 +109,13 @@ class NavEnv {
   const Eigen::MatrixX3d& buffer_actions() const;
 
  private:
+  // The stages of Step, in order (nav_env.cpp).
+  void CommandOrOverride(int agent, const Eigen::MatrixX3d& actions);
+  void FilterCommands(const WorldModel& m);
+  void SimulateStep(const WorldModel& m);
+  bool UpdateMonitor(int agent);
+  void RecordAgent(int agent, bool triggered);
+  const StepResult& FinishStep(const WorldModel& m);
   void BuildObservations();
   void ComputePassages();  // passages_ from the current scan (obs.passage_half_width > 0)
   void ChooseEscape(int agent);
