@@ -18,6 +18,7 @@
 #include "coopnav/env/scenario.hpp"
 #include "coopnav/experiment/results.hpp"
 #include "coopnav/train/run.hpp"
+#include "train/checkpoint.hpp"
 
 extern char** environ;
 
@@ -78,7 +79,7 @@ bool RunCell(const ExperimentPlan& plan, const std::string& out_dir, const PlanC
     const std::string run_dir = dir + "/run";
     TrainRunOptions options;
     // A cell with a checkpoint resumes (MASAC or MAPPO); one without restarts.
-    options.resume = fs::is_regular_file(run_dir + "/LATEST");
+    options.resume = fs::is_regular_file(detail::RunDirectory(run_dir).latest());
     const std::string source = plan.source + ": variant '" + v.name + "' seed " + std::to_string(cell.seed);
     auto progress = [&](const TrainProgress& p) {
       if (p.episode % 10 != 0 && p.episode != p.budget) return;
@@ -90,7 +91,7 @@ bool RunCell(const ExperimentPlan& plan, const std::string& out_dir, const PlanC
     TrainRunSummary s;
     bool trained = false;
     if (options.resume) {
-      std::string latest = ReadFile(run_dir + "/LATEST");
+      std::string latest = ReadFile(detail::RunDirectory(run_dir).latest());
       while (!latest.empty() && std::isspace(static_cast<unsigned char>(latest.back()))) latest.pop_back();
       Log(log, run_dir + ": resuming from " + latest);
       try {

@@ -11,6 +11,27 @@
 namespace coopnav::detail {
 namespace fs = std::filesystem;
 
+void RunDirectory::Create(const std::string& config_json, const char* csv_header) const {
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  COOPNAV_THROW_UNLESS(!ec && fs::is_directory(dir_), dir_ << ": cannot create the run directory (" << ec.message() << ")");
+  WriteFileAtomic(config(), config_json);
+  if (!fs::exists(episodes())) WriteFileAtomic(episodes(), std::string(csv_header) + "\n");
+}
+
+void RunDirectory::AppendEvent(const std::string& json_line) const {
+  std::ofstream out(events(), std::ios::app);
+  out << json_line << "\n";
+}
+
+std::ofstream RunDirectory::AppendEpisodes() const { return std::ofstream(episodes(), std::ios::app); }
+
+void RunDirectory::TrimLogs(const char* csv_header, const std::string& checkpoint_name, std::int64_t episode,
+                            std::int64_t updates) const {
+  KeepLogRowsUpTo(episodes(), csv_header, episode);
+  if (fs::exists(events())) KeepEventsUpTo(events(), checkpoint_name, episode, updates);
+}
+
 std::uint64_t Fnv1a(const std::string& bytes, std::uint64_t h) {
   for (unsigned char c : bytes) {
     h ^= c;
@@ -61,7 +82,7 @@ std::string WriteCheckpoint(const std::string& run_dir, int episode,
   // The checksum covers the state itself, so a torn or edited state.json is refused.
   const Json wrapped = {{"state", state}, {"state_fnv1a", Hex(Fnv1a(body))}};
   WriteFileAtomic(dir + "/state.json", wrapped.dump(2) + "\n");
-  WriteFileAtomic(run_dir + "/LATEST", name + "\n");
+  WriteFileAtomic(RunDirectory(run_dir).latest(), name + "\n");
   // Older checkpoints are removed only after LATEST names the new one.
   for (const auto& entry : fs::directory_iterator(run_dir)) {
     const std::string f = entry.path().filename().string();
@@ -71,7 +92,7 @@ std::string WriteCheckpoint(const std::string& run_dir, int episode,
 }
 
 std::pair<std::string, Json> ReadLatestCheckpoint(const std::string& run_dir) {
-  const std::string latest_path = run_dir + "/LATEST";
+  const std::string latest_path = RunDirectory(run_dir).latest();
   COOPNAV_THROW_UNLESS(fs::exists(latest_path), run_dir << ": no checkpoint to resume from (LATEST is missing)");
   std::string name = ReadFile(latest_path, 4096);
   while (!name.empty() && (name.back() == '\n' || name.back() == ' ')) name.pop_back();

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <fstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -18,6 +19,36 @@
 #include "core/json.hpp"
 
 namespace coopnav::detail {
+
+// Every path of a run directory and the writes both trainers make to it (docs/training.md, "The
+// run directory"): config.json (the resolved config), episodes.csv (one row per episode, appended
+// to), events.jsonl (one JSON object per line, appended to), policy.safetensors, LATEST and the
+// checkpoint-<episode>/ directories below; the MASAC trainer's optional param_trace.csv.
+class RunDirectory {
+ public:
+  explicit RunDirectory(std::string dir) : dir_(std::move(dir)) {}
+  const std::string& dir() const { return dir_; }
+  std::string config() const { return dir_ + "/config.json"; }
+  std::string episodes() const { return dir_ + "/episodes.csv"; }
+  std::string events() const { return dir_ + "/events.jsonl"; }
+  std::string policy() const { return dir_ + "/policy.safetensors"; }
+  std::string latest() const { return dir_ + "/LATEST"; }
+  std::string param_trace() const { return dir_ + "/param_trace.csv"; }
+
+  // Creates the directory (throws naming it if it cannot), writes config.json and, unless
+  // episodes.csv exists (a resumed or continued run appends to it), the CSV header.
+  void Create(const std::string& config_json, const char* csv_header) const;
+  // One line appended to events.jsonl; the stream episodes.csv rows are appended through.
+  void AppendEvent(const std::string& json_line) const;
+  std::ofstream AppendEpisodes() const;
+  // On resume: episodes.csv and events.jsonl cut back to what checkpoint `checkpoint_name` (at
+  // `episode`, after `updates` updates) has seen (KeepLogRowsUpTo, KeepEventsUpTo below).
+  void TrimLogs(const char* csv_header, const std::string& checkpoint_name, std::int64_t episode,
+                std::int64_t updates) const;
+
+ private:
+  std::string dir_;
+};
 
 std::uint64_t Fnv1a(const std::string& bytes, std::uint64_t h = 1469598103934665603ULL);
 std::string Hex(std::uint64_t x);

@@ -199,12 +199,7 @@ MappoTrainer::MappoTrainer(const MappoTrainConfig& config, std::string run_dir)
     impl_->eval_env.ScenarioIndex(name);
   }
   // Only now, with every scenario loaded and checked, is anything written.
-  std::error_code ec;
-  fs::create_directories(run_dir_, ec);
-  COOPNAV_THROW_UNLESS(!ec && fs::is_directory(run_dir_),
-                       run_dir_ << ": cannot create the run directory (" << ec.message() << ")");
-  WriteFileAtomic(run_dir_ + "/config.json", MappoTrainConfigToJson(config_));
-  if (!fs::exists(run_dir_ + "/episodes.csv")) WriteFileAtomic(run_dir_ + "/episodes.csv", std::string(kMappoCsvHeader) + "\n");
+  detail::RunDirectory(run_dir_).Create(MappoTrainConfigToJson(config_), kMappoCsvHeader);
 }
 
 MappoTrainer::~MappoTrainer() = default;
@@ -213,10 +208,7 @@ MappoLearner& MappoTrainer::learner() { return impl_->learner; }
 
 long MappoTrainer::updates() const { return impl_->updates; }
 
-void MappoTrainer::LogEvent(const std::string& json_line) {
-  std::ofstream out(run_dir_ + "/events.jsonl", std::ios::app);
-  out << json_line << "\n";
-}
+void MappoTrainer::LogEvent(const std::string& json_line) { detail::RunDirectory(run_dir_).AppendEvent(json_line); }
 
 MetricSummary MappoTrainer::Evaluate(const std::string& scenario, int episodes, std::uint64_t seed) {
   NavEnv& env = impl_->eval_env;
@@ -312,7 +304,7 @@ MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* s
     log.log_std /= m.learner.num_actors();
     log.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - m.start).count();
     {
-      std::ofstream out(run_dir_ + "/episodes.csv", std::ios::app);
+      std::ofstream out = detail::RunDirectory(run_dir_).AppendEpisodes();
       const MappoUpdateStats& u = log.last_update;
       out << log.episode << "," << log.scenario << "," << log.scenario << "," << log.variant << "," << log.steps << ","
           << log.team_return << "," << log.all_arrived << "," << log.collisions << "," << log.intervention_rate << ","
@@ -331,7 +323,7 @@ MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* s
                        {"episode_length", e.episode_length}})
                      .dump());
       }
-      m.learner.Save(run_dir_ + "/policy.safetensors");
+      m.learner.Save(detail::RunDirectory(run_dir_).policy());
     }
     if (episode_ % config_.train.checkpoint_interval == 0) SaveCheckpoint();
   }
@@ -340,7 +332,7 @@ MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* s
   // the state an uninterrupted one had here. Not twice for the same state (a budget that is a
   // multiple of train.checkpoint_interval, or a resumed run with nothing left to do).
   if (interrupted || checkpoint_episode_ != episode_) SaveCheckpoint();
-  m.learner.Save(run_dir_ + "/policy.safetensors");
+  m.learner.Save(detail::RunDirectory(run_dir_).policy());
   if (!interrupted) {
     for (const auto& name : config_.train.final_eval) {
       const MetricSummary e = Evaluate(name, config_.eval.episodes, config_.seed * 7919ULL + 1);
@@ -350,7 +342,7 @@ MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* s
                    .dump());
     }
     // Evaluation advanced the acting stream: the file holds the learner exactly as it ends.
-    m.learner.Save(run_dir_ + "/policy.safetensors");
+    m.learner.Save(detail::RunDirectory(run_dir_).policy());
   }
   summary.episodes = episode_;
   summary.env_steps = env_steps_;
@@ -451,9 +443,7 @@ void MappoTrainer::Resume() {
   const JsonView recent = v["recent"];
   for (std::size_t k = 0; k < recent.Size(); ++k) m.recent.emplace_back(recent[k][0].Bool(), recent[k][1].Bool());
   m.last = UpdateStatsFromJson(v["last_update"]);
-  detail::KeepLogRowsUpTo(run_dir_ + "/episodes.csv", kMappoCsvHeader, episode_);
-  if (fs::exists(run_dir_ + "/events.jsonl"))
-    detail::KeepEventsUpTo(run_dir_ + "/events.jsonl", fs::path(dir).filename().string(), episode_, m.updates);
+  detail::RunDirectory(run_dir_).TrimLogs(kMappoCsvHeader, fs::path(dir).filename().string(), episode_, m.updates);
   LogEvent(Json({{"event", "resume"}, {"episode", episode_}, {"checkpoint", dir}}).dump());
   checkpoint_episode_ = episode_;
 }
@@ -461,15 +451,16 @@ void MappoTrainer::Resume() {
 std::unique_ptr<MappoLearner> LoadMappoRun(const std::string& path, MappoTrainConfig* config_out) {
   std::string dir = path, file;
   if (fs::is_directory(path)) {
-    file = path + "/policy.safetensors";
+    file = detail::RunDirectory(path).policy();
   } else {
     file = path;
     dir = fs::path(path).parent_path().string();
     if (dir.empty()) dir = ".";
   }
-  COOPNAV_THROW_UNLESS(fs::exists(dir + "/config.json"), dir << ": no config.json next to the MAPPO policy");
+  const std::string config_path = detail::RunDirectory(dir).config();
+  COOPNAV_THROW_UNLESS(fs::exists(config_path), dir << ": no config.json next to the MAPPO policy");
   COOPNAV_THROW_UNLESS(fs::exists(file), file << ": no MAPPO policy file");
-  const MappoTrainConfig config = LoadMappoTrainConfig(dir + "/config.json");
+  const MappoTrainConfig config = LoadMappoTrainConfig(config_path);
   Rng rng(config.seed);
   Rng learner_rng = rng.Fork(1);
   auto learner = std::make_unique<MappoLearner>(config.rl, NumAgents(config.scenarios, config.sim.uav.radius), learner_rng);

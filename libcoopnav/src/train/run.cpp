@@ -12,6 +12,7 @@
 #include "coopnav/train/trainer.hpp"
 #include "core/json.hpp"
 #include "env/scenario_json.hpp"
+#include "train/checkpoint.hpp"
 
 namespace coopnav {
 namespace fs = std::filesystem;
@@ -94,7 +95,7 @@ TrainRunSummary TrainFromConfig(const std::string& config_json, const std::strin
   std::string text = config_json, where = source;
   if (options.resume) {
     // A resumed run keeps the config it was started with (only the budget may grow).
-    where = run_dir + "/config.json";
+    where = detail::RunDirectory(run_dir).config();
     COOPNAV_THROW_UNLESS(fs::exists(where), run_dir << ": no config.json to resume from");
     text = ReadFile(where);
   }
@@ -142,7 +143,7 @@ TrainRunSummary TrainFromConfig(const std::string& config_json, const std::strin
 std::string BuiltinPolicyDir() {
   for (const std::string& d : {std::string(COOPNAV_DATA_DIR) + "/policies/builtin",
                               std::string(COOPNAV_SOURCE_DATA_DIR) + "/policies/builtin"}) {
-    if (fs::exists(d + "/policy.safetensors")) return d;
+    if (fs::exists(detail::RunDirectory(d).policy())) return d;
   }
   COOPNAV_THROW("--policy builtin: no shipped policy found (data/policies/builtin/policy.safetensors)");
 }
@@ -152,7 +153,7 @@ EvalTeam::~EvalTeam() = default;
 std::unique_ptr<EvalTeam> EvalTeam::FromRun(const std::string& path, const std::string& name) {
   std::unique_ptr<EvalTeam> team(new EvalTeam());
   const std::string dir = fs::is_directory(path) ? path : fs::path(path).parent_path().string();
-  const std::string config_path = (dir.empty() ? std::string(".") : dir) + "/config.json";
+  const std::string config_path = detail::RunDirectory(dir.empty() ? std::string(".") : dir).config();
   if (fs::exists(config_path) && TrainConfigAlgorithm(ReadFile(config_path), config_path) == "mappo") {
     MappoTrainConfig mc;
     team->mappo_ = LoadMappoRun(path, &mc);

@@ -156,11 +156,7 @@ Trainer::Trainer(const TrainConfig& config, std::string run_dir)
     }
   }
   // Only now, with every scenario loaded and checked, is anything written.
-  std::error_code ec;
-  fs::create_directories(run_dir_, ec);
-  COOPNAV_THROW_UNLESS(!ec && fs::is_directory(run_dir_), run_dir_ << ": cannot create the run directory (" << ec.message() << ")");
-  WriteFileAtomic(run_dir_ + "/config.json", TrainConfigToJson(config_));
-  if (!fs::exists(run_dir_ + "/episodes.csv")) WriteFileAtomic(run_dir_ + "/episodes.csv", std::string(kEpisodeCsvHeader) + "\n");
+  detail::RunDirectory(run_dir_).Create(TrainConfigToJson(config_), kEpisodeCsvHeader);
 }
 
 Trainer::~Trainer() = default;
@@ -177,13 +173,10 @@ std::uint64_t Trainer::ParameterHash() const {
   return h;
 }
 
-void Trainer::LogEvent(const std::string& json_line) {
-  std::ofstream out(run_dir_ + "/events.jsonl", std::ios::app);
-  out << json_line << "\n";
-}
+void Trainer::LogEvent(const std::string& json_line) { detail::RunDirectory(run_dir_).AppendEvent(json_line); }
 
 void Trainer::AppendParamTrace() {
-  const std::string path = run_dir_ + "/param_trace.csv";
+  const std::string path = detail::RunDirectory(run_dir_).param_trace();
   const bool fresh = !fs::exists(path);
   std::ofstream out(path, std::ios::app);
   if (fresh) out << kParamTraceHeader << "\n";
@@ -191,7 +184,7 @@ void Trainer::AppendParamTrace() {
 }
 
 void Trainer::AppendEpisodeRow(const EpisodeLog& l) {
-  std::ofstream out(run_dir_ + "/episodes.csv", std::ios::app);
+  std::ofstream out = detail::RunDirectory(run_dir_).AppendEpisodes();
   out << l.episode << "," << l.stage << "," << l.scenario << "," << l.variant << "," << l.steps << "," << l.team_return << ","
       << l.all_arrived << "," << l.collisions << "," << l.intervention_rate << "," << l.recent_eta << "," << l.recent_xi << ","
       << l.env_steps << "," << l.updates << "," << l.critic_loss << "," << l.actor_loss << "," << l.bc_loss << "," << l.alpha
@@ -454,7 +447,7 @@ TrainSummary Trainer::Run(int max_episodes, const std::atomic<bool>* stop, const
   }
   summary.interrupted = stop && stop->load();
   SaveCheckpoint();
-  m.learner.Save(run_dir_ + "/policy.safetensors");
+  m.learner.Save(detail::RunDirectory(run_dir_).policy());
   if (!summary.interrupted) {
     // Zero-shot evaluation on held-out scenarios (e.g. maze_mix), after training.
     for (const auto& name : config_.train.final_eval) {
@@ -539,9 +532,9 @@ void Trainer::Resume() {
   m.recent.clear();
   const detail::JsonView recent = v["recent"];
   for (std::size_t k = 0; k < recent.Size(); ++k) m.recent.emplace_back(recent[k][0].Bool(), recent[k][1].Bool());
-  detail::KeepLogRowsUpTo(run_dir_ + "/episodes.csv", kEpisodeCsvHeader, episode_);
-  if (fs::exists(run_dir_ + "/param_trace.csv")) detail::KeepLogRowsUpTo(run_dir_ + "/param_trace.csv", kParamTraceHeader, updates_);
-  if (fs::exists(run_dir_ + "/events.jsonl")) detail::KeepEventsUpTo(run_dir_ + "/events.jsonl", fs::path(dir).filename().string(), episode_, updates_);
+  const detail::RunDirectory run(run_dir_);
+  run.TrimLogs(kEpisodeCsvHeader, fs::path(dir).filename().string(), episode_, updates_);
+  if (fs::exists(run.param_trace())) detail::KeepLogRowsUpTo(run.param_trace(), kParamTraceHeader, updates_);
   LogEvent(Json({{"event", "resume"}, {"episode", episode_}, {"checkpoint", dir}}).dump());
   // Startup evaluation (Algorithm 1): mastered stages are re-checked and prefilled.
   const CurriculumEvent e = curriculum_.StartupEvaluation([this](int s) { return EvaluateStage(s); });
@@ -554,17 +547,18 @@ void Trainer::Resume() {
 std::unique_ptr<MasacLearner> LoadTrainedLearner(const std::string& path, TrainConfig* config_out) {
   std::string dir = path, weights;
   if (fs::is_directory(path)) {
-    weights = path + "/policy.safetensors";
-    if (!fs::exists(weights) && fs::exists(path + "/LATEST")) weights = ReadLatestCheckpoint(path).first + "/learner.safetensors";
+    const detail::RunDirectory run(path);
+    weights = run.policy();
+    if (!fs::exists(weights) && fs::exists(run.latest())) weights = ReadLatestCheckpoint(path).first + "/learner.safetensors";
   } else {
     weights = path;
     dir = fs::path(path).parent_path().string();
     if (dir.empty()) dir = ".";
     // A checkpoint's config lives one level up, in the run directory.
-    if (!fs::exists(dir + "/config.json") && fs::exists(dir + "/../config.json")) dir += "/..";
+    if (!fs::exists(detail::RunDirectory(dir).config()) && fs::exists(detail::RunDirectory(dir + "/..").config())) dir += "/..";
   }
   COOPNAV_THROW_UNLESS(fs::exists(weights), weights << ": no trained policy here");
-  const std::string config_path = dir + "/config.json";
+  const std::string config_path = detail::RunDirectory(dir).config();
   COOPNAV_THROW_UNLESS(fs::exists(config_path), config_path << ": missing (a policy needs the config it was trained with)");
   const TrainConfig config = LoadTrainConfig(config_path);
   Rng rng(config.seed);
