@@ -20,6 +20,13 @@ EpisodeRecord Episode(std::vector<char> arrived, std::vector<int> arrival, std::
 }
 }  // namespace
 
+TEST_CASE("The intervention rate is flagged agent-steps over steps x agents", "[task][metrics]") {
+  // 2 agents, 30 steps, 15 overridden agent-steps (an arrived agent's hovering steps count).
+  CHECK(coopnav::AgentStepRate(15, 2 * 30) == 0.25);
+  CHECK(coopnav::AgentStepRate(0, 0) == 0.0);
+  CHECK(coopnav::AgentStepRate(7, 7) == 1.0);
+}
+
 TEST_CASE("Wilson interval matches hand-computed values", "[task][metrics]") {
   // 16 of 20: p = 0.8, z = 1.96: centre = (0.8 + 0.09604) / 1.19208 = 0.75167,
   // half = 1.96 sqrt(0.008 + 0.0024010) / 1.19208 = 0.16771 -> [0.5840, 0.9193].

@@ -23,6 +23,10 @@ int EpisodeRecord::ArrivalGap() const {
   return *hi - *lo;
 }
 
+double AgentStepRate(double flagged_agent_steps, double agent_steps) {
+  return agent_steps > 0 ? flagged_agent_steps / agent_steps : 0.0;
+}
+
 Interval WilsonInterval(int successes, int n, double z) {
   if (n <= 0) return {0.0, 1.0};
   const double p = static_cast<double>(successes) / n, z2 = z * z;
@@ -118,9 +122,9 @@ MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
   s.spl = mean(spl);
   s.spl_ci = BootstrapMeanInterval(spl);
   const double agent_steps = std::accumulate(episode_agent_steps.begin(), episode_agent_steps.end(), 0.0);
-  s.intervention_rate = agent_steps > 0 ? std::accumulate(overridden_steps.begin(), overridden_steps.end(), 0.0) / agent_steps : 0.0;
+  s.intervention_rate = AgentStepRate(std::accumulate(overridden_steps.begin(), overridden_steps.end(), 0.0), agent_steps);
   s.intervention_rate_ci = BootstrapRatioInterval(overridden_steps, episode_agent_steps);
-  s.safety_rate = agent_steps > 0 ? static_cast<double>(safety_steps) / agent_steps : 0.0;
+  s.safety_rate = AgentStepRate(static_cast<double>(safety_steps), agent_steps);
   s.safety_correction = safety_steps > 0 ? safety_correction / static_cast<double>(safety_steps) : 0.0;
   s.episode_length = mean(lengths);
   s.episode_length_ci = BootstrapMeanInterval(lengths);

@@ -161,7 +161,7 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
     d0[i] = (state_.goal[i] - state_.position[i]).norm();
   }
   tracker_->Reset(d0);
-  override_steps_ = active_agent_steps_ = 0;
+  override_steps_ = 0;
   StepResult& r = result_;
   r.team_reward = r.reward = 0.0;
   r.agent_rewards.setZero();
@@ -283,7 +283,6 @@ void NavEnv::CommandOrOverride(int i, const Eigen::MatrixX3d& actions) {
   const bool override_now = !state_.arrived[i] && monitors_[i].active();
   info.intervention_active[i] = override_now ? 1 : 0;
   info.dead_end[i] = 0;
-  if (!state_.arrived[i]) ++active_agent_steps_;
   if (!override_now) return;
   ++override_steps_;
   // Approaching a visible goal (approach_clearance): its bearing. Otherwise re-score when the

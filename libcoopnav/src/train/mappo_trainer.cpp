@@ -294,7 +294,7 @@ MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* s
     log.all_arrived = st.AllArrived();
     for (int i = 0; i < n; ++i)
       for (int c : st.collision_count[static_cast<std::size_t>(i)]) log.collisions += c;
-    log.intervention_rate = st.step > 0 ? static_cast<double>(overridden) / (st.step * n) : 0.0;
+    log.intervention_rate = AgentStepRate(overridden, static_cast<double>(st.step * n));
     detail::PushRecentOutcome(&m.recent, config_.train.log_window, log.all_arrived, log.collisions > 0, &log.recent_eta,
                               &log.recent_xi);
     log.env_steps = env_steps_;

@@ -422,10 +422,10 @@ TrainSummary Trainer::Run(int max_episodes, const std::atomic<bool>* stop, const
     for (int c : r.record.collisions) log.collisions += c;
     int overridden = 0;
     for (int c : r.record.intervention_steps) overridden += c;
-    log.intervention_rate = r.record.steps > 0 ? static_cast<double>(overridden) / (r.record.steps * r.record.num_agents()) : 0.0;
+    log.intervention_rate = AgentStepRate(overridden, static_cast<double>(r.record.steps * r.record.num_agents()));
     int corrected = 0;
     for (int c : r.record.safety_steps) corrected += c;
-    log.safety_rate = r.record.steps > 0 ? static_cast<double>(corrected) / (r.record.steps * r.record.num_agents()) : 0.0;
+    log.safety_rate = AgentStepRate(corrected, static_cast<double>(r.record.steps * r.record.num_agents()));
     log.safety_correction = corrected > 0 ? r.record.safety_correction_sum / corrected : 0.0;
     detail::PushRecentOutcome(&m.recent, config_.train.log_window, r.record.AllArrived(), r.record.AnyCollision(),
                               &log.recent_eta, &log.recent_xi);

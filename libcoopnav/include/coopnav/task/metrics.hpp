@@ -57,6 +57,12 @@ Interval BootstrapMeanInterval(const std::vector<double>& values, int resamples 
 Interval BootstrapRatioInterval(const std::vector<double>& numerators, const std::vector<double>& denominators,
                                 int resamples = 2000, std::uint64_t seed = 12345);
 
+// The one definition of the intervention rate (S12), and of the safety filter's rate alike: the
+// agent-steps with the override (or a filter correction) over all agent-steps, steps x agents,
+// arrived agents' hovering steps included. 0 without steps. Evaluation summaries, the trainers'
+// episode logs and the experiment tables all use it.
+double AgentStepRate(double flagged_agent_steps, double agent_steps);
+
 struct MetricSummary {
   int episodes = 0;
   int all_arrived_episodes = 0;  // eta's numerator

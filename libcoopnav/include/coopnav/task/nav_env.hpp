@@ -101,10 +101,8 @@ class NavEnv {
   const LocalOptimaMonitor& monitor(int agent) const { return monitors_[agent]; }
   const SimConfig& sim_config() const { return sim_; }
   const TaskConfig& task_config() const { return task_; }
-  // Episode-level intervention statistics: overridden agent-steps / agent-steps of agents not
-  // yet arrived, since the last Reset.
+  // Agent-steps with the override since the last Reset (the rate: AgentStepRate, task/metrics.hpp).
   int override_steps() const { return override_steps_; }
-  int active_agent_steps() const { return active_agent_steps_; }
   // What the replay and demo buffers store for the last step (see the top of this file).
   const Eigen::MatrixX3d& buffer_actions() const;
 
@@ -147,7 +145,6 @@ class NavEnv {
   Eigen::MatrixX3d command_;
   StepResult result_;
   int override_steps_ = 0;
-  int active_agent_steps_ = 0;
 };
 
 }  // namespace coopnav
