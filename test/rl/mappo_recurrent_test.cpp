@@ -33,6 +33,16 @@ coopnav::MappoConfig SmallRecurrent(int window) {
   return cfg;
 }
 
+// A NavEnv with K = `window`, episodes cut at `max_steps`, the intervention off.
+coopnav::NavEnv ShortEnv(int window, int max_steps) {
+  coopnav::TaskConfig task;
+  task.obs.history = window;
+  task.intervention.enabled = false;
+  coopnav::SimConfig sim;
+  sim.max_steps = max_steps;
+  return coopnav::NavEnv(sim, task);
+}
+
 // torch.nn.LSTM (gates i, f, g, o) from a zero state over `steps` rows of `x`, in double.
 std::vector<double> LstmReference(coopnav::nn::Lstm& lstm, const RlMatrix& x) {
   const Eigen::Index h = lstm.hidden();
@@ -108,12 +118,7 @@ TEST_CASE("The windows rebuilt from a rollout are the environment's own historie
   // Two episodes of a real NavEnv rollout (random actions, episodes cut at 30 steps); at every
   // step each agent's rebuilt window equals the history the environment returned.
   constexpr int kWindow = 5;
-  coopnav::TaskConfig task;
-  task.obs.history = kWindow;
-  task.intervention.enabled = false;
-  coopnav::SimConfig sim;
-  sim.max_steps = 30;
-  coopnav::NavEnv env(sim, task);
+  coopnav::NavEnv env = ShortEnv(kWindow, /*max_steps=*/30);
   const int maze = env.AddScenario(coopnav::LoadScenario("maze_01"));
   const int n = env.model(maze).scenario().num_agents();
   std::vector<std::vector<coopnav::ObsMatrix>> histories, next_histories;  // [step][agent]
@@ -211,12 +216,7 @@ TEST_CASE("A recurrent update reads the windows the team acted on; checkpoints r
   // forward pass must give back the acting log-probabilities (approx_kl ~ 0, nothing clipped),
   // which holds only if every rebuilt window is the one the agent saw, boundaries included.
   constexpr int kWindow = 6;
-  coopnav::TaskConfig task;
-  task.obs.history = kWindow;
-  task.intervention.enabled = false;
-  coopnav::SimConfig sim;
-  sim.max_steps = 25;
-  coopnav::NavEnv env(sim, task);
+  coopnav::NavEnv env = ShortEnv(kWindow, /*max_steps=*/25);
   const int maze = env.AddScenario(coopnav::LoadScenario("maze_02"));
   const int n = env.model(maze).scenario().num_agents();
   coopnav::MappoConfig cfg = SmallRecurrent(kWindow);

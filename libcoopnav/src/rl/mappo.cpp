@@ -436,10 +436,15 @@ void MappoLearner::Sample(bool deterministic, RlMatrix* actions, RlMatrix* raw, 
   if (log_prob) log_prob->resize(n, 1);
   for (int i = 0; i < n; ++i) {
     const Actor& a = *actors_[static_cast<std::size_t>(actor_of(i))];
-    const nn::Matrix& mu =
-        config_.recurrent
-            ? a.mlp.Infer(a.lstm.Infer(views_.middleRows(static_cast<Eigen::Index>(i) * kw, kw), kw, &act_lstm_ws_), &act_ws_)
-            : a.mlp.Infer(views_.row(i), &act_ws_);
+    // The agent's rows into a kept matrix: the layers take a Matrix, and a block would be
+    // copied into a fresh temporary at every step.
+    if (config_.recurrent) {
+      agent_input_ = views_.middleRows(static_cast<Eigen::Index>(i) * kw, kw);
+    } else {
+      agent_input_ = views_.row(i);
+    }
+    const nn::Matrix& mu = config_.recurrent ? a.mlp.Infer(a.lstm.Infer(agent_input_, kw, &act_lstm_ws_), &act_ws_)
+                                             : a.mlp.Infer(agent_input_, &act_ws_);
     double lp = 0.0;
     for (int j = 0; j < kActionDim; ++j) {
       const float ls = std::clamp(a.log_std.value(0, j), config_.log_std_min, config_.log_std_max);

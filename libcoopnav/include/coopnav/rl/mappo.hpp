@@ -283,7 +283,7 @@ class MappoLearner {
   long updates_ = 0;
   ValueNorm value_norm_;
   // Scratch of Act.
-  RlMatrix obs_, views_, window_views_, eps_, mu_;
+  RlMatrix obs_, views_, window_views_, agent_input_;
   nn::MlpWorkspace act_ws_;
   nn::LstmWorkspace act_lstm_ws_;
   nn::GradientHook gradient_hook_;
