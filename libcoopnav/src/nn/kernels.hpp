@@ -4,7 +4,9 @@
 
 #include <Eigen/Core>
 
+#include "coopnav/core/error.hpp"
 #include "coopnav/nn/tape.hpp"
+#include "nn/isa.hpp"
 
 namespace coopnav::nn::detail {
 
@@ -14,10 +16,34 @@ using ConstArrayMap = Eigen::Map<const Eigen::ArrayXf>;
 using StridedMap = Eigen::Map<Matrix, 0, Eigen::OuterStride<>>;
 using ConstStridedMap = Eigen::Map<const Matrix, 0, Eigen::OuterStride<>>;
 
+// A row-major operand of a dispatched GEMM: a Matrix, a Map or a block of one (unit inner stride).
+struct GemmOperand {
+  template <typename M>
+  GemmOperand(const M& m)  // NOLINT(google-explicit-constructor): views, as Eigen::Ref does
+      : data(m.data()), rows(m.rows()), cols(m.cols()), ld(m.outerStride()) {
+    static_assert(static_cast<int>(M::IsRowMajor), "GemmOperand: row-major operands only");
+    COOPNAV_ASSERT(m.innerStride() == 1);
+  }
+  const float* data;
+  Index rows, cols, ld;
+};
+
+// *c = op(a) op(b), or *c += op(a) op(b) when `accumulate`, on the kernels of this process
+// (nn/isa.hpp). `c` must already have the product's shape.
+template <typename C>
+void Gemm(GemmOp op, GemmOperand a, GemmOperand b, C* c, bool accumulate) {
+  static_assert(static_cast<int>(C::IsRowMajor), "Gemm: row-major result only");
+  const Index k = op == GemmOp::kTN ? a.rows : a.cols;
+  COOPNAV_ASSERT(c->rows() == (op == GemmOp::kTN ? a.cols : a.rows));
+  COOPNAV_ASSERT(c->cols() == (op == GemmOp::kNT ? b.rows : b.cols));
+  COOPNAV_ASSERT(k == (op == GemmOp::kNT ? b.cols : b.rows));
+  Kernels().gemm(op, c->rows(), c->cols(), k, a.data, a.ld, b.data, b.ld, c->data(), c->outerStride(), accumulate);
+}
+
 // out = x W^T + b (b is 1 x out). `out` is resized only if its shape differs.
 inline void AffineForward(const Matrix& x, const Matrix& w, const Matrix& b, Matrix* out) {
   out->resize(x.rows(), w.rows());
-  out->noalias() = x * w.transpose();
+  Gemm(GemmOp::kNT, x, w, out, false);
   out->rowwise() += b.row(0);
 }
 

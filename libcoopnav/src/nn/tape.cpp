@@ -226,7 +226,7 @@ Var MatMul(Var a, Var b) {
   Var out;
   Node& n = OpRecorder::New(tape, OpCode::kMatMul, {a, b}, &out);
   n.value.resize(av.rows(), bv.cols());
-  n.value.noalias() = av * bv;
+  detail::Gemm(detail::GemmOp::kNN, av, bv, &n.value, false);
   return out;
 }
 
@@ -239,7 +239,7 @@ Var MatMulTransposed(Var a, Var b) {
   Var out;
   Node& n = OpRecorder::New(tape, OpCode::kMatMulBT, {a, b}, &out);
   n.value.resize(av.rows(), bv.rows());
-  n.value.noalias() = av * bv.transpose();
+  detail::Gemm(detail::GemmOp::kNT, av, bv, &n.value, false);
   return out;
 }
 
@@ -415,23 +415,23 @@ void detail::OpRecorder::Backward(Tape& tape, int index) {
     case OpCode::kMatMul: {
       Node& a = input(0);
       Node& b = input(1);
-      if (a.requires_grad) a.Grad().noalias() += dy * b.Value().transpose();
-      if (b.requires_grad) b.Grad().noalias() += a.Value().transpose() * dy;
+      if (a.requires_grad) detail::Gemm(detail::GemmOp::kNT, dy, b.Value(), &a.Grad(), true);
+      if (b.requires_grad) detail::Gemm(detail::GemmOp::kTN, a.Value(), dy, &b.Grad(), true);
       break;
     }
     case OpCode::kMatMulBT: {
       Node& a = input(0);
       Node& b = input(1);
-      if (a.requires_grad) a.Grad().noalias() += dy * b.Value();
-      if (b.requires_grad) b.Grad().noalias() += dy.transpose() * a.Value();
+      if (a.requires_grad) detail::Gemm(detail::GemmOp::kNN, dy, b.Value(), &a.Grad(), true);
+      if (b.requires_grad) detail::Gemm(detail::GemmOp::kTN, dy, a.Value(), &b.Grad(), true);
       break;
     }
     case OpCode::kAffine: {
       Node& x = input(0);
       Node& w = input(1);
       Node& b = input(2);
-      if (x.requires_grad) x.Grad().noalias() += dy * w.Value();
-      if (w.requires_grad) w.Grad().noalias() += dy.transpose() * x.Value();
+      if (x.requires_grad) detail::Gemm(detail::GemmOp::kNN, dy, w.Value(), &x.Grad(), true);
+      if (w.requires_grad) detail::Gemm(detail::GemmOp::kTN, dy, x.Value(), &w.Grad(), true);
       if (b.requires_grad) detail::AddColumnSums(dy, &b.Grad());
       break;
     }

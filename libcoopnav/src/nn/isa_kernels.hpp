@@ -1,0 +1,54 @@
+// The nn hot paths (every GEMM of the layers and the fused LSTM, and the LSTM's gate code)
+// behind one table of functions, so that more than one copy of them (compiled for other
+// instruction sets) can be chosen at start-up. isa_kernels_v3.cpp is the portable copy, compiled
+// with the library's flags from nn/isa_kernels_impl.hpp.
+//
+// This header is the boundary: plain C++ types and raw float pointers, no Eigen.
+//
+// All matrices are row-major; `ld*` is the distance between consecutive rows, in floats.
+#pragma once
+
+#include <cstddef>
+
+namespace coopnav::nn::detail {
+
+using KernelIndex = std::ptrdiff_t;  // = Eigen::Index
+
+// Which operand of a GEMM is transposed: C = A B, A B^T or A^T B.
+enum class GemmOp { kNN, kNT, kTN };
+
+// The gate code of one LSTM time step t for every sample b of a batch-major sequence (row
+// b*steps + t): nn/lstm_kernel.cpp runs the GEMMs around it.
+struct LstmStepForward {
+  KernelIndex batch, steps, t, hidden;
+  float* gates;            // (B*K x 4H) pre-activations of step t (input part) -> activated i, f, g, o
+  const float* recurrent;  // (B x 4H) h_{t-1} W_hh^T, added to the pre-activations; null at t = 0
+  float* cells;            // (B*K x H) c_t written (c_{t-1} read from row - 1 when t > 0)
+  float* tanh_cells;       // (B*K x H) tanh(c_t) written
+  float* h_next;           // h_t of sample b is written to h_next + b * h_next_stride
+  KernelIndex h_next_stride;
+};
+
+struct LstmStepBackward {
+  KernelIndex batch, steps, t, hidden;
+  const float* gates;       // (B*K x 4H) activated gates of the forward pass
+  const float* cells;       // (B*K x H) c_t (c_{t-1} read from row - 1 when t > 0)
+  const float* tanh_cells;  // (B*K x H)
+  const float* d_hidden;    // (B x H) d loss / d h_t
+  float* d_cell;            // (B x H) d loss / d c_t in, d loss / d c_{t-1} out
+  float* d_gates;           // (B*K x 4H) gradients of the pre-activations of step t written
+};
+
+struct KernelTable {
+  const char* isa;  // "x86-64-v3"
+  // C (m x n) = op(A) op(B), or C += op(A) op(B) when `accumulate`; k is the inner dimension.
+  void (*gemm)(GemmOp op, KernelIndex m, KernelIndex n, KernelIndex k, const float* a, KernelIndex lda,
+               const float* b, KernelIndex ldb, float* c, KernelIndex ldc, bool accumulate);
+  void (*lstm_step_forward)(const LstmStepForward& step);
+  void (*lstm_step_backward)(const LstmStepBackward& step);
+};
+
+// The portable kernels: always built, run on any CPU the library was compiled for.
+const KernelTable& PortableKernels();
+
+}  // namespace coopnav::nn::detail

@@ -1,0 +1,163 @@
+// The body of the kernels of nn/isa_kernels.hpp, compiled once per instruction set (so far only
+// the portable copy, isa_kernels_v3.cpp). The includer has included Eigen/Core (under the
+// name `Eigen`, whatever namespace that is) and defines
+//   COOPNAV_KERNEL_NS     the namespace of this copy (inside coopnav::nn::detail)
+//   COOPNAV_KERNEL_CHUNK  0: the gate code runs over whole rows of H floats, exactly the
+//                         expressions of the portable build before dispatch existed, so the
+//                         portable kernels keep its numbers bit for bit;
+//                         N > 0: over fixed chunks of N floats and a scalar tail, so that no
+//                         element's arithmetic depends on where its buffer starts (for copies
+//                         whose packets need more alignment than Eigen's heap gives).
+#include "nn/isa_kernels.hpp"
+
+namespace coopnav::nn::detail::COOPNAV_KERNEL_NS {
+namespace {
+
+using Index = KernelIndex;
+using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using MatrixMap = Eigen::Map<RowMatrix, 0, Eigen::OuterStride<>>;
+using ConstMatrixMap = Eigen::Map<const RowMatrix, 0, Eigen::OuterStride<>>;
+template <int N>
+using Span = Eigen::Map<Eigen::Array<float, N, 1>>;
+template <int N>
+using ConstSpan = Eigen::Map<const Eigen::Array<float, N, 1>>;
+
+template <typename A>
+auto SigmoidOf(const A& z) {
+  return (1.0f + (-z).exp()).inverse();
+}
+
+// Calls f.template operator()<N>(offset, length) over [0, n): one call of the whole length
+// (N = Dynamic) when COOPNAV_KERNEL_CHUNK is 0, else fixed chunks and a dynamic tail shorter
+// than a chunk (evaluated element by element by Eigen, whatever its alignment).
+template <typename F>
+void ForEachSpan(Index n, F&& f) {
+  constexpr int kChunk = COOPNAV_KERNEL_CHUNK;
+  if constexpr (kChunk == 0) {
+    f.template operator()<Eigen::Dynamic>(0, n);
+  } else {
+    Index o = 0;
+    for (; o + kChunk <= n; o += kChunk) f.template operator()<kChunk>(o, kChunk);
+    if (o < n) f.template operator()<Eigen::Dynamic>(o, n - o);
+  }
+}
+
+void Gemm(GemmOp op, Index m, Index n, Index k, const float* a, Index lda, const float* b, Index ldb, float* c,
+          Index ldc, bool accumulate) {
+  MatrixMap cm(c, m, n, Eigen::OuterStride<>(ldc));
+  switch (op) {
+    case GemmOp::kNN: {
+      const ConstMatrixMap am(a, m, k, Eigen::OuterStride<>(lda)), bm(b, k, n, Eigen::OuterStride<>(ldb));
+      if (accumulate) cm.noalias() += am * bm; else cm.noalias() = am * bm;
+      break;
+    }
+    case GemmOp::kNT: {
+      const ConstMatrixMap am(a, m, k, Eigen::OuterStride<>(lda)), bm(b, n, k, Eigen::OuterStride<>(ldb));
+      if (accumulate) cm.noalias() += am * bm.transpose(); else cm.noalias() = am * bm.transpose();
+      break;
+    }
+    case GemmOp::kTN: {
+      const ConstMatrixMap am(a, k, m, Eigen::OuterStride<>(lda)), bm(b, k, n, Eigen::OuterStride<>(ldb));
+      if (accumulate) cm.noalias() += am.transpose() * bm; else cm.noalias() = am.transpose() * bm;
+      break;
+    }
+  }
+}
+
+// One time step of the fused LSTM's forward gate code (nn/lstm_kernel.cpp has the GEMMs).
+struct GateForward {
+  float* z;            // gate i of this row; f, g, o follow at +H, +2H, +3H
+  const float* rec;    // the recurrent projection of this row (same layout), or null
+  const float* c_prev; // c_{t-1} of this row, or null at t = 0
+  float* c;
+  float* tc;
+  float* h;
+  Index hidden;
+
+  template <int N>
+  void operator()(Index o, Index len) const {
+    const Index hd = hidden;
+    if (rec) {
+      for (int q = 0; q < 4; ++q) Span<N>(z + q * hd + o, len) += ConstSpan<N>(rec + q * hd + o, len);
+    }
+    Span<N> zi(z + o, len), zf(z + hd + o, len), zg(z + 2 * hd + o, len), zo(z + 3 * hd + o, len);
+    zi = SigmoidOf(zi);
+    zf = SigmoidOf(zf);
+    zg = zg.tanh();
+    zo = SigmoidOf(zo);
+    Span<N> cs(c + o, len);
+    if (c_prev) {
+      cs = zf * ConstSpan<N>(c_prev + o, len) + zi * zg;
+    } else {
+      cs = zi * zg;
+    }
+    Span<N> tcs(tc + o, len);
+    tcs = cs.tanh();
+    Span<N>(h + o, len) = zo * tcs;
+  }
+};
+
+void LstmStepForwardImpl(const LstmStepForward& s) {
+  const Index hidden = s.hidden, g4 = 4 * hidden;
+  for (Index b = 0; b < s.batch; ++b) {
+    const Index row = b * s.steps + s.t;
+    const GateForward f{s.gates + row * g4,
+                        s.recurrent ? s.recurrent + b * g4 : nullptr,
+                        s.t > 0 ? s.cells + (row - 1) * hidden : nullptr,
+                        s.cells + row * hidden,
+                        s.tanh_cells + row * hidden,
+                        s.h_next + b * s.h_next_stride,
+                        hidden};
+    ForEachSpan(hidden, f);
+  }
+}
+
+struct GateBackward {
+  const float* gate;    // activated i of this row; f, g, o at +H, +2H, +3H
+  const float* c_prev;  // c_{t-1}, or null at t = 0
+  const float* tc;
+  const float* dh;
+  float* dc;
+  float* dz;  // same layout as gate
+  Index hidden;
+
+  template <int N>
+  void operator()(Index o, Index len) const {
+    const Index hd = hidden;
+    const ConstSpan<N> i(gate + o, len), f(gate + hd + o, len), g(gate + 2 * hd + o, len), og(gate + 3 * hd + o, len);
+    const ConstSpan<N> tcs(tc + o, len), dhb(dh + o, len);
+    Span<N> dcs(dc + o, len);
+    Span<N> dzi(dz + o, len), dzf(dz + hd + o, len), dzg(dz + 2 * hd + o, len), dzo(dz + 3 * hd + o, len);
+    dcs += dhb * og * (1.0f - tcs.square());
+    dzo = dhb * tcs * og * (1.0f - og);
+    dzi = dcs * g * i * (1.0f - i);
+    dzg = dcs * i * (1.0f - g.square());
+    if (c_prev) {
+      dzf = dcs * ConstSpan<N>(c_prev + o, len) * f * (1.0f - f);
+    } else {
+      dzf.setZero();  // c_{-1} = 0
+    }
+    dcs *= f;
+  }
+};
+
+void LstmStepBackwardImpl(const LstmStepBackward& s) {
+  const Index hidden = s.hidden, g4 = 4 * hidden;
+  for (Index b = 0; b < s.batch; ++b) {
+    const Index row = b * s.steps + s.t;
+    const GateBackward f{s.gates + row * g4,
+                         s.t > 0 ? s.cells + (row - 1) * hidden : nullptr,
+                         s.tanh_cells + row * hidden,
+                         s.d_hidden + b * hidden,
+                         s.d_cell + b * hidden,
+                         s.d_gates + row * g4,
+                         hidden};
+    ForEachSpan(hidden, f);
+  }
+}
+
+}  // namespace
+
+const KernelTable kTable = {COOPNAV_KERNEL_ISA_NAME, &Gemm, &LstmStepForwardImpl, &LstmStepBackwardImpl};
+
+}  // namespace coopnav::nn::detail::COOPNAV_KERNEL_NS
