@@ -11,6 +11,7 @@ option(COOPNAV_BUILD_APPS "Build the command-line tools" ${PROJECT_IS_TOP_LEVEL}
 option(COOPNAV_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
 option(COOPNAV_NATIVE "Compile for this machine's CPU (-march=native), for benchmarks" OFF)
 set(COOPNAV_ARCH "x86-64-v3" CACHE STRING "Portable -march level used when COOPNAV_NATIVE is OFF (empty = compiler default)")
+option(COOPNAV_DISPATCH "Also compile the nn kernels for AVX-512 (x86-64-v4) and use them when the CPU has it (COOPNAV_ISA, docs/performance.md)" ON)
 set(COOPNAV_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined or thread")
 option(COOPNAV_MPI "Build coopnav-experiment with MPI: under mpirun the ranks share the plan's cells" OFF)
 set(COOPNAV_PYTHON AUTO CACHE STRING "Build the coopnav Python package: ON, OFF or AUTO (on when python3-pybind11 and python3-numpy are installed)")

@@ -2,7 +2,9 @@
 //   actor_fwd_bwd_ms   one training step: forward, a SAC-style loss, backward, Adam
 //   actor_infer_us     one single-sample forward without a tape (acting)
 //   gflops             GEMM FLOPs of the step's forward and backward / step time
-//   gemm_peak_gflops   Eigen's float GEMM rate on this machine, measured in the same run
+//   gemm_peak_gflops   the float GEMM rate of the kernels the step runs on (nn/isa.hpp), measured
+//                      in the same run
+//   isa                those kernels: x86-64-v3 (portable) or x86-64-v4 (AVX-512)
 // Single thread (Eigen without OpenMP). bench/torch_peer.py times the same step in PyTorch.
 // First, before Eigen: the same GEMM configuration as the nn sources (the GEMM templates are
 // instantiated here too, and one definition must serve both).
@@ -13,9 +15,11 @@
 
 #include "bench/bench.hpp"
 #include "coopnav/core/rng.hpp"
+#include "coopnav/nn/isa.hpp"
 #include "coopnav/nn/moe_actor.hpp"
 #include "coopnav/nn/ops.hpp"
 #include "coopnav/nn/optim.hpp"
+#include "nn/isa.hpp"  // libcoopnav/src: the kernels' GEMM, timed alone
 
 namespace coopnav::bench {
 namespace {
@@ -46,7 +50,8 @@ double ActorStepFlops(const nn::MoeActorConfig& c, Index batch) {
   return f;
 }
 
-// Best-sustained rate of C = A B^T (the layout the layers use) for an (m x k) * (k x n) product.
+// Sustained rate of C = A B^T (the layout the layers use) for an (m x k) * (k x n) product, on
+// the GEMM kernel of this process.
 double GemmGflops(Index m, Index n, Index k, const BenchOptions& options) {
   Rng rng(7);
   const Matrix a = RandomMatrix(rng, m, k);
@@ -54,11 +59,13 @@ double GemmGflops(Index m, Index n, Index k, const BenchOptions& options) {
   Matrix c(m, n);
   const double flops = 2.0 * static_cast<double>(m) * static_cast<double>(n) * static_cast<double>(k);
   const int inner = std::max(1, static_cast<int>((options.quick ? 2e8 : 2e9) / flops));
-  c.noalias() = a * b.transpose();  // warm-up
+  const nn::detail::KernelTable& kernels = nn::detail::Kernels();
+  auto product = [&] { kernels.gemm(nn::detail::GemmOp::kNT, m, n, k, a.data(), k, b.data(), k, c.data(), n, false); };
+  product();  // warm-up
   std::vector<double> rates;
   for (int r = 0; r < options.repeats; ++r) {
     const double s = TimeSeconds([&] {
-      for (int i = 0; i < inner; ++i) c.noalias() = a * b.transpose();
+      for (int i = 0; i < inner; ++i) product();
     });
     rates.push_back(flops * inner / s * 1e-9);
   }
@@ -138,6 +145,7 @@ nlohmann::json RunNnBench(const BenchOptions& options) {
       {"experts", config.num_experts},
       {"threads", 1},
       {"repeats", options.repeats},
+      {"isa", nn::KernelIsa()},
   };
   return {{"nn", nn_json}};
 }

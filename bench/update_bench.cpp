@@ -3,6 +3,7 @@
 // 128 individual BC samples per agent. Median wall-clock ms over repeats, with the actor
 // work on 1 thread and on one thread per agent.
 #include "bench/bench.hpp"
+#include "coopnav/nn/isa.hpp"
 #include "coopnav/rl/masac.hpp"
 
 namespace coopnav::bench {
@@ -65,7 +66,8 @@ nlohmann::json RunUpdateBench(const BenchOptions& options) {
                  {"window", 16},
                  {"hidden", 128},
                  {"experts", 4},
-                 {"bc_samples_per_agent", 256}};
+                 {"bc_samples_per_agent", 256},
+                 {"isa", nn::KernelIsa()}};
   return j;
 }
 

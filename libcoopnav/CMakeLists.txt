@@ -27,6 +27,36 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/core/version.hpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/coopnav_version_gen.hpp @ONLY)
 
 add_library(coopnav ${coopnav_sources} ${embedded_cpp} ${replay_page_cpp})
+
+# Runtime ISA dispatch of the nn kernels (src/nn/isa_kernels.hpp): src/nn/isa_kernels_v4.cpp is
+# their AVX-512 copy, compiled with -march=x86-64-v4 in the same library and run only when the
+# CPU reports AVX-512 (COOPNAV_ISA chooses otherwise). x86-64 with GCC or Clang only, and not in a
+# native build, whose portable copy already targets this CPU.
+include(CheckCXXCompilerFlag)
+set(coopnav_avx512_kernels OFF)
+if(COOPNAV_DISPATCH AND NOT COOPNAV_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$"
+   AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  check_cxx_compiler_flag(-march=x86-64-v4 coopnav_has_march_v4)
+  if(coopnav_has_march_v4)
+    set(coopnav_avx512_kernels ON)
+    # Source options come after the target's own -march on the command line, so they win.
+    set_source_files_properties(src/nn/isa_kernels_v4.cpp PROPERTIES
+      COMPILE_OPTIONS "-march=x86-64-v4;$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized;-Wno-uninitialized>"
+      COMPILE_DEFINITIONS "COOPNAV_AVX512_KERNELS=1")
+    # (GCC 12 warns about Eigen's AVX-512 transposes in that file: a known false positive.)
+  endif()
+endif()
+set(COOPNAV_AVX512_KERNELS ${coopnav_avx512_kernels} PARENT_SCOPE)  # test/CMakeLists.txt checks the object
+if(COOPNAV_NATIVE)
+  set(coopnav_portable_isa native)
+elseif(COOPNAV_ARCH)
+  set(coopnav_portable_isa ${COOPNAV_ARCH})
+else()
+  set(coopnav_portable_isa default)
+endif()
+set_source_files_properties(src/nn/isa_kernels_v3.cpp PROPERTIES
+  COMPILE_DEFINITIONS "COOPNAV_PORTABLE_ISA_NAME=\"${coopnav_portable_isa}\"")
+message(STATUS "coopnav: nn kernels ${coopnav_portable_isa}, AVX-512 dispatch ${coopnav_avx512_kernels}")
 add_library(coopnav::coopnav ALIAS coopnav)
 coopnav_target_flags(coopnav)
 target_include_directories(coopnav

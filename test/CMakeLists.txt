@@ -33,3 +33,19 @@ endforeach()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scripts.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/scripts.cmake)
 endif()
+
+# The nn kernels' ISA dispatch (docs/performance.md, "ISA dispatch"). Where the CPU has AVX-512 the
+# tests above run on the AVX-512 kernels; these run the nn, rl and train tests and the
+# cross-process determinism trace again on the forced-portable ones (about 10 s in all), and check that no AVX-512 instruction lies outside the
+# dispatched copy.
+foreach(module nn rl train)
+  add_test(NAME isa:${module}_tests_portable COMMAND coopnav_test_${module})
+  set_tests_properties(isa:${module}_tests_portable PROPERTIES ENVIRONMENT COOPNAV_ISA=x86-64-v3 TIMEOUT 600)
+endforeach()
+if(COOPNAV_BUILD_APPS)
+  add_test(NAME isa:determinism_trace_portable COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/determinism_trace.sh ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR})
+  set_tests_properties(isa:determinism_trace_portable PROPERTIES ENVIRONMENT COOPNAV_ISA=x86-64-v3 TIMEOUT 600)
+  if(COOPNAV_AVX512_KERNELS)
+    add_test(NAME isa:avx512_only_in_kernels COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/isa_dispatch_check.sh $<TARGET_FILE:coopnav-train> $<TARGET_FILE:coopnav-bench>)
+  endif()
+endif()

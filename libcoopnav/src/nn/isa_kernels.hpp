@@ -1,9 +1,15 @@
-// The nn hot paths (every GEMM of the layers and the fused LSTM, and the LSTM's gate code)
-// behind one table of functions, so that more than one copy of them (compiled for other
-// instruction sets) can be chosen at start-up. isa_kernels_v3.cpp is the portable copy, compiled
-// with the library's flags from nn/isa_kernels_impl.hpp.
+// The nn hot paths (every GEMM of the layers and the fused LSTM, and the LSTM's gate code),
+// compiled once per instruction set and picked at start-up (nn/isa.cpp, docs/performance.md):
+//   isa_kernels_v3.cpp  the portable kernels, compiled with the library's flags (-march=x86-64-v3
+//                       by default); the only ones in a build without dispatch
+//   isa_kernels_v4.cpp  the same source (nn/isa_kernels_impl.hpp) compiled with
+//                       -march=x86-64-v4 (AVX-512), run only when the CPU reports AVX-512
 //
-// This header is the boundary: plain C++ types and raw float pointers, no Eigen.
+// This header is the whole boundary between the two: plain C++ types and raw float pointers, no
+// Eigen. The AVX-512 translation unit sees Eigen under another namespace name, so none of its
+// instantiations (GEMM kernels, aligned allocators, packet maths) can be merged by the linker
+// with the portable ones, nothing Eigen-typed crosses the boundary, and Eigen's heap alignment
+// (EIGEN_MAX_ALIGN_BYTES, part of the public interface) stays the portable build's value.
 //
 // All matrices are row-major; `ld*` is the distance between consecutive rows, in floats.
 #pragma once
@@ -40,7 +46,7 @@ struct LstmStepBackward {
 };
 
 struct KernelTable {
-  const char* isa;  // "x86-64-v3"
+  const char* isa;  // "x86-64-v3", "x86-64-v4" or "native" (COOPNAV_NATIVE builds)
   // C (m x n) = op(A) op(B), or C += op(A) op(B) when `accumulate`; k is the inner dimension.
   void (*gemm)(GemmOp op, KernelIndex m, KernelIndex n, KernelIndex k, const float* a, KernelIndex lda,
                const float* b, KernelIndex ldb, float* c, KernelIndex ldc, bool accumulate);
@@ -50,5 +56,8 @@ struct KernelTable {
 
 // The portable kernels: always built, run on any CPU the library was compiled for.
 const KernelTable& PortableKernels();
+// The AVX-512 kernels, or null when this build has none (no dispatch, another architecture).
+// Calling them on a CPU without AVX-512 faults: Avx512Available() says whether that is safe.
+const KernelTable* Avx512Kernels();
 
 }  // namespace coopnav::nn::detail

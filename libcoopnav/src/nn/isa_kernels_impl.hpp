@@ -1,13 +1,17 @@
-// The body of the kernels of nn/isa_kernels.hpp, compiled once per instruction set (so far only
-// the portable copy, isa_kernels_v3.cpp). The includer has included Eigen/Core (under the
+// The body of the dispatched kernels (nn/isa_kernels.hpp), compiled once per instruction set by
+// isa_kernels_v3.cpp and isa_kernels_v4.cpp. The includer has included Eigen/Core (under the
 // name `Eigen`, whatever namespace that is) and defines
 //   COOPNAV_KERNEL_NS     the namespace of this copy (inside coopnav::nn::detail)
 //   COOPNAV_KERNEL_CHUNK  0: the gate code runs over whole rows of H floats, exactly the
 //                         expressions of the portable build before dispatch existed, so the
 //                         portable kernels keep its numbers bit for bit;
-//                         N > 0: over fixed chunks of N floats and a scalar tail, so that no
-//                         element's arithmetic depends on where its buffer starts (for copies
-//                         whose packets need more alignment than Eigen's heap gives).
+//                         16: over fixed 16-float chunks (one AVX-512 register) and a scalar
+//                         tail, so no element's arithmetic depends on where its buffer starts
+//                         (Eigen peels a dynamic-length loop up to 64-byte alignment with scalar
+//                         code, and exp in scalar code is std::exp, not the packet polynomial:
+//                         results would depend on malloc, and differ between thread counts).
+// No other header with inline code may be included here: anything the linker could merge with
+// a portable copy would make AVX-512 instructions reachable from the portable path.
 #include "nn/isa_kernels.hpp"
 
 namespace coopnav::nn::detail::COOPNAV_KERNEL_NS {

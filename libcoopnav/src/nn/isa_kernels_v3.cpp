@@ -1,6 +1,6 @@
-// The portable copy of the kernels of nn/isa_kernels.hpp, compiled with the library's own flags:
-// the ordinary Eigen, and the expressions of the code before the table existed, so the numbers
-// are those of earlier builds bit for bit.
+// The portable copy of the dispatched kernels (nn/isa_kernels.hpp), compiled with the library's
+// own flags: the ordinary Eigen, and the expressions of the code before dispatch, so a run on
+// these kernels (COOPNAV_ISA=x86-64-v3) gives the numbers of earlier portable builds bit for bit.
 #include "nn/eigen_config.hpp"  // first: configures Eigen
 
 #include <Eigen/Core>

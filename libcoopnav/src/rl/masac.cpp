@@ -4,6 +4,7 @@
 #include <thread>
 
 #include "coopnav/core/error.hpp"
+#include "coopnav/nn/isa.hpp"
 #include "coopnav/nn/ops.hpp"
 #include "coopnav/nn/safetensors.hpp"
 #include "coopnav/obs/layout.hpp"
@@ -30,6 +31,9 @@ struct MasacLearner::Agent {
 MasacLearner::MasacLearner(const MasacConfig& config, int num_agents, Rng& rng)
     : config_(config), num_agents_(num_agents) {
   config_.Validate();
+  // The nn kernels are chosen now (coopnav/nn/isa.hpp), so a bad COOPNAV_ISA stops a run before
+  // it writes anything rather than at its first network evaluation.
+  nn::KernelIsa();
   COOPNAV_THROW_UNLESS(num_agents >= 1, "MasacLearner: num_agents: expected >= 1, got " << num_agents);
   const nn::MoeActorConfig actor_config = ActorNetworkConfig(config_);
   nn::AdamConfig actor_adam;
