@@ -17,6 +17,7 @@ struct BenchOptions {
 nlohmann::json RunEnvBench(const BenchOptions& options);
 nlohmann::json RunNnBench(const BenchOptions& options);
 nlohmann::json RunUpdateBench(const BenchOptions& options);
+nlohmann::json RunTrainBench(const BenchOptions& options);
 
 inline double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;

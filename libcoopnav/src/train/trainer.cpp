@@ -59,6 +59,17 @@ Json StageResultsJson(const std::vector<std::string>& names, const CurriculumEve
   return out;
 }
 
+// Adds the wall-clock seconds of f() to *seconds and returns what f returns.
+template <typename F>
+decltype(auto) Timed(double* seconds, F&& f) {
+  struct Clock {
+    double* out;
+    std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+    ~Clock() { *out += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
+  } clock{seconds};
+  return f();
+}
+
 }  // namespace
 
 struct Trainer::Impl {
@@ -214,7 +225,7 @@ Trainer::EpisodeResult Trainer::RunEpisode(int stage, int scenario, bool trainin
   const int num_variants = static_cast<int>(model.variants().size());
   const int variant = static_cast<int>(m.episode_rng.UniformInt(static_cast<std::uint64_t>(num_variants)));
   const std::uint64_t seed = m.episode_rng.NextU64();
-  const MultiAgentObs* obs = &env.Reset(seed, scenario, variant);
+  const MultiAgentObs* obs = Timed(&timing_.env, [&] { return &env.Reset(seed, scenario, variant); });
   const int n = env.num_agents();
   EpisodeResult result;
   EpisodeRecord& rec = result.record;
@@ -245,9 +256,9 @@ Trainer::EpisodeResult Trainer::RunEpisode(int stage, int scenario, bool trainin
       for (int i = 0; i < n; ++i)
         for (int c = 0; c < 3; ++c) actions(i, c) = m.warmup_rng.Uniform(-1.0, 1.0);
     } else {
-      m.acting.Act(*obs, m.warmup_rng, &actions);
+      Timed(&timing_.acting, [&] { m.acting.Act(*obs, m.warmup_rng, &actions); });
     }
-    const StepResult& r = env.Step(actions);
+    const StepResult& r = Timed(&timing_.env, [&]() -> const StepResult& { return env.Step(actions); });
     obs = &r.obs;
     obs_next = r.obs.current;
     stored = env.buffer_actions().cast<float>();  // the executed action, or the proposed one (safety.replay_action)
@@ -276,13 +287,15 @@ Trainer::EpisodeResult Trainer::RunEpisode(int stage, int scenario, bool trainin
     ++env_steps_;
     if (env_steps_ >= rl.warmup_steps && env_steps_ % rl.update_interval == 0 && m.replay.size() >= rl.batch_size) {
       for (int u = 0; u < rl.updates_per_interval; ++u) {
-        m.replay.Sample(rl.batch_size, m.sample_rng, &m.batch);
         const BcBatch* bc = nullptr;
-        if (rl.bc && rl.demo_buffers) {
-          m.demos.SampleBc(m.sample_rng, &m.bc);
-          bc = &m.bc;
-        }
-        const UpdateStats s = m.learner.Update(m.batch, bc);
+        Timed(&timing_.sampling, [&] {
+          m.replay.Sample(rl.batch_size, m.sample_rng, &m.batch);
+          if (rl.bc && rl.demo_buffers) {
+            m.demos.SampleBc(m.sample_rng, &m.bc);
+            bc = &m.bc;
+          }
+        });
+        const UpdateStats s = Timed(&timing_.update, [&] { return m.learner.Update(m.batch, bc); });
         ++updates_;
         if (config_.train.trace_params) AppendParamTrace();
         // The learner found a NaN/Inf and refused the steps it touched (before applying them).
@@ -347,7 +360,8 @@ StageEvaluation Trainer::EvaluateStage(int stage) {
 
 MetricSummary Trainer::Evaluate(const std::string& scenario, int episodes, std::uint64_t seed) {
   NavEnv& env = impl_->eval_env;
-  return RunRollouts(&env, env.ScenarioPool(scenario), &impl_->evaluating, episodes, seed).summary;
+  return Timed(&timing_.evaluation,
+               [&] { return RunRollouts(&env, env.ScenarioPool(scenario), &impl_->evaluating, episodes, seed).summary; });
 }
 
 void Trainer::Prefill(const std::vector<int>& stages, const std::atomic<bool>* stop) {

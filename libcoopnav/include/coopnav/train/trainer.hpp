@@ -58,6 +58,17 @@ struct EpisodeLog {
   double safety_correction = 0.0;  // mean ||u - u_f|| over corrected agent-steps
 };
 
+// Wall-clock seconds of a trainer's work by kind, summed since it was built (coopnav-bench train
+// reports their shares). Only the calls named are timed; the rest of a run (replay and demo
+// storage, logs, checkpoints) is what remains of the total.
+struct TrainTiming {
+  double env = 0.0;         // NavEnv::Reset and Step of training and prefill episodes
+  double acting = 0.0;      // the policy's actions in those episodes (batch-1 inference)
+  double update = 0.0;      // MasacLearner::Update
+  double sampling = 0.0;    // replay and demo minibatches for the updates
+  double evaluation = 0.0;  // curriculum evaluations, env and policy together
+};
+
 struct TrainSummary {
   int episodes = 0;
   long env_steps = 0;
@@ -97,6 +108,7 @@ class Trainer {
   long updates() const { return updates_; }
   const Curriculum& curriculum() const { return curriculum_; }
   MasacLearner& learner();
+  const TrainTiming& timing() const { return timing_; }
   // FNV-1a over every learner tensor (StateTensors: actors, critics, target, log-alphas, Adam
   // moments and steps, per-agent RNG streams), for determinism checks.
   std::uint64_t ParameterHash() const;
@@ -126,6 +138,7 @@ class Trainer {
   long updates_ = 0;
   int evaluations_ = 0;
   int passes_ = 0;  // passed evaluations so far (curriculum.lr_decay counts them)
+  TrainTiming timing_;
 };
 
 // Loads a trained team for evaluation: `path` is a run directory (config.json +
