@@ -265,3 +265,22 @@ TEST_CASE("Mlp inference equals the tape forward; the critic's shapes build", "[
       "Mlp", [&](Tape& t, const std::vector<Var>& v) { return critic.Forward(t, v[0]); },
       {RandomMatrix(rng, 2, 108)}, 3) == "");
 }
+
+TEST_CASE("A frozen Mlp gives the same values and input gradient and forms no parameter gradient", "[nn][modules]") {
+  Rng rng(11);
+  Mlp mlp({9, 12, 12, 2}, rng);
+  const Matrix x = RandomMatrix(rng, 6, 9);
+  Tape trained, frozen;
+  const Var xt = trained.Variable(x), xf = frozen.Variable(x);
+  const Var yt = mlp.Forward(trained, xt), yf = mlp.Forward(frozen, xf, ParamUse::kFrozen);
+  trained.Backward(Sum(Square(yt)));
+  for (Parameter* p : mlp.Parameters()) {
+    CHECK(p->grad.cwiseAbs().maxCoeff() > 0.0f);  // the trainable pass formed them
+    p->grad.setZero();
+  }
+  frozen.Backward(Sum(Square(yf)));
+  // The same ops in the same order on the input's path: the same bits.
+  CHECK(yf.value() == yt.value());
+  CHECK(xf.grad() == xt.grad());
+  for (Parameter* p : mlp.Parameters()) CHECK(p->grad.isZero(0.0f));
+}

@@ -61,7 +61,10 @@ Linear::Linear(Index in_features, Index out_features, Rng& rng)
   InitUniform(bound, rng, &bias_);
 }
 
-Var Linear::Forward(Tape& tape, Var x) { return Affine(x, tape.Param(&weight_), tape.Param(&bias_)); }
+Var Linear::Forward(Tape& tape, Var x, ParamUse use) {
+  if (use == ParamUse::kFrozen) return Affine(x, tape.Frozen(&weight_), tape.Frozen(&bias_));
+  return Affine(x, tape.Param(&weight_), tape.Param(&bias_));
+}
 
 void Linear::Infer(const Matrix& x, Matrix* y) const {
   COOPNAV_THROW_UNLESS(x.cols() == in_features(),
@@ -82,9 +85,9 @@ Mlp::Mlp(const std::vector<Index>& sizes, Rng& rng) {
   for (std::size_t i = 0; i + 1 < sizes.size(); ++i) layers_.emplace_back(sizes[i], sizes[i + 1], rng);
 }
 
-Var Mlp::Forward(Tape& tape, Var x) {
+Var Mlp::Forward(Tape& tape, Var x, ParamUse use) {
   for (std::size_t i = 0; i < layers_.size(); ++i) {
-    x = layers_[i].Forward(tape, x);
+    x = layers_[i].Forward(tape, x, use);
     if (i + 1 < layers_.size()) x = Relu(x);
   }
   return x;

@@ -76,6 +76,14 @@ Var Tape::Param(Parameter* parameter) {
   return v;
 }
 
+Var Tape::Frozen(const Parameter* parameter) {
+  COOPNAV_THROW_UNLESS(parameter != nullptr, "nn::Tape::Frozen: null parameter");
+  Var v;
+  Node& n = NewNode(OpCode::kConstant, &v);
+  n.external_value = &parameter->value;
+  return v;
+}
+
 void Tape::Backward(Var loss) {
   COOPNAV_THROW_UNLESS(loss.valid() && &loss.tape() == this && loss.index() < size_,
                        "nn::Tape::Backward: the loss is not a node of this tape");

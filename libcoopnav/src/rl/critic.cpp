@@ -15,7 +15,9 @@ TwinCritic::TwinCritic(int state_dim, int joint_action_dim, int hidden, Rng& rng
   q2_ = nn::Mlp(sizes, r2);
 }
 
-TwinQ TwinCritic::Forward(nn::Tape& tape, nn::Var input) { return {q1_.Forward(tape, input), q2_.Forward(tape, input)}; }
+TwinQ TwinCritic::Forward(nn::Tape& tape, nn::Var input, nn::ParamUse use) {
+  return {q1_.Forward(tape, input, use), q2_.Forward(tape, input, use)};
+}
 
 void TwinCritic::InferMin(const nn::Matrix& input, nn::Matrix* q_min, nn::Matrix* q1, nn::Matrix* q2) {
   const nn::Matrix& a = q1_.Infer(input, &ws1_);

@@ -21,7 +21,6 @@ struct MasacLearner::Agent {
   std::unique_ptr<nn::Adam> alpha_adam;
   Rng rng;
   nn::Tape tape;
-  TwinCritic critic_copy;  // the critic as step 2 left it; step 3's gradients land here and are dropped
   PolicyWorkspace ws;
   RlMatrix next_eps, eps, next_action, next_log_prob, state, left, right, act_out, last_gate;
   std::string nonfinite;  // what made this update's actor or temperature step refused ("" if none)
@@ -152,7 +151,8 @@ void MasacLearner::ActorStep(int i, const ReplayBatch& batch, const BcBatch* bc,
     a.right = batch.actions.rightCols(right_cols);
     parts.push_back(tape.Constant(a.right));
   }
-  const TwinQ q = a.critic_copy.Forward(tape, Concat(parts));
+  // The critic as step 2 left it, frozen: only d Q / d action is needed, not its own gradients.
+  const TwinQ q = critic_.Forward(tape, Concat(parts), nn::ParamUse::kFrozen);
   const float alpha = std::exp(a.log_alpha.value(0, 0));
   Var loss = Mean(Sub(ScaleShift(s.log_prob, alpha, 0.0f), Minimum(q.q1, q.q2)));
   float bc_value = 0.0f;
@@ -280,7 +280,6 @@ UpdateStats MasacLearner::Update(const ReplayBatch& batch, const BcBatch* bc, co
   }
 
   // 3. Actors and temperatures, against the updated critic.
-  for (auto& a : agents_) a->critic_copy = critic_;
   ForEachAgent([&](int i) { ActorStep(i, batch, bc, noise, &stats); });
   for (int i = 0; i < num_agents_; ++i) stats.alpha[static_cast<std::size_t>(i)] = alpha(i);
   for (const auto& a : agents_) {

@@ -47,6 +47,10 @@ class Module {
   Module& operator=(const Module&) = default;
 };
 
+// How a layer's parameters enter a tape: as trainable leaves (Backward forms their gradients),
+// or frozen (Tape::Frozen: read in place, no gradient work; the input's gradient is the same).
+enum class ParamUse { kTrain, kFrozen };
+
 // Fills `p` with U(-bound, bound), row-major, from `rng` (PyTorch's default for Linear and LSTM
 // uses bound = 1/sqrt(fan_in) and 1/sqrt(hidden)).
 void InitUniform(float bound, Rng& rng, Parameter* p);
@@ -57,7 +61,7 @@ class Linear : public Module {
   Linear() = default;
   Linear(Index in_features, Index out_features, Rng& rng);
 
-  Var Forward(Tape& tape, Var x);
+  Var Forward(Tape& tape, Var x, ParamUse use = ParamUse::kTrain);
   // The same numbers without a tape; `y` is resized only if its shape changes.
   void Infer(const Matrix& x, Matrix* y) const;
 
@@ -88,7 +92,7 @@ class Mlp : public Module {
   // sizes = {in, hidden..., out}, at least two entries.
   Mlp(const std::vector<Index>& sizes, Rng& rng);
 
-  Var Forward(Tape& tape, Var x);
+  Var Forward(Tape& tape, Var x, ParamUse use = ParamUse::kTrain);
   // Returns a reference to the output inside `workspace`.
   const Matrix& Infer(const Matrix& x, MlpWorkspace* workspace) const;
 

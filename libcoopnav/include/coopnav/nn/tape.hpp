@@ -133,6 +133,10 @@ class Tape {
   // A parameter leaf: read in place, gradient added into parameter->grad by Backward().
   // The parameter must outlive the tape step.
   Var Param(Parameter* parameter);
+  // A parameter read in place as a constant: no gradient is formed for it (a network that is
+  // only differentiated through, like the critic inside the actor's loss). It must outlive the
+  // step and not change during it; nothing is written to it, so threads may share it.
+  Var Frozen(const Parameter* parameter);
 
   // Seeds d loss / d loss = 1 for a 1x1 `loss` and propagates to every node it depends on.
   // Node gradients are recomputed from zero; parameter gradients accumulate.

@@ -17,8 +17,9 @@ class TwinCritic : public nn::Module {
   TwinCritic() = default;
   TwinCritic(int state_dim, int joint_action_dim, int hidden, Rng& rng);
 
-  // input: (B x state_dim + joint_action_dim) = [s, a].
-  TwinQ Forward(nn::Tape& tape, nn::Var input);
+  // input: (B x state_dim + joint_action_dim) = [s, a]. With nn::ParamUse::kFrozen the critic's
+  // parameters take no gradient (the actors' losses only differentiate through it).
+  TwinQ Forward(nn::Tape& tape, nn::Var input, nn::ParamUse use = nn::ParamUse::kTrain);
   // min(Q1, Q2) (B x 1) without a tape; `q1`, `q2` may be null.
   void InferMin(const nn::Matrix& input, nn::Matrix* q_min, nn::Matrix* q1 = nullptr, nn::Matrix* q2 = nullptr);
 

@@ -15,8 +15,8 @@
 //      L_alpha_i = -log_alpha_i * mean(log pi_i + target_entropy) (log pi detached)
 //   4. critic target <- (1 - tau) target + tau critic
 // Every random draw comes from the agent's own stream (or from injected noise), and each agent
-// owns its actor, optimiser, tape and a private copy of the critic for step 3, so the numbers
-// do not depend on the thread count or on timing.
+// owns its actor, optimiser and tape; in step 3 the critic is frozen (read only, no gradients of
+// its own), so the agents share it and the numbers do not depend on the thread count or on timing.
 #pragma once
 
 #include <memory>
