@@ -3,8 +3,8 @@
 //     builds before dispatch is checked across builds: bench/cross_build_identity.sh);
 //   - the AVX-512 copy agrees with it up to float rounding (other summation orders in the GEMM,
 //     Eigen's own AVX-512 exp), exactly where the order of operations is the same (products of
-//     depth <= 2, the LSTM's backward gate code), and its gate code gives the same bits wherever
-//     its buffers start (so a run cannot depend on malloc or on the thread count);
+//     depth 1, the LSTM's backward gate code), and its kernels give the same bits wherever their
+//     buffers start (so a run cannot depend on malloc or on the thread count);
 //   - a whole actor step (forward, backward) and inference agree on both.
 // The AVX-512 cases are skipped, with a warning, where the build or the CPU has no AVX-512.
 #include <catch2/catch.hpp>
@@ -94,8 +94,11 @@ Eigen::MatrixXd ErrorScale(GemmOp op, const GemmCase& g, const GemmOperands& o, 
   return s;
 }
 
-const std::vector<GemmCase> kGemmCases = {{1, 1, 1},     {3, 5, 7},      {1, 512, 128}, {17, 33, 65},
-                                          {128, 512, 128}, {96, 64, 33}, {40, 24, 700}, {5, 300, 2}};
+// Products of up to 16 rows times a transposed weight run on the AVX-512 copy's own kernel
+// (nn/isa_small_gemm_avx512.hpp): full and partial blocks of 4 and 16, and k tails.
+const std::vector<GemmCase> kGemmCases = {{1, 1, 1},     {3, 5, 7},      {1, 512, 128}, {17, 33, 65},   {128, 512, 128},
+                                          {96, 64, 33},  {40, 24, 700},  {5, 300, 2},   {16, 512, 128}, {1, 17, 33},
+                                          {7, 5, 130},   {13, 4, 1},     {2, 3, 16},    {64, 4, 1}};
 
 const char* OpName(GemmOp op) { return op == GemmOp::kNN ? "NN" : op == GemmOp::kNT ? "NT" : "TN"; }
 
@@ -139,7 +142,25 @@ TEST_CASE("The AVX-512 GEMM kernel equals the portable one up to float rounding"
           for (Index j = 0; j < a.cols(); ++j)
             worst = std::max(worst, std::abs(static_cast<double>(a(i, j)) - b(i, j)) / (2.0 * eps * scale(i, j) + 1e-30));
         CHECK(worst <= 1.0);
-        if (g.k <= 2) CHECK(std::memcmp(a.data(), b.data(), sizeof(float) * static_cast<std::size_t>(a.size())) == 0);
+        // The same bits wherever the operands and the result start.
+        for (const Index shift : {1, 5, 8, 13}) {
+          GemmOperands moved;
+          moved.a_rows = o.a_rows, moved.a_cols = o.a_cols, moved.b_rows = o.b_rows, moved.b_cols = o.b_cols;
+          moved.a = Matrix::Zero(o.a.rows(), o.a.cols() + shift);
+          moved.b = Matrix::Zero(o.b.rows(), o.b.cols() + shift);
+          moved.c0 = Matrix::Zero(o.c0.rows(), o.c0.cols() + shift);
+          moved.a.rightCols(o.a.cols()) = o.a;
+          moved.b.rightCols(o.b.cols()) = o.b;
+          moved.c0.rightCols(o.c0.cols()) = o.c0;
+          Matrix c = moved.c0;
+          v4.gemm(op, g.m, g.n, g.k, moved.a.data() + shift, moved.a.cols(), moved.b.data() + shift, moved.b.cols(),
+                  c.data() + shift, c.cols(), acc);
+          const Matrix got = c.middleCols(shift, g.n);
+          INFO("operands shifted by " << shift << " floats");
+          CHECK(std::memcmp(got.data(), b.data(), sizeof(float) * static_cast<std::size_t>(b.size())) == 0);
+        }
+        // One product per element: one rounding on either side.
+        if (g.k == 1) CHECK(std::memcmp(a.data(), b.data(), sizeof(float) * static_cast<std::size_t>(a.size())) == 0);
       }
     }
   }

@@ -48,6 +48,30 @@ void ForEachSpan(Index n, F&& f) {
 
 void Gemm(GemmOp op, Index m, Index n, Index k, const float* a, Index lda, const float* b, Index ldb, float* c,
           Index ldc, bool accumulate) {
+#ifdef COOPNAV_KERNEL_FEW_ROWS
+  // A copy may bring its own kernel for a layer applied to a few rows (batch-1 inference).
+  if (op == GemmOp::kNT && m <= 16 && m > 0 && n > 0) {
+    FewRowsTimesTransposed(m, n, k, a, lda, b, ldb, c, ldc, accumulate);
+    return;
+  }
+  // Below m + n + k = 20 Eigen evaluates a product coefficient by coefficient, peeling the
+  // result's rows up to the packet's alignment with scalar code: with 64-byte packets and a
+  // 32-byte heap, the bits would depend on where the result starts. One fixed loop instead.
+  if (m + n + k < 20) {
+    for (Index i = 0; i < m; ++i) {
+      for (Index j = 0; j < n; ++j) {
+        float sum = 0.0f;
+        for (Index q = 0; q < k; ++q) {
+          const float x = op == GemmOp::kTN ? a[q * lda + i] : a[i * lda + q];
+          const float y = op == GemmOp::kNT ? b[j * ldb + q] : b[q * ldb + j];
+          sum = std::fma(x, y, sum);
+        }
+        c[i * ldc + j] = accumulate ? c[i * ldc + j] + sum : sum;
+      }
+    }
+    return;
+  }
+#endif
   MatrixMap cm(c, m, n, Eigen::OuterStride<>(ldc));
   switch (op) {
     case GemmOp::kNN: {

@@ -20,8 +20,11 @@
 #define Eigen coopnav_eigen_avx512
 #include <Eigen/Core>
 
+#include "nn/isa_small_gemm_avx512.hpp"
+
 #define COOPNAV_KERNEL_NS isa_v4
 #define COOPNAV_KERNEL_CHUNK 16
+#define COOPNAV_KERNEL_FEW_ROWS 1
 #define COOPNAV_KERNEL_ISA_NAME "x86-64-v4"
 #include "nn/isa_kernels_impl.hpp"
 
