@@ -335,7 +335,7 @@ def main():
         v = result[key]
         print(f"{key + ' (' + unit + ')':22}{v['coopnav_1t']:12.2f}{v['torch_1t']:12.2f}{v['torch_2t']:12.2f}"
               f"{v['speedup_vs_torch_best']:11.2f}x")
-    print(f"coopnav achieved {result['gflops']:.1f} GFLOP/s = {100 * result['gemm_fraction']:.0f}% of Eigen's "
+    print(f"coopnav achieved {result['gflops']:.1f} GFLOP/s = {100 * result['gemm_fraction']:.0f}% of its kernels' "
           f"GEMM rate {result['gemm_peak_gflops']:.1f} GFLOP/s; torch {torch.__version__}")
     if args.json:
         with open(args.json, "w") as f:
