@@ -1,6 +1,6 @@
 // The dispatched kernels (nn/isa_kernels.hpp) against each other and against Eigen:
 //   - the portable copy is exactly Eigen's blocked product (the bit-for-bit equality with the
-//     builds before dispatch is checked across builds: bench/cross_build_identity.sh);
+//     builds before dispatch is checked across builds: bench/behaviour_identity.sh);
 //   - the AVX-512 copy agrees with it up to float rounding (other summation orders in the GEMM,
 //     Eigen's own AVX-512 exp), exactly where the order of operations is the same (products of
 //     depth 1, the LSTM's backward gate code), and its kernels give the same bits wherever their
