@@ -15,6 +15,8 @@
 #   bench/behaviour_identity.sh [--full] REFERENCE_APPS_DIR NEW_APPS_DIR [WORK_DIR]
 # REF_ENV / NEW_ENV: extra environment for one side, e.g. NEW_ENV=COOPNAV_ISA=x86-64-v3 compares a
 # build's forced-portable path with an older build (docs/performance.md, "ISA dispatch").
+# KEEP_REF=1 keeps a complete earlier recording of the reference in WORK_DIR/ref instead of
+# recording it again (for several comparisons against one reference).
 # The two sides run at the same time (one per core). Exit status 0 when every file is identical.
 # About 5 minutes on 2 cores; --full about 25.
 set -euo pipefail
@@ -78,12 +80,18 @@ PY
     "${run[@]}" "$apps/coopnav-eval" --run "$r" --scenario maze_02 --episodes 3 --seed 2 \
       --json "$r.eval.json" > /dev/null
   done
+  echo "full=$full" > "$out/recording-complete"
 }
 
 # A side's environment: the words of REF_ENV / NEW_ENV (none by default).
 read -r -a ref_env <<< "${REF_ENV:-}"
 read -r -a new_env <<< "${NEW_ENV:-}"
-record ref "$ref" "${ref_env[@]}" > "$work/ref.log" 2>&1 &
+if [ "${KEEP_REF:-0}" = 1 ] && [ "$(cat "$work/ref/recording-complete" 2>/dev/null)" = "full=$full" ]; then
+  echo "keeping the reference recording in $work/ref"
+  true &
+else
+  record ref "$ref" "${ref_env[@]}" > "$work/ref.log" 2>&1 &
+fi
 ref_pid=$!
 record new "$new" "${new_env[@]}" > "$work/new.log" 2>&1 &
 new_pid=$!
