@@ -31,7 +31,6 @@ RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy
   // A* lengths for SPL, once per (scenario, variant) flown.
   std::vector<std::vector<std::vector<double>>> shortest(static_cast<std::size_t>(num_scenarios));
   std::uint64_t seed_stream = seed;
-  Eigen::MatrixX3d actions;
   EpisodeRecorder recorder;
   for (int e = 0; e < episodes; ++e) {
     const std::uint64_t episode_seed = SplitMix64(seed_stream);
@@ -43,24 +42,37 @@ RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy
     std::vector<std::vector<double>>& lengths = shortest[static_cast<std::size_t>(k)];
     if (lengths.empty()) lengths = ShortestPathLengths(model, env->sim_config());
     Rng rng(episode_seed ^ 0x9e3779b97f4a7c15ull);  // the policy's own stream, apart from the world's
-    const MultiAgentObs* obs = &env->Reset(episode_seed, scenario, variant);
-    policy->Reset(env->num_agents());
-    if (replay) replay->BeginEpisode(*env, policy->name(), episode_seed);
-    recorder.Begin(*env, episode_seed, lengths[static_cast<std::size_t>(variant)], e == record_episode);
-    while (!env->done()) {
-      policy->Act(*obs, rng, &actions);
-      recorder.Decide(policy->gate_weights());
-      if (replay) replay->RecordDecision(*obs, policy->gate_weights());
-      const StepResult& r = env->Step(actions);
-      if (replay) replay->RecordStep(*env, r);
-      obs = &r.obs;
-      recorder.Record(*env, r);
-    }
-    recorder.Finish(*env);
+    const MultiAgentObs& first = env->Reset(episode_seed, scenario, variant);
+    RunEpisode(env, first, policy, rng, episode_seed, lengths[static_cast<std::size_t>(variant)], e == record_episode,
+               &recorder, nullptr, replay);
     report.records.push_back(std::move(recorder.episode()));
   }
   SummarizeReport(&report);
   return report;
+}
+
+bool RunEpisode(NavEnv* env, const MultiAgentObs& first, Policy* policy, Rng& rng, std::uint64_t seed,
+                std::vector<double> shortest_path, bool trajectories, EpisodeRecorder* recorder,
+                EpisodeObserver* observer, ReplayRecorder* replay, const std::atomic<bool>* stop) {
+  const MultiAgentObs* obs = &first;
+  policy->Reset(env->num_agents());
+  if (replay) replay->BeginEpisode(*env, policy->name(), seed);
+  recorder->Begin(*env, seed, std::move(shortest_path), trajectories);
+  Eigen::MatrixX3d actions;
+  while (!env->done()) {
+    if (stop && stop->load()) return false;
+    policy->Act(*obs, rng, &actions);
+    recorder->Decide(policy->gate_weights());
+    if (replay) replay->RecordDecision(*obs, policy->gate_weights());
+    if (observer) observer->BeforeStep(*env, *obs);
+    const StepResult& r = env->Step(actions);
+    if (observer) observer->AfterStep(*env, r);
+    if (replay) replay->RecordStep(*env, r);
+    obs = &r.obs;
+    recorder->Record(*env, r);
+  }
+  recorder->Finish(*env);
+  return true;
 }
 
 std::vector<std::vector<double>> ShortestPathLengths(const WorldModel& model, const SimConfig& sim) {

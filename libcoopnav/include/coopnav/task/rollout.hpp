@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -84,6 +85,27 @@ class EpisodeRecorder {
 
 // Fills report->summary (Summarize) and the headline fields (eta, xi, ...) from report->records.
 void SummarizeReport(RolloutReport* report);
+
+// What watches the steps of an episode besides its record: a trainer's learner, which stores each
+// transition and updates when due (train/learner.hpp).
+class EpisodeObserver {
+ public:
+  virtual ~EpisodeObserver() = default;
+  // Just before NavEnv::Step, with the observation the action was chosen for.
+  virtual void BeforeStep(const NavEnv& /*env*/, const MultiAgentObs& /*obs*/) {}
+  // Just after NavEnv::Step.
+  virtual void AfterStep(const NavEnv& env, const StepResult& step) = 0;
+};
+
+// The one episode runner of the evaluator, `coopnav-inspect rollout` and both trainers: flies
+// `policy` in `env` from `first` (what NavEnv::Reset with `seed` returned) until the episode ends, filling `recorder`
+// (Begin with `shortest_path` and `trajectories`, a Record per step, Finish). Actions draw from
+// `rng`. Per step: the stop check, Policy::Act, the gate weights, observer->BeforeStep,
+// NavEnv::Step, observer->AfterStep, the replay and the record. Returns false, with the record
+// unfinished, when *stop was set before a step.
+bool RunEpisode(NavEnv* env, const MultiAgentObs& first, Policy* policy, Rng& rng, std::uint64_t seed,
+                std::vector<double> shortest_path, bool trajectories, EpisodeRecorder* recorder, EpisodeObserver* observer = nullptr,
+                ReplayRecorder* replay = nullptr, const std::atomic<bool>* stop = nullptr);
 
 RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episodes, std::uint64_t seed,
                           int record_episode = -1, ReplayRecorder* replay = nullptr);

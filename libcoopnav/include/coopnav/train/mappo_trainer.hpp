@@ -39,6 +39,8 @@
 
 namespace coopnav {
 
+struct RolloutEpisode;
+
 struct MappoEvalConfig {
   int interval = 50;          // training episodes between evaluations
   int episodes = 20;          // per scenario and evaluation (pair variants round-robin)
@@ -129,22 +131,21 @@ class MappoTrainer {
 
   const MappoTrainConfig& config() const { return config_; }
   const std::string& run_dir() const { return run_dir_; }
-  int episode() const { return episode_; }
-  long env_steps() const { return env_steps_; }
+  int episode() const;
+  long env_steps() const;
   long updates() const;
   MappoLearner& learner();
 
  private:
   struct Impl;
-  void LogEvent(const std::string& json_line);
+  // The episodes.csv row of a training episode, then the progress callback.
+  void LogEpisode(const RolloutEpisode& episode, const std::function<void(const MappoEpisodeLog&)>& on_episode);
+  // Every eval.interval episodes: each training scenario evaluated, then policy.safetensors.
+  void EvaluateScenarios();
 
   MappoTrainConfig config_;
   std::string run_dir_;
   std::unique_ptr<Impl> impl_;
-  int episode_ = 0;
-  long env_steps_ = 0;
-  int evaluations_ = 0;
-  int checkpoint_episode_ = -1;  // the episode of the newest checkpoint written or resumed from
 };
 
 // Loads a trained MAPPO team: `path` is a run directory (config.json + policy.safetensors) or a

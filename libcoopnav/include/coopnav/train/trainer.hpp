@@ -29,6 +29,10 @@ namespace coopnav {
 
 class MasacLearner;
 class NavEnv;
+struct RolloutEpisode;
+namespace detail {
+struct EpisodePick;
+}
 
 // One training episode, as logged.
 struct EpisodeLog {
@@ -103,22 +107,20 @@ class Trainer {
 
   const TrainConfig& config() const { return config_; }
   const std::string& run_dir() const { return run_dir_; }
-  int episode() const { return episode_; }
-  long env_steps() const { return env_steps_; }
-  long updates() const { return updates_; }
+  int episode() const;
+  long env_steps() const;
+  long updates() const;
   const Curriculum& curriculum() const { return curriculum_; }
   MasacLearner& learner();
-  const TrainTiming& timing() const { return timing_; }
+  const TrainTiming& timing() const;
   // FNV-1a over every learner tensor (StateTensors: actors, critics, target, log-alphas, Adam
   // moments and steps, per-agent RNG streams), for determinism checks.
   std::uint64_t ParameterHash() const;
 
  private:
   struct Impl;
-  struct EpisodeResult;
-  // One episode of train_env scenario `scenario`; `stage` tags its replay and demo entries
-  // (the curriculum stage, or num_stages() for a variety episode).
-  EpisodeResult RunEpisode(int stage, int scenario, bool training, const std::atomic<bool>* stop);
+  // The curriculum's pick of the next episode (stage, or a variety scenario).
+  detail::EpisodePick PickEpisode();
   // curriculum.variety: the train_env scenario of this episode's variety draw, or -1.
   int VarietyScenario();
   StageEvaluation EvaluateStage(int stage);
@@ -126,19 +128,14 @@ class Trainer {
   void HandleEvaluation(const std::atomic<bool>* stop);
   void LogEvent(const std::string& json_line);
   void ApplyLearningRateSchedule();  // curriculum.lr_decay after passes_ passed evaluations
-  void AppendEpisodeRow(const EpisodeLog& log);
-  void AppendParamTrace();  // train.trace_params: one "update,ParameterHash" row
+  // The episodes.csv row of a training episode, then the progress callback.
+  void LogEpisode(const RolloutEpisode& episode, const std::function<void(const EpisodeLog&)>& on_episode);
 
   TrainConfig config_;
   std::string run_dir_;
   Curriculum curriculum_;
   std::unique_ptr<Impl> impl_;
-  int episode_ = 0;
-  long env_steps_ = 0;
-  long updates_ = 0;
-  int evaluations_ = 0;
   int passes_ = 0;  // passed evaluations so far (curriculum.lr_decay counts them)
-  TrainTiming timing_;
 };
 
 // Loads a trained team for evaluation: `path` is a run directory (config.json +

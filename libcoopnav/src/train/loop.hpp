@@ -1,0 +1,170 @@
+// The one training loop of both trainers (MASAC: train/trainer.cpp, MAPPO: train/mappo_trainer.cpp),
+// after RLtools' loop: a short core step (pick an episode, fly it through the episode runner of
+// task/rollout.hpp with the learner watching every step, count it, let the learner update when
+// due) and the side jobs composed around it as steps run after every counted episode (the
+// episode log and progress, evaluation and curriculum, checkpoints). The algorithms plug in
+// through TrainLearner (train/learners.hpp).
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "coopnav/core/rng.hpp"
+#include "coopnav/task/nav_env.hpp"
+#include "coopnav/task/rollout.hpp"
+#include "coopnav/train/trainer.hpp"
+#include "core/json.hpp"
+#include "train/checkpoint.hpp"
+
+namespace coopnav::detail {
+
+// The counters of a run: kept by the loop, advanced by the learner (updates) and the steps.
+struct LoopCounters {
+  int episode = 0;      // counted training episodes
+  long env_steps = 0;   // steps of counted training episodes
+  long updates = 0;     // learner updates
+  int evaluations = 0;  // evaluation rounds (their seeds count them)
+};
+
+// Adds the wall-clock seconds of f() to *seconds and returns what f returns (the timers of
+// TrainTiming, which coopnav-bench train reports).
+template <typename F>
+decltype(auto) Timed(double* seconds, F&& f) {
+  struct Clock {
+    double* out;
+    std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+    ~Clock() { *out += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
+  } clock{seconds};
+  return f();
+}
+
+// What an algorithm brings to the loop: acting for a team's observation, observing each step's
+// transition (EpisodeObserver::BeforeStep / AfterStep), the end of an episode, an update when
+// due, and its policy file and checkpoint state.
+class TrainLearner : public EpisodeObserver {
+ public:
+  // The policy of training episodes (MASAC: the warm-up RandomPolicy, then the sampled actors).
+  virtual Policy& acting() = 0;
+  // The stream acting() draws from.
+  virtual Rng& acting_rng() = 0;
+  // Before an episode of `horizon` steps at most on pair variant `variant`; `tag` labels its
+  // stored steps (the curriculum stage); `training`: a counted episode (false: a prefill).
+  virtual void BeginEpisode(int tag, int variant, int horizon, bool training) = 0;
+  // After every step of a training episode (episode_end false, env_steps counted) and after
+  // every counted training episode (true): one update or more, if due.
+  virtual void UpdateWhenDue(bool episode_end) = 0;
+  // After an episode flown to its end (not one a stop cut off).
+  virtual void EndEpisode(const NavEnv& env, const EpisodeRecord& record) = 0;
+  // The policy file (policy.safetensors).
+  virtual void Save(const std::string& path) = 0;
+  // The checkpoint: its files (name, bytes) and the learner's fields of state.json, and back.
+  virtual void AddCheckpoint(std::vector<std::pair<std::string, std::string>>* files, Json* state) = 0;
+  virtual void RestoreCheckpoint(const std::string& dir, const JsonView& state) = 0;
+};
+
+// What the loop asks the algorithm before each training episode: the train-env scenario and its tag.
+struct EpisodePick {
+  int scenario = 0;
+  int tag = 0;
+};
+
+class TrainLoop {
+ public:
+  // A side job after every counted training episode, in the order added.
+  using Step = std::function<void(const RolloutEpisode& episode)>;
+
+  TrainLoop(const SimConfig& train_sim, const TaskConfig& train_task, const SimConfig& eval_sim,
+            const TaskConfig& eval_task, std::string run_dir, int log_window);
+
+  void set_learner(TrainLearner* learner) { learner_ = learner; }
+  void set_steps(std::vector<Step> steps) { steps_ = std::move(steps); }
+
+  // Flies training episodes until `budget` are counted, `finished()` or a stop: the core step.
+  // `pick` chooses each episode (drawing from episode_rng). `stop_first`: a stop set between
+  // episodes ends the loop before the next pick (MASAC); otherwise the next episode starts and
+  // the stop cuts it off at its first step (MAPPO). Returns whether an episode was cut off.
+  bool Run(int budget, const std::atomic<bool>* stop, bool stop_first, const std::function<bool()>& finished,
+           const std::function<EpisodePick()>& pick);
+  // One episode of train-env scenario `scenario` (variant and seed from episode_rng) through
+  // the episode runner; false when a stop cut it off.
+  bool FlyEpisode(int scenario, int tag, bool training, const std::atomic<bool>* stop);
+  const RolloutEpisode& last_episode() const { return recorder_.episode(); }
+
+  // `policy` on eval-env `scenario` (a pool: ScenarioPool), timed as evaluation.
+  MetricSummary Evaluate(Policy* policy, const std::string& scenario, int episodes, std::uint64_t seed);
+  // train.final_eval: one "final_evaluation" event per scenario.
+  void FinalEvaluations(Policy* policy, const std::vector<std::string>& names, int episodes, std::uint64_t seed);
+
+  // The fields of an episodes.csv row both algorithms log (EpisodeLog, MappoEpisodeLog), with the
+  // recent eta and xi over the last log_window counted episodes.
+  template <typename Log>
+  Log EpisodeLogOf(const RolloutEpisode& episode);
+  double seconds() const;
+  void LogEvent(const Json& event) const { run_.AppendEvent(event.dump()); }
+
+  // checkpoint-<episode>/ with the learner's files and `extra` fields beside the loop's, then a
+  // "checkpoint" event.
+  void SaveCheckpoint(const Json& extra);
+  // The newest checkpoint: learner, counters, episode stream, recent outcomes. Returns its
+  // directory and state (for the algorithm's own fields); the logs are not trimmed yet.
+  // `ranged`: the counters are checked against their ranges.
+  std::pair<std::string, Json> RestoreCheckpoint(bool ranged);
+  int checkpoint_episode() const { return checkpoint_episode_; }
+
+  NavEnv& train_env() { return train_env_; }
+  NavEnv& eval_env() { return eval_env_; }
+  const RunDirectory& run() const { return run_; }
+  LoopCounters counters;
+  Rng episode_rng{0};  // scenario, variant and seed of each episode
+  TrainTiming timing;
+
+ private:
+  NavEnv train_env_;
+  NavEnv eval_env_;
+  RunDirectory run_;
+  int log_window_;
+  TrainLearner* learner_ = nullptr;
+  std::vector<Step> steps_;
+  EpisodeRecorder recorder_;
+  // Times NavEnv::Step for TrainTiming::env and hands every step on to the learner.
+  struct StepTimer : EpisodeObserver {
+    TrainLoop* loop = nullptr;
+    bool training = false;
+    std::chrono::steady_clock::time_point t0;
+    void BeforeStep(const NavEnv& env, const MultiAgentObs& obs) override;
+    void AfterStep(const NavEnv& env, const StepResult& step) override;
+  } observer_;
+  void PushRecent(const EpisodeRecord& record, double* eta, double* xi);
+  std::deque<std::pair<bool, bool>> recent_;  // (all arrived, any collision) of recent episodes
+  int checkpoint_episode_ = -1;               // the episode of the newest checkpoint written or resumed
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+template <typename Log>
+Log TrainLoop::EpisodeLogOf(const RolloutEpisode& episode) {
+  const EpisodeRecord& r = episode.record;
+  Log log;
+  log.episode = counters.episode;
+  log.scenario = r.scenario;
+  log.variant = r.variant;
+  log.steps = r.steps;
+  log.team_return = episode.team_return;
+  log.all_arrived = r.AllArrived();
+  for (int c : r.collisions) log.collisions += c;
+  int overridden = 0;
+  for (int c : r.intervention_steps) overridden += c;
+  log.intervention_rate = AgentStepRate(overridden, static_cast<double>(r.steps * r.num_agents()));
+  PushRecent(r, &log.recent_eta, &log.recent_xi);
+  log.env_steps = counters.env_steps;
+  log.updates = counters.updates;
+  log.seconds = seconds();
+  return log;
+}
+
+}  // namespace coopnav::detail
