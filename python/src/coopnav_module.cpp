@@ -65,16 +65,16 @@ EnvSetup ParseEnvSetup(const std::string& text, const std::string& source) {
     const detail::JsonView view(root, source);
     view.ExpectObject();
     view.ExpectOnlyKeys({"obs", "reward", "intervention", "safety", "sim"});
-    if (view.Has("sim")) detail::ReadSimConfig(view["sim"], &out.sim);
+    if (view.Has("sim")) detail::ReadConfig(view["sim"], &out.sim);
   }
   root.erase("sim");
-  detail::ReadTaskConfig(detail::JsonView(root, source), &out.task);
+  detail::ReadConfig(detail::JsonView(root, source), &out.task);
   return out;
 }
 
 std::string EnvSetupJson(const EnvSetup& setup) {
-  detail::Json j = detail::Json::parse(TaskConfigToJson(setup.task));
-  j["sim"] = detail::SimConfigJson(setup.sim);
+  detail::Json j = detail::ConfigJson(setup.task);
+  j["sim"] = detail::ConfigJson(setup.sim);
   return j.dump();
 }
 

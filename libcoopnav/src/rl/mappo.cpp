@@ -5,33 +5,14 @@
 #include <map>
 
 #include "coopnav/core/error.hpp"
-#include "coopnav/core/io.hpp"
 #include "coopnav/nn/ops.hpp"
-#include "core/json.hpp"
 #include "rl/nonfinite.hpp"
 #include "rl/tensor_io.hpp"
 
 namespace coopnav {
 namespace {
 
-constexpr double kBig = 1e6;
 constexpr float kLog2Pi = 1.8378770664093453f;
-
-// One list serves the reader and the writer. NUM(name, lo, hi), INT(name, lo, hi), BOOL(name).
-#define COOPNAV_MAPPO_FIELDS(NUM, INT, BOOL)                                                                 \
-  INT(hidden, 1, 65536) INT(critic_hidden, 1, 65536) BOOL(shared_actor) NUM(initial_log_std, -20, 5)          \
-  NUM(log_std_min, -20, 5) NUM(log_std_max, -20, 5) BOOL(recurrent) INT(window, 1, 4096)                      \
-  INT(rollout_episodes, 1, 100000) INT(epochs, 1, 10000) INT(num_minibatches, 1, 100000)                      \
-  INT(chunk_length, 1, 100000) NUM(gamma, 0, 1) NUM(gae_lambda, 0, 1) NUM(clip_ratio, 0, 10)               \
-  NUM(value_clip, -kBig, kBig) NUM(entropy_coef, -kBig, kBig) NUM(value_coef, 0, kBig) NUM(reward_scale, 0, kBig) \
-  BOOL(value_norm) BOOL(normalize_advantages) NUM(actor_lr, 0, 1) NUM(critic_lr, 0, 1) NUM(max_grad_norm, -kBig, kBig)
-
-#define COOPNAV_READ_NUM(name, lo, hi) r.Number(#name, &config.name, lo, hi);
-#define COOPNAV_READ_INT(name, lo, hi) r.Integer(#name, &config.name, lo, hi);
-#define COOPNAV_READ_BOOL(name) r.Bool(#name, &config.name);
-#define COOPNAV_WRITE_NUM(name, lo, hi) j[#name] = c.name;
-#define COOPNAV_WRITE_INT(name, lo, hi) j[#name] = c.name;
-#define COOPNAV_WRITE_BOOL(name) j[#name] = c.name;
 
 nn::Tensor RngTensor(const Rng& rng) {
   return detail::PackU64(std::vector<std::uint64_t>(rng.state().begin(), rng.state().end()));
@@ -70,62 +51,6 @@ std::uint64_t Fnv1a(const void* data, std::size_t n, std::uint64_t h) {
 }
 
 }  // namespace
-
-// ---- config -------------------------------------------------------------------------------------
-
-void MappoConfig::Validate(const std::string& source) const {
-  COOPNAV_THROW_UNLESS(hidden >= 1, source << ": /hidden: expected >= 1, got " << hidden);
-  COOPNAV_THROW_UNLESS(critic_hidden >= 1, source << ": /critic_hidden: expected >= 1, got " << critic_hidden);
-  COOPNAV_THROW_UNLESS(log_std_min < log_std_max,
-                       source << ": /log_std_max: expected > log_std_min (" << log_std_min << "), got " << log_std_max);
-  COOPNAV_THROW_UNLESS(initial_log_std >= log_std_min && initial_log_std <= log_std_max,
-                       source << ": /initial_log_std: expected in [log_std_min, log_std_max], got " << initial_log_std);
-  COOPNAV_THROW_UNLESS(rollout_episodes >= 1, source << ": /rollout_episodes: expected >= 1, got " << rollout_episodes);
-  COOPNAV_THROW_UNLESS(epochs >= 1, source << ": /epochs: expected >= 1, got " << epochs);
-  COOPNAV_THROW_UNLESS(num_minibatches >= 1, source << ": /num_minibatches: expected >= 1, got " << num_minibatches);
-  COOPNAV_THROW_UNLESS(window >= 1, source << ": /window: expected >= 1, got " << window);
-  COOPNAV_THROW_UNLESS(chunk_length >= 1, source << ": /chunk_length: expected >= 1, got " << chunk_length);
-  COOPNAV_THROW_UNLESS(gamma >= 0.0f && gamma <= 1.0f, source << ": /gamma: expected in [0, 1], got " << gamma);
-  COOPNAV_THROW_UNLESS(gae_lambda >= 0.0f && gae_lambda <= 1.0f,
-                       source << ": /gae_lambda: expected in [0, 1], got " << gae_lambda);
-  COOPNAV_THROW_UNLESS(clip_ratio > 0.0f && clip_ratio < 1.0f, source << ": /clip_ratio: expected in (0, 1), got " << clip_ratio);
-  COOPNAV_THROW_UNLESS(reward_scale > 0.0f, source << ": /reward_scale: expected > 0, got " << reward_scale);
-  COOPNAV_THROW_UNLESS(actor_lr > 0.0f, source << ": /actor_lr: expected > 0, got " << actor_lr);
-  COOPNAV_THROW_UNLESS(critic_lr > 0.0f, source << ": /critic_lr: expected > 0, got " << critic_lr);
-}
-
-namespace detail {
-// Section reader and writer for configs that embed MappoConfig ("rl": {...}); declared where
-// they are used (src/train/mappo_trainer.cpp), as the section readers of the other modules.
-void ReadMappoConfig(const JsonView& view, MappoConfig* out);
-Json MappoConfigJson(const MappoConfig& c);
-
-void ReadMappoConfig(const JsonView& view, MappoConfig* out) {
-  view.ExpectObject();
-  MappoConfig& config = *out;
-  FieldReader r(view);
-  COOPNAV_MAPPO_FIELDS(COOPNAV_READ_NUM, COOPNAV_READ_INT, COOPNAV_READ_BOOL)
-  r.Finish();
-  config.Validate(view.Where());
-}
-
-Json MappoConfigJson(const MappoConfig& c) {
-  Json j = Json::object();
-  COOPNAV_MAPPO_FIELDS(COOPNAV_WRITE_NUM, COOPNAV_WRITE_INT, COOPNAV_WRITE_BOOL)
-  return j;
-}
-}  // namespace detail
-
-MappoConfig ParseMappoConfig(const std::string& json_text, const std::string& source) {
-  const detail::Json root = detail::ParseJsonStrict(json_text, source);
-  MappoConfig config;
-  detail::ReadMappoConfig(detail::JsonView(root, source), &config);
-  return config;
-}
-
-MappoConfig LoadMappoConfig(const std::string& path) { return ParseMappoConfig(ReadFile(path), path); }
-
-std::string MappoConfigToJson(const MappoConfig& config) { return detail::MappoConfigJson(config).dump(2); }
 
 // ---- views, GAE ---------------------------------------------------------------------------------
 

@@ -5,108 +5,37 @@
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
-#include "coopnav/env/scenario.hpp"
-#include "core/json.hpp"
-#include "env/config_json.hpp"
-#include "rl/config_json.hpp"
-#include "task/config_json.hpp"
+#include "train/config_json.hpp"
 
 namespace coopnav {
-namespace {
+namespace detail {
 
-using detail::FieldReader;
-using detail::Json;
-using detail::JsonView;
-
-std::vector<std::string> ReadStrings(const JsonView& v) {
-  v.ExpectArray();
-  std::vector<std::string> out;
-  for (std::size_t i = 0; i < v.Size(); ++i) out.push_back(v[i].String());
-  return out;
+std::string ConfigAlgorithm(const JsonView& view) {
+  view.ExpectObject();
+  if (!view.Has("algorithm")) return "masac";
+  const std::string a = view["algorithm"].String();
+  if (a != "mappo" && a != "masac") view["algorithm"].Fail("expected \"mappo\" or \"masac\", got \"" + a + "\"");
+  return a;
 }
 
-void ReadCurriculum(const JsonView& v, CurriculumConfig* c) {
-  FieldReader r(v);
-  if (r.Has("stages")) {
-    c->stages = ReadStrings(v["stages"]);
-    if (c->stages.empty()) v["stages"].Fail("expected at least one stage");
+void ReadTrainConfig(const JsonView& view, TrainConfig* out) {
+  JsonReadArchive a(view);
+  Serialize(&a, out);
+  if (a.Has("algorithm")) view["algorithm"].StringOneOf({"masac"});  // "mappo" configs go to MappoTrainer
+  a.Finish();
+}
+
+void ReadTrainConfig(const JsonView& view, MappoTrainConfig* out) {
+  JsonReadArchive a(view);
+  if (a.Has("algorithm")) {
+    const std::string name = view["algorithm"].String();
+    if (name != "mappo") view["algorithm"].Fail("expected \"mappo\", got \"" + name + "\"");
   }
-  r.Integer("eval_interval", &c->eval_interval, 1, 1000000);
-  r.Integer("eval_episodes", &c->eval_episodes, 1, 100000);
-  r.Number("p_hist", &c->p_hist, 0.0, 1.0);
-  r.Integer("prefill_episodes", &c->prefill_episodes, 0, 100000);
-  r.Bool("safety_condition", &c->safety_condition);
-  r.Bool("retrospective", &c->retrospective);
-  if (r.Has("reinstate")) {
-    c->reinstate = v["reinstate"].StringOneOf({"in_order", "end"}) == "end" ? CurriculumConfig::Reinstate::kEnd
-                                                                          : CurriculumConfig::Reinstate::kInOrder;
-  }
-  r.Number("lr_decay", &c->lr_decay, 1e-6, 1.0);
-  r.Number("lr_min_scale", &c->lr_min_scale, 1e-6, 1.0);
-  if (r.Has("variety")) {
-    c->variety = ReadStrings(v["variety"]);
-    // The pool syntax now (the mazes themselves are generated or loaded when the trainer starts).
-    for (std::size_t i = 0; i < c->variety.size(); ++i) {
-      try {
-        ExpandScenarioPool(c->variety[i]);
-      } catch (const Error& e) {
-        v["variety"][i].Fail(e.what());
-      }
-    }
-  }
-  r.Number("variety_share", &c->variety_share, 0.0, 1.0);
-  r.Finish();
+  Serialize(&a, out);
+  a.Finish();
 }
 
-void ReadEval(const JsonView& v, EvalConfig* c) {
-  FieldReader r(v);
-  r.Bool("intervention", &c->intervention);
-  r.Bool("deterministic", &c->deterministic);
-  r.Finish();
-}
-
-void ReadLoop(const JsonView& v, TrainLoopConfig* c) {
-  FieldReader r(v);
-  r.Integer("checkpoint_interval", &c->checkpoint_interval, 1, 1000000);
-  r.Integer("log_window", &c->log_window, 1, 100000);
-  r.Integer("max_nonfinite_updates", &c->max_nonfinite_updates, 1, 1000000);
-  r.Bool("trace_params", &c->trace_params);
-  r.Bool("terminate_on_collision", &c->terminate_on_collision);
-  r.Integer("max_episode_steps", &c->max_episode_steps, 0, 1000000);
-  r.Bool("keep_pass_policies", &c->keep_pass_policies);
-  if (r.Has("final_eval")) c->final_eval = ReadStrings(v["final_eval"]);
-  r.Finish();
-}
-
-}  // namespace
-
-TrainConfig ParseTrainConfig(const std::string& json_text, const std::string& source) {
-  const Json root = detail::ParseJsonStrict(json_text, source);
-  const JsonView view(root, source);
-  TrainConfig c;
-  FieldReader r(view);
-  if (r.Has("seed")) c.seed = static_cast<std::uint64_t>(view["seed"].IntegerIn(0, INT64_MAX));
-  r.Integer("episodes", &c.episodes, 1, 100000000);
-  if (r.Has("sim")) detail::ReadSimConfig(view["sim"], &c.sim);
-  if (r.Has("obs")) detail::ReadObsConfig(view["obs"], &c.task.obs);
-  if (r.Has("reward")) detail::ReadRewardConfig(view["reward"], &c.task.reward);
-  if (r.Has("intervention")) detail::ReadInterventionConfig(view["intervention"], &c.task.intervention);
-  if (r.Has("safety")) detail::ReadSafetyConfig(view["safety"], &c.task.safety);
-  if (r.Has("rl")) detail::ReadMasacConfig(view["rl"], &c.rl);
-  if (r.Has("curriculum")) ReadCurriculum(view["curriculum"], &c.curriculum);
-  if (r.Has("eval")) ReadEval(view["eval"], &c.eval);
-  if (r.Has("train")) ReadLoop(view["train"], &c.train);
-  r.Has("description");  // free text, ignored
-  if (r.Has("algorithm")) view["algorithm"].StringOneOf({"masac"});  // "mappo" configs go to MappoTrainer
-  r.Finish();
-  if (c.task.obs.history != c.rl.window) {
-    view["rl"].Fail("window (" + std::to_string(c.rl.window) + ") must equal obs.history (" +
-                    std::to_string(c.task.obs.history) + ")");
-  }
-  return c;
-}
-
-ConfigFile ReadTrainConfigFile(const std::string& path) {
+TrainConfigJson ReadTrainConfigJson(const std::string& path) {
   namespace fs = std::filesystem;
   std::vector<Json> layers;          // the file first, its base last
   std::vector<std::string> names;    // as written (for messages)
@@ -125,7 +54,7 @@ ConfigFile ReadTrainConfigFile(const std::string& path) {
       if (names.empty()) throw;
       throw Error(label + ": " + e.what());
     }
-    Json doc = detail::ParseJsonStrict(text, label);
+    Json doc = ParseJsonStrict(text, label);
     const JsonView view(doc, label);
     view.ExpectObject();
     canonical.push_back(fs::weakly_canonical(current));
@@ -151,10 +80,31 @@ ConfigFile ReadTrainConfigFile(const std::string& path) {
   }
   Json merged = std::move(layers.back());
   for (std::size_t i = layers.size() - 1; i-- > 0;) merged.merge_patch(layers[i]);
-  ConfigFile out{merged.dump(2) + "\n", path};
+  TrainConfigJson out{std::move(merged), path};
   for (std::size_t i = 1; i < names.size(); ++i) out.source += (i == 1 ? " (base " : ", base ") + names[i];
   if (names.size() > 1) out.source += ")";
   return out;
+}
+
+}  // namespace detail
+
+namespace {
+template <typename Config>
+Config ParseTrainConfigText(const std::string& json_text, const std::string& source) {
+  const detail::Json root = detail::ParseJsonStrict(json_text, source);
+  Config c;
+  detail::ReadTrainConfig(detail::JsonView(root, source), &c);
+  return c;
+}
+}  // namespace
+
+ConfigFile ReadTrainConfigFile(const std::string& path) {
+  const detail::TrainConfigJson f = detail::ReadTrainConfigJson(path);
+  return ConfigFile{f.json.dump(2) + "\n", f.source};
+}
+
+TrainConfig ParseTrainConfig(const std::string& json_text, const std::string& source) {
+  return ParseTrainConfigText<TrainConfig>(json_text, source);
 }
 
 TrainConfig LoadTrainConfig(const std::string& path) {
@@ -162,38 +112,26 @@ TrainConfig LoadTrainConfig(const std::string& path) {
   return ParseTrainConfig(f.text, f.source);
 }
 
-std::string TrainConfigToJson(const TrainConfig& c) {
-  Json j = Json::object();
-  j["seed"] = c.seed;
-  j["episodes"] = c.episodes;
-  j["sim"] = detail::SimConfigJson(c.sim);
-  j["obs"] = detail::ObsConfigJson(c.task.obs);
-  j["reward"] = detail::RewardConfigJson(c.task.reward);
-  j["intervention"] = detail::InterventionConfigJson(c.task.intervention);
-  j["safety"] = detail::SafetyConfigJson(c.task.safety);
-  j["rl"] = Json::parse(MasacConfigToJson(c.rl));
-  j["curriculum"] = {{"stages", c.curriculum.stages},
-                     {"eval_interval", c.curriculum.eval_interval},
-                     {"eval_episodes", c.curriculum.eval_episodes},
-                     {"p_hist", c.curriculum.p_hist},
-                     {"prefill_episodes", c.curriculum.prefill_episodes},
-                     {"safety_condition", c.curriculum.safety_condition},
-                     {"retrospective", c.curriculum.retrospective},
-                     {"reinstate", c.curriculum.reinstate == CurriculumConfig::Reinstate::kEnd ? "end" : "in_order"},
-                     {"lr_decay", c.curriculum.lr_decay},
-                     {"lr_min_scale", c.curriculum.lr_min_scale},
-                     {"variety", c.curriculum.variety},
-                     {"variety_share", c.curriculum.variety_share}};
-  j["eval"] = {{"intervention", c.eval.intervention}, {"deterministic", c.eval.deterministic}};
-  j["train"] = {{"checkpoint_interval", c.train.checkpoint_interval},
-                {"log_window", c.train.log_window},
-                {"max_nonfinite_updates", c.train.max_nonfinite_updates},
-                {"trace_params", c.train.trace_params},
-                {"terminate_on_collision", c.train.terminate_on_collision},
-                {"max_episode_steps", c.train.max_episode_steps},
-                {"keep_pass_policies", c.train.keep_pass_policies},
-                {"final_eval", c.train.final_eval}};
+std::string TrainConfigToJson(const TrainConfig& c) { return detail::ConfigJson(c).dump(2) + "\n"; }
+
+MappoTrainConfig ParseMappoTrainConfig(const std::string& json_text, const std::string& source) {
+  return ParseTrainConfigText<MappoTrainConfig>(json_text, source);
+}
+
+MappoTrainConfig LoadMappoTrainConfig(const std::string& path) {
+  const ConfigFile f = ReadTrainConfigFile(path);
+  return ParseMappoTrainConfig(f.text, f.source);
+}
+
+std::string MappoTrainConfigToJson(const MappoTrainConfig& c) {
+  detail::Json j = detail::ConfigJson(c);
+  j["algorithm"] = "mappo";
   return j.dump(2) + "\n";
+}
+
+std::string TrainConfigAlgorithm(const std::string& json_text, const std::string& source) {
+  const detail::Json root = detail::ParseJsonStrict(json_text, source);
+  return detail::ConfigAlgorithm(detail::JsonView(root, source));
 }
 
 }  // namespace coopnav

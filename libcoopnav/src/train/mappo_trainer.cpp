@@ -14,20 +14,11 @@
 #include "coopnav/task/rollout.hpp"
 #include "coopnav/train/config.hpp"
 #include "core/json.hpp"
-#include "env/config_json.hpp"
-#include "task/config_json.hpp"
 #include "train/checkpoint.hpp"
 #include "train/recent_outcomes.hpp"
 
 namespace coopnav {
-namespace detail {
-// Defined in src/rl/mappo.cpp.
-void ReadMappoConfig(const JsonView& view, MappoConfig* out);
-Json MappoConfigJson(const MappoConfig& c);
-}  // namespace detail
-
 namespace fs = std::filesystem;
-using detail::FieldReader;
 using detail::Json;
 using detail::JsonView;
 
@@ -38,13 +29,6 @@ namespace {
 constexpr const char* kMappoCsvHeader =
     "episode,stage,scenario,variant,steps,team_return,all_arrived,collisions,intervention_rate,recent_eta,recent_xi,"
     "env_steps,updates,critic_loss,actor_loss,entropy,approx_kl,clip_fraction,explained_variance,log_std,seconds";
-
-std::vector<std::string> ReadStrings(const JsonView& v) {
-  v.ExpectArray();
-  std::vector<std::string> out;
-  for (std::size_t i = 0; i < v.Size(); ++i) out.push_back(v[i].String());
-  return out;
-}
 
 int NumAgents(const std::vector<std::string>& scenarios, double radius) {
   COOPNAV_THROW_UNLESS(!scenarios.empty(), "scenarios: expected at least one scenario");
@@ -62,95 +46,6 @@ TaskConfig MappoDefaultTaskConfig() {
   TaskConfig t;
   t.intervention.enabled = false;
   return t;
-}
-
-MappoTrainConfig ParseMappoTrainConfig(const std::string& json_text, const std::string& source) {
-  const Json root = detail::ParseJsonStrict(json_text, source);
-  const JsonView view(root, source);
-  view.ExpectObject();
-  MappoTrainConfig c;
-  FieldReader r(view);
-  if (r.Has("algorithm")) {
-    const std::string a = view["algorithm"].String();
-    if (a != "mappo") view["algorithm"].Fail("expected \"mappo\", got \"" + a + "\"");
-  }
-  if (r.Has("seed")) c.seed = static_cast<std::uint64_t>(view["seed"].IntegerIn(0, INT64_MAX));
-  r.Integer("episodes", &c.episodes, 1, 100000000);
-  if (r.Has("scenarios")) {
-    c.scenarios = ReadStrings(view["scenarios"]);
-    if (c.scenarios.empty()) view["scenarios"].Fail("expected at least one scenario");
-  }
-  if (r.Has("sim")) detail::ReadSimConfig(view["sim"], &c.sim);
-  if (r.Has("obs")) detail::ReadObsConfig(view["obs"], &c.task.obs);
-  if (r.Has("reward")) detail::ReadRewardConfig(view["reward"], &c.task.reward);
-  if (r.Has("intervention")) detail::ReadInterventionConfig(view["intervention"], &c.task.intervention);
-  if (r.Has("safety")) detail::ReadSafetyConfig(view["safety"], &c.task.safety);
-  if (r.Has("rl")) detail::ReadMappoConfig(view["rl"], &c.rl);
-  if (r.Has("eval")) {
-    const JsonView e = view["eval"];
-    FieldReader er(e);
-    er.Integer("interval", &c.eval.interval, 1, 100000000);
-    er.Integer("episodes", &c.eval.episodes, 1, 100000);
-    er.Bool("intervention", &c.eval.intervention);
-    er.Bool("deterministic", &c.eval.deterministic);
-    er.Finish();
-  }
-  if (r.Has("train")) {
-    const JsonView t = view["train"];
-    FieldReader tr(t);
-    tr.Integer("log_window", &c.train.log_window, 1, 100000);
-    tr.Integer("max_episode_steps", &c.train.max_episode_steps, 0, 1000000);
-    tr.Integer("max_nonfinite_updates", &c.train.max_nonfinite_updates, 1, 1000000);
-    if (tr.Has("final_eval")) c.train.final_eval = ReadStrings(t["final_eval"]);
-    tr.Integer("checkpoint_interval", &c.train.checkpoint_interval, 1, 1000000);
-    tr.Finish();
-  }
-  r.Has("description");  // free text, ignored
-  r.Finish();
-  if (c.rl.recurrent && c.rl.window != c.task.obs.history) {
-    view["rl"].Fail("window (" + std::to_string(c.rl.window) + ") must equal obs.history (" +
-                    std::to_string(c.task.obs.history) + ") for the recurrent actor");
-  }
-  return c;
-}
-
-MappoTrainConfig LoadMappoTrainConfig(const std::string& path) {
-  const ConfigFile f = ReadTrainConfigFile(path);
-  return ParseMappoTrainConfig(f.text, f.source);
-}
-
-std::string MappoTrainConfigToJson(const MappoTrainConfig& c) {
-  Json j = Json::object();
-  j["algorithm"] = "mappo";
-  j["seed"] = c.seed;
-  j["episodes"] = c.episodes;
-  j["scenarios"] = c.scenarios;
-  j["sim"] = detail::SimConfigJson(c.sim);
-  j["obs"] = detail::ObsConfigJson(c.task.obs);
-  j["reward"] = detail::RewardConfigJson(c.task.reward);
-  j["intervention"] = detail::InterventionConfigJson(c.task.intervention);
-  j["safety"] = detail::SafetyConfigJson(c.task.safety);
-  j["rl"] = detail::MappoConfigJson(c.rl);
-  j["eval"] = {{"interval", c.eval.interval},
-               {"episodes", c.eval.episodes},
-               {"intervention", c.eval.intervention},
-               {"deterministic", c.eval.deterministic}};
-  j["train"] = {{"log_window", c.train.log_window},
-                {"max_episode_steps", c.train.max_episode_steps},
-                {"max_nonfinite_updates", c.train.max_nonfinite_updates},
-                {"final_eval", c.train.final_eval},
-                {"checkpoint_interval", c.train.checkpoint_interval}};
-  return j.dump(2) + "\n";
-}
-
-std::string TrainConfigAlgorithm(const std::string& json_text, const std::string& source) {
-  const Json root = detail::ParseJsonStrict(json_text, source);
-  const JsonView view(root, source);
-  view.ExpectObject();
-  if (!view.Has("algorithm")) return "masac";
-  const std::string a = view["algorithm"].String();
-  if (a != "mappo" && a != "masac") view["algorithm"].Fail("expected \"mappo\" or \"masac\", got \"" + a + "\"");
-  return a;
 }
 
 // ---- trainer ------------------------------------------------------------------------------------
