@@ -3,8 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "coopnav/core/error.hpp"
+#include "coopnav/env/world.hpp"
+#include "coopnav/obs/omega.hpp"
+#include "coopnav/task/sensed_map.hpp"
 
 namespace coopnav {
 namespace {
@@ -260,6 +264,139 @@ bool LocalOptimaMonitor::Update(double distance, double goal_reading, const Visi
   timer_ = config_.duration * level_;
   elapsed_ = 0;
   return true;
+}
+
+TeamIntervention::TeamIntervention(const InterventionConfig& config, int window, const SimConfig& sim)
+    : config_(config), window_(window), sim_(sim) {}
+TeamIntervention::~TeamIntervention() = default;
+TeamIntervention::TeamIntervention(TeamIntervention&&) noexcept = default;
+TeamIntervention& TeamIntervention::operator=(TeamIntervention&&) noexcept = default;
+
+void TeamIntervention::Resize(int n, const Eigen::Vector2d& bounds_min, const Eigen::Vector2d& bounds_max) {
+  maps_.clear();
+  if (config_.plan_cell > 0.0) maps_.assign(n, SensedMap(bounds_min, bounds_max, config_));
+  monitors_.assign(n, LocalOptimaMonitor(config_, window_));
+  motion_.assign(n, Eigen::Vector2d::Zero());
+  approaching_.assign(n, 0);
+  dead_end_.assign(n, 0);
+  escapes_.assign(n, EscapeChoice{});
+}
+
+void TeamIntervention::Reset(const WorldState& s) {
+  const int n = s.num_agents();
+  for (int i = 0; i < n; ++i) {
+    monitors_[i].Reset();
+    if (!maps_.empty()) {
+      maps_[i].Reset();
+      IntegrateScan(i, s);
+    }
+    motion_[i].setZero();
+    approaching_[i] = 0;
+    dead_end_[i] = 0;
+    if (s.arrived[i]) monitors_[i].Stop();
+  }
+  override_steps_ = 0;
+}
+
+const SensedMap* TeamIntervention::sensed_map(int i) const { return maps_.empty() ? nullptr : &maps_[i]; }
+
+void TeamIntervention::IntegrateScan(int i, const WorldState& s) {
+  teammates_.clear();
+  if (config_.plan_skip_teammates)
+    for (int j = 0; j < s.num_agents(); ++j)
+      if (j != i) teammates_.push_back(s.position[j].head<2>());
+  // 0.1 m beyond the body: the LiDAR's range noise and a return at the sphere's horizontal edge.
+  maps_[i].Integrate(s.position[i].head<2>(), s.lidar_ranges.row(i).data(), sim_.lidar.num_rays, sim_.lidar.range,
+                     teammates_, sim_.uav.radius + 0.1);
+}
+
+void TeamIntervention::IntegrateScans(const WorldState& s) {
+  for (std::size_t i = 0; i < maps_.size(); ++i)
+    if (!s.arrived[i]) IntegrateScan(static_cast<int>(i), s);
+}
+
+bool TeamIntervention::PlanEscape(int i, const WorldState& s, bool replan) {
+  const std::optional<double> bearing =
+      maps_[i].PlanBearing(s.position[i].head<2>(), s.goal[i].head<2>(), s.lidar_ranges.row(i).data(),
+                           sim_.lidar.num_rays, sim_.lidar.range, replan);
+  if (bearing) monitors_[i].set_escape_angle(*bearing);
+  return bearing.has_value();
+}
+
+void TeamIntervention::ChooseEscape(int i, const WorldState& s, const VisitMemory& memory) {
+  ChooseEscapeDirection(s.position[i].head<2>(), memory, s.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
+                        sim_.lidar.range, motion_[i], config_, &escapes_[i], (s.goal[i] - s.position[i]).head<2>());
+  monitors_[i].set_escape_angle(escapes_[i].angle());
+  dead_end_[i] = escapes_[i].dead_end ? 1 : 0;
+}
+
+bool TeamIntervention::Override(int i, const WorldState& s, const VisitMemory& memory, Eigen::Vector3d* action) {
+  const InterventionConfig& ic = config_;
+  dead_end_[i] = 0;
+  if (s.arrived[i] || !monitors_[i].active()) return false;
+  ++override_steps_;
+  // Approaching a visible goal (approach_clearance): its bearing. Otherwise re-score when the
+  // chosen way has closed (a wall, or another UAV, came into it), or at every step with
+  // hysteresis.
+  if (approaching_[i]) {
+    const Eigen::Vector3d to_goal = s.goal[i] - s.position[i];
+    monitors_[i].set_escape_angle(std::atan2(to_goal.y(), to_goal.x()));
+  } else if (!maps_.empty() && PlanEscape(i, s, /*replan=*/false)) {
+    // The planned escape follows its path (replanning every plan_every steps).
+  } else if (DirectionalClearance(s.lidar_ranges.row(i).data(), sim_.lidar.num_rays, monitors_[i].escape_angle(),
+                                  ic) < ic.replan_clearance) {
+    ChooseEscape(i, s, memory);
+  } else if (ic.rescore_each_step) {
+    const double current = monitors_[i].escape_angle();
+    ChooseEscape(i, s, memory);
+    int k_current = 0;
+    double best_gap = 1e300;
+    const EscapeChoice& escape = escapes_[i];
+    for (int k = 0; k < static_cast<int>(escape.candidates.size()); ++k) {
+      const double gap = std::abs(std::remainder(escape.candidates[k].angle - current, 2.0 * M_PI));
+      if (gap < best_gap) best_gap = gap, k_current = k;
+    }
+    // Keep the way flown: the candidate nearest to it (the same uniform direction, or the
+    // opening it flies, whose direction turns as the UAV nears it).
+    if (escape.candidates[escape.best].score < escape.candidates[k_current].score + ic.switch_margin)
+      monitors_[i].set_escape_angle(escape.candidates[k_current].angle);
+  }
+  *action = OverrideAction(monitors_[i].escape_angle(), s.position[i].z(), sim_.uav.takeoff_z, ic);
+  return true;
+}
+
+bool TeamIntervention::Diagnose(int i, const WorldState& s, const VisitMemory& memory, const Eigen::Vector2d& moved) {
+  const InterventionConfig& ic = config_;
+  motion_[i] = ic.motion_decay * motion_[i] + (1.0 - ic.motion_decay) * moved;
+  if (s.arrived[i]) {
+    monitors_[i].Stop();
+    return false;
+  }
+  const Eigen::Vector3d to_goal = s.goal[i] - s.position[i];
+  const double d = to_goal.norm();
+  const float* ranges = s.lidar_ranges.row(i).data();
+  const int k = SectorOfDirection(to_goal.x(), to_goal.y());
+  // Line of sight to the goal: the body corridor towards it is free up to the goal (or the
+  // LiDAR range). Only needed while an override runs.
+  const bool goal_visible =
+      monitors_[i].active() && GoalInSight(ranges, sim_.lidar.num_rays, sim_.lidar.range, to_goal.head<2>(), ic);
+  // With approach_clearance, a visible goal releases only once the policy's own reading of
+  // its sector is clear for that far (or to the goal); until then the override flies the
+  // goal's bearing.
+  const bool release_ready = goal_visible && s.lidar_sectors(i, k) * sim_.lidar.range >=
+                                                 std::min(ic.approach_clearance, to_goal.head<2>().norm());
+  const bool hold = ic.hold_until_goal_visible && monitors_[i].active() && !release_ready;
+  const bool triggered = monitors_[i].Update(d, s.lidar_sectors(i, k), memory, sim_.uav.r_goal, hold);
+  // The planned escape when the agent's map shows a way, else the scored one.
+  if (triggered && ic.enabled && !(!maps_.empty() && PlanEscape(i, s, /*replan=*/true))) ChooseEscape(i, s, memory);
+  // With graded_release, an override that follows one without progress (level > 1) runs
+  // `duration` more steps per level before a visible goal can release it.
+  const int minimum = ic.min_override + (ic.graded_release ? ic.duration * (monitors_[i].level() - 1) : 0);
+  const bool past_minimum = !triggered && monitors_[i].active() && monitors_[i].overridden_steps() >= minimum;
+  approaching_[i] = past_minimum && goal_visible && !release_ready;
+  // Task-aware release: the goal in line of sight means the policy can take over again.
+  if (past_minimum && ic.release_on_goal_visible && release_ready) monitors_[i].Release();
+  return triggered;
 }
 
 }  // namespace coopnav

@@ -4,7 +4,6 @@
 #include <cmath>
 
 #include "coopnav/core/error.hpp"
-#include "coopnav/obs/omega.hpp"
 
 namespace coopnav {
 namespace {
@@ -43,7 +42,8 @@ void CheckFiniteResult(const StepResult& r, const std::string& scenario, int ste
 
 }  // namespace
 
-NavEnv::NavEnv(const SimConfig& sim, const TaskConfig& task) : sim_(sim), task_(task) {
+NavEnv::NavEnv(const SimConfig& sim, const TaskConfig& task)
+    : sim_(sim), task_(task), intervention_(task.intervention, task.obs.memory.window, sim) {
   COOPNAV_THROW_UNLESS(sim.lidar.num_sectors == kNumSectors,
                        "NavEnv: the observation needs " << kNumSectors << " LiDAR sectors, got "
                                                         << sim.lidar.num_sectors);
@@ -106,10 +106,7 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
     const int n = m.num_agents();
     const Scenario& s = m.scenario();
     memory_.assign(n, VisitMemory(s.bounds_min.head<2>(), s.bounds_max.head<2>(), task_.obs.memory));
-    maps_.clear();
-    if (task_.intervention.plan_cell > 0.0)
-      maps_.assign(n, SensedMap(s.bounds_min.head<2>(), s.bounds_max.head<2>(), task_.intervention));
-    monitors_.assign(n, LocalOptimaMonitor(task_.intervention, task_.obs.memory.window));
+    intervention_.Resize(n, s.bounds_min.head<2>(), s.bounds_max.head<2>());
     windows_.assign(n, ObservationWindow(task_.obs.history));
     RewardContext ctx;
     ctx.theta = task_.obs.theta;
@@ -120,9 +117,6 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
     ctx.horizon = s.max_steps;
     tracker_ = std::make_unique<RewardTracker>(task_.reward, ctx);
     reward_inputs_.assign(n, AgentRewardInput{});
-    motion_.assign(n, Eigen::Vector2d::Zero());
-    approaching_.assign(n, 0);
-    escapes_.assign(n, EscapeChoice{});
     command_.resize(n, kActionDim);
     StepResult& r = result_;
     r.obs.current.resize(n, kObsDim);
@@ -150,18 +144,10 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
   std::vector<double> d0(n);
   for (int i = 0; i < n; ++i) {
     memory_[i].Reset(state_.position[i]);
-    monitors_[i].Reset();
-    if (!maps_.empty()) {
-      maps_[i].Reset();
-      IntegrateScan(i);
-    }
-    motion_[i].setZero();
-    approaching_[i] = 0;
-    if (state_.arrived[i]) monitors_[i].Stop();
     d0[i] = (state_.goal[i] - state_.position[i]).norm();
   }
+  intervention_.Reset(state_);
   tracker_->Reset(d0);
-  override_steps_ = 0;
   StepResult& r = result_;
   r.team_reward = r.reward = 0.0;
   r.agent_rewards.setZero();
@@ -218,35 +204,9 @@ void NavEnv::BuildObservations() {
       in.prev_lidar = &prev_passage;
     }
     in.prev_action = state_.action[i];
-    in.memory = memory_[i].Features(monitors_[i].active());
+    in.memory = memory_[i].Features(intervention_.monitor(i).active());
     result_.obs.current.row(i) = BuildObservation(in, scales, task_.obs.theta).transpose();
   }
-}
-
-void NavEnv::IntegrateScan(int i) {
-  teammates_.clear();
-  if (task_.intervention.plan_skip_teammates)
-    for (int j = 0; j < num_agents(); ++j)
-      if (j != i) teammates_.push_back(state_.position[j].head<2>());
-  // 0.1 m beyond the body: the LiDAR's range noise and a return at the sphere's horizontal edge.
-  maps_[i].Integrate(state_.position[i].head<2>(), state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
-                     sim_.lidar.range, teammates_, sim_.uav.radius + 0.1);
-}
-
-bool NavEnv::PlanEscape(int i, bool replan) {
-  const std::optional<double> bearing =
-      maps_[i].PlanBearing(state_.position[i].head<2>(), state_.goal[i].head<2>(), state_.lidar_ranges.row(i).data(),
-                           sim_.lidar.num_rays, sim_.lidar.range, replan);
-  if (bearing) monitors_[i].set_escape_angle(*bearing);
-  return bearing.has_value();
-}
-
-void NavEnv::ChooseEscape(int i) {
-  ChooseEscapeDirection(state_.position[i].head<2>(), memory_[i], state_.lidar_ranges.row(i).data(),
-                        sim_.lidar.num_rays, sim_.lidar.range, motion_[i], task_.intervention, &escapes_[i],
-                        (state_.goal[i] - state_.position[i]).head<2>());
-  monitors_[i].set_escape_angle(escapes_[i].angle());
-  result_.info.dead_end[i] = escapes_[i].dead_end ? 1 : 0;
 }
 
 // One step in named stages (in the spirit of MuJoCo's mj_step1 / mj_step2): the policy's
@@ -270,49 +230,18 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
 }
 
 // Stage 1, per agent in index order: the clipped command, or while the agent's override runs the
-// escape direction (its approach to a visible goal, its planned path, a re-scored escape when
-// the chosen way has closed or at every step with hysteresis). A non-finite action throws when
-// its agent comes up, as before: the agents before it have had their stage 1.
+// escape's action (TeamIntervention::Override). A non-finite action throws when its agent comes
+// up, as before: the agents before it have had their stage 1.
 void NavEnv::CommandOrOverride(int i, const Eigen::MatrixX3d& actions) {
-  StepInfo& info = result_.info;
-  const InterventionConfig& ic = task_.intervention;
   for (int c = 0; c < kActionDim; ++c)
     COOPNAV_THROW_UNLESS(std::isfinite(actions(i, c)),
                          "actions: agent " << i << " component " << c << " is not finite (" << actions(i, c) << ")");
   command_.row(i) = actions.row(i).cwiseMax(-1.0).cwiseMin(1.0);
-  const bool override_now = !state_.arrived[i] && monitors_[i].active();
-  info.intervention_active[i] = override_now ? 1 : 0;
-  info.dead_end[i] = 0;
-  if (!override_now) return;
-  ++override_steps_;
-  // Approaching a visible goal (approach_clearance): its bearing. Otherwise re-score when the
-  // chosen way has closed (a wall, or another UAV, came into it), or at every step with
-  // hysteresis.
-  if (approaching_[i]) {
-    const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];
-    monitors_[i].set_escape_angle(std::atan2(to_goal.y(), to_goal.x()));
-  } else if (!maps_.empty() && PlanEscape(i, /*replan=*/false)) {
-    // The planned escape follows its path (replanning every plan_every steps).
-  } else if (DirectionalClearance(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays,
-                                  monitors_[i].escape_angle(), ic) < ic.replan_clearance) {
-    ChooseEscape(i);
-  } else if (ic.rescore_each_step) {
-    const double current = monitors_[i].escape_angle();
-    ChooseEscape(i);
-    int k_current = 0;
-    double best_gap = 1e300;
-    const EscapeChoice& escape = escapes_[i];
-    for (int k = 0; k < static_cast<int>(escape.candidates.size()); ++k) {
-      const double gap = std::abs(std::remainder(escape.candidates[k].angle - current, 2.0 * M_PI));
-      if (gap < best_gap) best_gap = gap, k_current = k;
-    }
-    // Keep the way flown: the candidate nearest to it (the same uniform direction, or the
-    // opening it flies, whose direction turns as the UAV nears it).
-    if (escape.candidates[escape.best].score < escape.candidates[k_current].score + ic.switch_margin)
-      monitors_[i].set_escape_angle(escape.candidates[k_current].angle);
-  }
-  command_.row(i) =
-      OverrideAction(monitors_[i].escape_angle(), state_.position[i].z(), sim_.uav.takeoff_z, ic).transpose();
+  Eigen::Vector3d override_action;
+  const bool overridden = intervention_.Override(i, state_, memory_[i], &override_action);
+  result_.info.intervention_active[i] = overridden ? 1 : 0;
+  result_.info.dead_end[i] = intervention_.dead_end(i) ? 1 : 0;
+  if (overridden) command_.row(i) = override_action.transpose();
 }
 
 // Stage 2: what the simulator would execute (its clipping, zero for an arrived agent), then the
@@ -335,53 +264,20 @@ void NavEnv::FilterCommands(const WorldModel& m) {
 void NavEnv::SimulateStep(const WorldModel& m) {
   prev_sectors_ = state_.lidar_sectors;
   m.Step(command_, &state_);
-  for (std::size_t i = 0; i < maps_.size(); ++i)
-    if (!state_.arrived[i]) IntegrateScan(static_cast<int>(i));
+  intervention_.IntegrateScans(state_);
   if (task_.obs.passage_half_width > 0.0) {
     prev_passages_.swap(passages_);
     ComputePassages();
   }
 }
 
-// Stage 4a, agent i: its motion and visitation memory, then the local-optima monitor (S8):
-// diagnosis, the escape chosen on a trigger, the approach and the release. True if the
-// diagnosis triggered at this step.
+// Stage 4a, agent i: its visitation memory, then the local-optima monitor (S8) with its motion:
+// diagnosis, the escape chosen on a trigger, the approach and the release
+// (TeamIntervention::Diagnose). True if the diagnosis triggered at this step.
 bool NavEnv::UpdateMonitor(int i) {
-  const InterventionConfig& ic = task_.intervention;
-  const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];
-  const double d = to_goal.norm();
   const Eigen::Vector2d moved = state_.position[i].head<2>() - memory_[i].window_positions().back();
-  motion_[i] = ic.motion_decay * motion_[i] + (1.0 - ic.motion_decay) * moved;
   memory_[i].Visit(state_.position[i]);
-  bool triggered = false;
-  if (state_.arrived[i]) {
-    monitors_[i].Stop();
-  } else {
-    const int k = SectorOfDirection(to_goal.x(), to_goal.y());
-    // Line of sight to the goal: the body corridor towards it is free up to the goal (or the
-    // LiDAR range). Only needed while an override runs.
-    const bool goal_visible = monitors_[i].active() && GoalInSight(state_.lidar_ranges.row(i).data(),
-                                                                   sim_.lidar.num_rays, sim_.lidar.range,
-                                                                   to_goal.head<2>(), ic);
-    // With approach_clearance, a visible goal releases only once the policy's own reading of
-    // its sector is clear for that far (or to the goal); until then the override flies the
-    // goal's bearing.
-    const bool release_ready =
-        goal_visible && state_.lidar_sectors(i, k) * sim_.lidar.range >=
-                            std::min(ic.approach_clearance, to_goal.head<2>().norm());
-    const bool hold = ic.hold_until_goal_visible && monitors_[i].active() && !release_ready;
-    triggered = monitors_[i].Update(d, state_.lidar_sectors(i, k), memory_[i], sim_.uav.r_goal, hold);
-    // The planned escape when the agent's map shows a way, else the scored one.
-    if (triggered && ic.enabled && !(!maps_.empty() && PlanEscape(i, /*replan=*/true))) ChooseEscape(i);
-    // With graded_release, an override that follows one without progress (level > 1) runs
-    // `duration` more steps per level before a visible goal can release it.
-    const int minimum = ic.min_override + (ic.graded_release ? ic.duration * (monitors_[i].level() - 1) : 0);
-    const bool past_minimum = !triggered && monitors_[i].active() && monitors_[i].overridden_steps() >= minimum;
-    approaching_[i] = past_minimum && goal_visible && !release_ready;
-    // Task-aware release: the goal in line of sight means the policy can take over again.
-    if (past_minimum && ic.release_on_goal_visible && release_ready) monitors_[i].Release();
-  }
-  return triggered;
+  return intervention_.Diagnose(i, state_, memory_[i], moved);
 }
 
 // Stage 4b, agent i: its step record in the info and its reward inputs (S7).
@@ -390,7 +286,8 @@ void NavEnv::RecordAgent(int i, bool triggered) {
   const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];
   const double d = to_goal.norm();
   info.local_optima_triggered[i] = triggered ? 1 : 0;
-  info.local_optima[i] = monitors_[i].flags();
+  info.local_optima[i] = intervention_.monitor(i).flags();
+  info.dead_end[i] = intervention_.dead_end(i) ? 1 : 0;
   info.collisions[i] = state_.collided[i];
   info.arrived[i] = state_.arrived[i];
   info.executed_actions.row(i) = state_.action[i].transpose();

@@ -1,17 +1,23 @@
 // Local-optima diagnosis and execution-level intervention (SPEC S8; paper Section "Local Optima
 // Diagnosis and Execution-Level Intervention", eqs. (local_opt) and (escape_score)). Independent
 // per agent, no trainable parameters. The four conditions and the escape scoring are pure
-// functions; LocalOptimaMonitor adds the per-agent window, timer and cooldown.
+// functions; LocalOptimaMonitor adds the per-agent window, timer and cooldown; TeamIntervention
+// holds a team's monitors, escapes and maps and applies the override and release rules (NavEnv's
+// step calls it).
 #pragma once
 
 #include <Eigen/Core>
 #include <limits>
 #include <vector>
 
+#include "coopnav/env/config.hpp"
 #include "coopnav/obs/layout.hpp"
 #include "coopnav/obs/memory.hpp"
 
 namespace coopnav {
+
+class SensedMap;    // task/sensed_map.hpp
+struct WorldState;  // env/world.hpp
 
 struct InterventionConfig {
   bool enabled = true;             // intervention.enabled (S8); off = diagnose and penalise only
@@ -282,6 +288,77 @@ class LocalOptimaMonitor {
   int elapsed_ = 0;                 // steps into the current override
   double best_at_trigger_ = 0.0;    // best goal distance at the last trigger
   double best_distance_ = 0.0;      // best goal distance so far
+};
+
+// The intervention of one team (S8): each agent's monitor, its escape candidates and its sensed
+// map (plan_cell > 0, task/sensed_map.hpp), with the rules NavEnv's step applies at two points.
+// Before the simulator, Override gives a running override's action in place of the policy's;
+// after it, Diagnose runs the diagnosis, chooses the escape on a trigger, and decides the approach
+// and the release. The caller owns the world state and the visitation memories and passes them
+// in, as NavEnv does:
+//
+//   TeamIntervention team(task.intervention, task.obs.memory.window, sim);
+//   team.Resize(n, bounds_min, bounds_max);  // a new scenario
+//   team.Reset(state);                        // each episode's start
+//   // each step: for each agent, Override(i, state, memory[i], &action) replaces its command when
+//   // true; the simulator steps; team.IntegrateScans(state); then for each agent, with `moved` its
+//   // horizontal displacement, memory[i].Visit(position) and Diagnose(i, state, memory[i], moved).
+class TeamIntervention {
+ public:
+  // `window` is the diagnosis window W (MemoryConfig::window); `sim` gives the LiDAR, the UAV's
+  // radius, its take-off altitude (the override's) and r_goal.
+  TeamIntervention(const InterventionConfig& config, int window, const SimConfig& sim);
+  ~TeamIntervention();
+  TeamIntervention(TeamIntervention&&) noexcept;
+  TeamIntervention& operator=(TeamIntervention&&) noexcept;
+
+  // Sizes every per-agent buffer for `num_agents` agents over the horizontal bounds (a new
+  // scenario); the escape candidates are kept from then on across episodes.
+  void Resize(int num_agents, const Eigen::Vector2d& bounds_min, const Eigen::Vector2d& bounds_max);
+  // An episode's start: every monitor, motion and approach reset (stopped for an agent that
+  // starts arrived), each map cleared and given the first scan, the override count zeroed.
+  void Reset(const WorldState& state);
+  // Agent i before the simulator step: true when its override runs (it has not arrived and its
+  // monitor is active), with the override's action in `action`: the goal's bearing while it
+  // approaches a visible goal, else its planned path, else the scored escape, re-scored when
+  // the way flown has closed (replan_clearance) or at every step with switch_margin's hysteresis.
+  bool Override(int i, const WorldState& state, const VisitMemory& memory, Eigen::Vector3d* action);
+  // After the simulator step: the scan of every agent still flying into its map (plan_cell > 0).
+  void IntegrateScans(const WorldState& state);
+  // Agent i after the step, `memory` already holding its new position and `moved` (m) its
+  // horizontal displacement over the step: the recent-motion average, then the diagnosis (the
+  // monitor stops for an arrived agent), the escape chosen on a trigger (planned, else scored),
+  // the approach and the task-aware release. True if the diagnosis triggered at this step.
+  bool Diagnose(int i, const WorldState& state, const VisitMemory& memory, const Eigen::Vector2d& moved);
+
+  const LocalOptimaMonitor& monitor(int i) const { return monitors_[i]; }
+  // The escape candidates last scored for agent i (kept while its override runs).
+  const EscapeChoice& escape(int i) const { return escapes_[i]; }
+  // Agent i's map of its returns; nullptr with plan_cell = 0.
+  const SensedMap* sensed_map(int i) const;
+  // Whether the escape last chosen for agent i in this step (by Override or Diagnose) was in
+  // dead-end mode; cleared by Override.
+  bool dead_end(int i) const { return dead_end_[i] != 0; }
+  // Agent-steps with the override since the last Reset.
+  int override_steps() const { return override_steps_; }
+
+ private:
+  void IntegrateScan(int i, const WorldState& state);
+  // The planned escape's bearing into the monitor; false when the map shows no path to the goal.
+  bool PlanEscape(int i, const WorldState& state, bool replan);
+  void ChooseEscape(int i, const WorldState& state, const VisitMemory& memory);
+
+  InterventionConfig config_;
+  int window_;
+  SimConfig sim_;
+  std::vector<LocalOptimaMonitor> monitors_;  // (N)
+  std::vector<EscapeChoice> escapes_;         // (N) scored on a trigger and re-scored
+  std::vector<SensedMap> maps_;               // (N) with plan_cell > 0, else empty
+  std::vector<Eigen::Vector2d> teammates_;    // IntegrateScan's buffer: the other agents' positions
+  std::vector<Eigen::Vector2d> motion_;       // (N) decayed mean displacement per step, m
+  std::vector<char> approaching_;             // (N) the override flies the goal's bearing (approach_clearance)
+  std::vector<char> dead_end_;                // (N) see dead_end()
+  int override_steps_ = 0;
 };
 
 }  // namespace coopnav

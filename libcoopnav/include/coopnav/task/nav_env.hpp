@@ -90,19 +90,19 @@ class NavEnv {
   const WorldState& state() const { return state_; }
   // The escape candidates last scored for `agent` (kept while its override runs; diagnostics such
   // as example_trajectory_probe).
-  const EscapeChoice& escape(int agent) const { return escapes_[agent]; }
+  const EscapeChoice& escape(int agent) const { return intervention_.escape(agent); }
   const MultiAgentObs& observations() const { return result_.obs; }
   const StepResult& last_step() const { return result_; }
   // LiDAR sectors of the previous step, the other half of the frame delta (S6).
   const RowMatrixXf& previous_sectors() const { return prev_sectors_; }
   const VisitMemory& memory(int agent) const { return memory_[agent]; }
   // The agent's own map of its returns (intervention.plan_cell > 0; nullptr when off).
-  const SensedMap* sensed_map(int agent) const { return maps_.empty() ? nullptr : &maps_[agent]; }
-  const LocalOptimaMonitor& monitor(int agent) const { return monitors_[agent]; }
+  const SensedMap* sensed_map(int agent) const { return intervention_.sensed_map(agent); }
+  const LocalOptimaMonitor& monitor(int agent) const { return intervention_.monitor(agent); }
   const SimConfig& sim_config() const { return sim_; }
   const TaskConfig& task_config() const { return task_; }
   // Agent-steps with the override since the last Reset (the rate: AgentStepRate, task/metrics.hpp).
-  int override_steps() const { return override_steps_; }
+  int override_steps() const { return intervention_.override_steps(); }
   // What the replay and demo buffers store for the last step (see the top of this file).
   const Eigen::MatrixX3d& buffer_actions() const;
 
@@ -116,11 +116,6 @@ class NavEnv {
   const StepResult& FinishStep(const WorldModel& m);
   void BuildObservations();
   void ComputePassages();  // passages_ from the current scan (obs.passage_half_width > 0)
-  void ChooseEscape(int agent);
-  // The planned escape's bearing into the monitor (intervention.plan_cell > 0); false when the
-  // agent's map shows no path to its goal (the scored escape flies then).
-  bool PlanEscape(int agent, bool replan);
-  void IntegrateScan(int agent);  // the agent's scan into its sensed map
 
   SimConfig sim_;
   TaskConfig task_;
@@ -131,20 +126,15 @@ class NavEnv {
   RowMatrixXf passages_, prev_passages_;  // (N, 8) with obs.passage_half_width > 0 (PassageSectors)
   std::vector<Eigen::Vector2d> passage_points_;
   std::vector<VisitMemory> memory_;
-  std::vector<SensedMap> maps_;  // (N) with intervention.plan_cell > 0, else empty
-  std::vector<Eigen::Vector2d> teammates_;  // IntegrateScan's buffer: the other agents' positions
-  std::vector<LocalOptimaMonitor> monitors_;
+  // The monitors, escapes and sensed maps, and the override and release rules (S8).
+  TeamIntervention intervention_;
   std::vector<ObservationWindow> windows_;
   std::unique_ptr<RewardTracker> tracker_;
   std::vector<AgentRewardInput> reward_inputs_;
   StepRewards rewards_;
-  std::vector<EscapeChoice> escapes_;  // (N) each agent's escape candidates, scored on trigger and re-scored
   std::unique_ptr<SafetyFilter> safety_;  // null when safety.enabled is false
-  std::vector<Eigen::Vector2d> motion_;  // (N) decayed mean displacement per step, m
-  std::vector<char> approaching_;        // (N) the override flies the goal's bearing (approach_clearance)
   Eigen::MatrixX3d command_;
   StepResult result_;
-  int override_steps_ = 0;
 };
 
 }  // namespace coopnav
