@@ -10,6 +10,7 @@
 #include "coopnav/train/mappo_trainer.hpp"
 #include "core/json.hpp"
 #include "env/scenario_json.hpp"
+#include "train/config_json.hpp"
 
 namespace coopnav {
 namespace {
@@ -52,9 +53,9 @@ std::string ReadPatch(const JsonView& v) {
 void ResolveConfig(const ExperimentPlan& plan, const JsonView& where, PlanVariant* v) {
   const std::string path = v->config_path;
   if (!fs::is_regular_file(path)) where["config"].Fail("'" + v->config + "': no such file (" + path + ")");
-  const ConfigFile file = ReadTrainConfigFile(path);
-  v->algorithm = TrainConfigAlgorithm(file.text, file.source);
-  Json config = detail::ParseJsonStrict(file.text, file.source);
+  detail::TrainConfigJson file = detail::ReadTrainConfigJson(path);
+  v->algorithm = detail::ConfigAlgorithm(JsonView(file.json, file.source));
+  Json config = std::move(file.json);
   config.merge_patch(Json::parse(v->algorithm == "mappo" ? plan.mappo_overrides_json : plan.masac_overrides_json));
   config.merge_patch(Json::parse(v->overrides_json));
   config["episodes"] = plan.episodes;
@@ -70,9 +71,11 @@ void ResolveConfig(const ExperimentPlan& plan, const JsonView& where, PlanVarian
   // Parse it now, so that a bad override is reported before any cell runs.
   const std::string source = plan.source + ": variant '" + v->name + "' (" + v->config + " + plan overrides)";
   if (v->algorithm == "mappo") {
-    ParseMappoTrainConfig(v->config_json, source);
+    MappoTrainConfig checked;
+    detail::ReadTrainConfig(JsonView(config, source), &checked);
   } else {
-    ParseTrainConfig(v->config_json, source);
+    TrainConfig checked;
+    detail::ReadTrainConfig(JsonView(config, source), &checked);
   }
 }
 

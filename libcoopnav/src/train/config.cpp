@@ -96,6 +96,14 @@ Config ParseTrainConfigText(const std::string& json_text, const std::string& sou
   detail::ReadTrainConfig(detail::JsonView(root, source), &c);
   return c;
 }
+// The merged JSON of the file and its bases is read as it is (each file parsed once).
+template <typename Config>
+Config LoadTrainConfigFile(const std::string& path) {
+  const detail::TrainConfigJson f = detail::ReadTrainConfigJson(path);
+  Config c;
+  detail::ReadTrainConfig(detail::JsonView(f.json, f.source), &c);
+  return c;
+}
 }  // namespace
 
 ConfigFile ReadTrainConfigFile(const std::string& path) {
@@ -107,10 +115,7 @@ TrainConfig ParseTrainConfig(const std::string& json_text, const std::string& so
   return ParseTrainConfigText<TrainConfig>(json_text, source);
 }
 
-TrainConfig LoadTrainConfig(const std::string& path) {
-  const ConfigFile f = ReadTrainConfigFile(path);
-  return ParseTrainConfig(f.text, f.source);
-}
+TrainConfig LoadTrainConfig(const std::string& path) { return LoadTrainConfigFile<TrainConfig>(path); }
 
 std::string TrainConfigToJson(const TrainConfig& c) { return detail::ConfigJson(c).dump(2) + "\n"; }
 
@@ -118,10 +123,7 @@ MappoTrainConfig ParseMappoTrainConfig(const std::string& json_text, const std::
   return ParseTrainConfigText<MappoTrainConfig>(json_text, source);
 }
 
-MappoTrainConfig LoadMappoTrainConfig(const std::string& path) {
-  const ConfigFile f = ReadTrainConfigFile(path);
-  return ParseMappoTrainConfig(f.text, f.source);
-}
+MappoTrainConfig LoadMappoTrainConfig(const std::string& path) { return LoadTrainConfigFile<MappoTrainConfig>(path); }
 
 std::string MappoTrainConfigToJson(const MappoTrainConfig& c) {
   detail::Json j = detail::ConfigJson(c);

@@ -13,6 +13,7 @@
 #include "core/json.hpp"
 #include "env/scenario_json.hpp"
 #include "train/checkpoint.hpp"
+#include "train/config_json.hpp"
 
 namespace coopnav {
 namespace fs = std::filesystem;
@@ -49,10 +50,9 @@ void CopyCounters(const Summary& s, TrainRunSummary* out) {
 
 }  // namespace
 
-void CheckConfigScenarios(const std::string& json_text, const std::string& source, const std::string& algorithm,
-                          double uav_radius) {
-  const detail::Json root = detail::ParseJsonStrict(json_text, source);
-  const detail::JsonView view(root, source);
+namespace detail {
+// CheckConfigScenarios of a parsed config.
+void CheckConfigScenarios(const JsonView& view, const std::string& algorithm, double uav_radius) {
   const bool mappo = algorithm == "mappo";
   // The lists the file sets, by pointer; what it leaves out keeps the defaults (built-in mazes).
   auto list = [&](const char* section, const char* key) -> std::optional<detail::JsonView> {
@@ -88,6 +88,13 @@ void CheckConfigScenarios(const std::string& json_text, const std::string& sourc
   if (const auto variety = list("curriculum", "variety"); variety && !mappo) check(*variety, /*pools=*/true);
   if (const auto final_eval = list("train", "final_eval")) check(*final_eval, /*pools=*/true);
 }
+}  // namespace detail
+
+void CheckConfigScenarios(const std::string& json_text, const std::string& source, const std::string& algorithm,
+                          double uav_radius) {
+  const detail::Json root = detail::ParseJsonStrict(json_text, source);
+  detail::CheckConfigScenarios(detail::JsonView(root, source), algorithm, uav_radius);
+}
 
 TrainRunSummary TrainFromConfig(const std::string& config_json, const std::string& source, const std::string& run_dir,
                                 const TrainRunOptions& options, const std::atomic<bool>* stop,
@@ -99,11 +106,15 @@ TrainRunSummary TrainFromConfig(const std::string& config_json, const std::strin
     COOPNAV_THROW_UNLESS(fs::exists(where), run_dir << ": no config.json to resume from");
     text = ReadFile(where);
   }
+  // The text is parsed once; each reader takes the parsed view.
+  const detail::Json root = detail::ParseJsonStrict(text, where);
+  const detail::JsonView view(root, where);
   TrainRunSummary out;
-  out.algorithm = TrainConfigAlgorithm(text, where);
+  out.algorithm = detail::ConfigAlgorithm(view);
   if (out.algorithm == "mappo") {
-    MappoTrainConfig mc = ParseMappoTrainConfig(text, where);
-    CheckConfigScenarios(text, where, out.algorithm, mc.sim.uav.radius);
+    MappoTrainConfig mc;
+    detail::ReadTrainConfig(view, &mc);
+    detail::CheckConfigScenarios(view, out.algorithm, mc.sim.uav.radius);
     if (options.seed >= 0 && !options.resume) mc.seed = static_cast<std::uint64_t>(options.seed);
     if (options.episodes > 0) mc.episodes = options.episodes;
     MappoTrainer trainer(mc, run_dir);
@@ -116,8 +127,9 @@ TrainRunSummary TrainFromConfig(const std::string& config_json, const std::strin
     CopyCounters(s, &out);
     return out;
   }
-  TrainConfig config = ParseTrainConfig(text, where);
-  CheckConfigScenarios(text, where, out.algorithm, config.sim.uav.radius);
+  TrainConfig config;
+  detail::ReadTrainConfig(view, &config);
+  detail::CheckConfigScenarios(view, out.algorithm, config.sim.uav.radius);
   if (options.seed >= 0 && !options.resume) config.seed = static_cast<std::uint64_t>(options.seed);
   if (options.episodes > 0) config.episodes = options.episodes;
   Trainer trainer(config, run_dir);
