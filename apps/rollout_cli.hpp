@@ -53,17 +53,18 @@ inline void RunRolloutCommand(const RolloutArgs& a) {
   std::optional<coopnav::ReplayRecorder> replay;
   if (!a.replay.empty()) replay.emplace();
   const coopnav::RolloutReport r = coopnav::RunRollouts(options, replay ? &*replay : nullptr);
+  const coopnav::MetricSummary& s = r.summary;
   std::cout << std::fixed << std::setprecision(3) << r.scenario << " policy=" << r.policy
             << " intervention=" << (r.intervention ? "on" : "off") << " safety=" << (r.safety ? "on" : "off")
-            << " episodes=" << r.episodes << "\n"
-            << "  eta " << r.eta << "  xi " << r.xi << "  terminal_distance " << r.terminal_distance << " m"
+            << " episodes=" << s.episodes << "\n"
+            << "  eta " << s.eta << "  xi " << s.xi << "  terminal_distance " << s.terminal_distance << " m"
             << "  arrival_gap ";
-  // As the JSON's null: NaN when no episode had every agent arrive.
-  if (std::isnan(r.arrival_gap)) std::cout << "none (no episode all arrived)"; else std::cout << r.arrival_gap << " steps";
-  std::cout << "  intervention_rate " << r.intervention_rate << "\n";
+  // As the JSON's null when no episode had every agent arrive.
+  if (s.arrival_gap_episodes == 0) std::cout << "none (no episode all arrived)"; else std::cout << s.arrival_gap << " steps";
+  std::cout << "  intervention_rate " << s.intervention_rate << "\n";
   if (r.safety)
-    std::cout << "  safety filter: corrected " << r.summary.safety_rate << " of agent-steps, mean correction "
-              << r.summary.safety_correction << "\n";
+    std::cout << "  safety filter: corrected " << s.safety_rate << " of agent-steps, mean correction "
+              << s.safety_correction << "\n";
   if (!a.json.empty()) coopnav::WriteFileAtomic(a.json, coopnav::RolloutReportJson(r));
   if (!a.svg.empty()) {
     const coopnav::Scenario s = coopnav::LoadScenario(coopnav::ExpandScenarioPool(a.scenario).front());

@@ -629,7 +629,6 @@ std::string ReportJson(const std::vector<RolloutEpisode>& episodes, const std::s
   report.policy = policy;
   report.intervention = intervention;
   report.safety = safety;
-  report.episodes = static_cast<int>(episodes.size());
   report.records = episodes;
   SummarizeReport(&report);
   return RolloutReportJson(report);

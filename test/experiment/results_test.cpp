@@ -40,17 +40,20 @@ ScenarioResult Eval(const std::string& scenario, int arrived, int collided, doub
   ScenarioResult r;
   r.scenario = scenario;
   r.intervention = true;
-  r.episodes = 20;
-  r.arrived_episodes = arrived;
-  r.collision_episodes = collided;
-  r.terminal_distance = distance;
-  r.arrival_gap = gap;
-  r.arrival_gap_episodes = gap_episodes;
-  r.spl = 0.5;
-  r.intervention_rate = 0.1;
-  r.episode_length = 300;
-  r.per_agent_success = {0.5, 0.5};
-  r.gate_weights = std::move(gates);
+  MetricSummary& s = r.summary;
+  s.episodes = 20;
+  s.all_arrived_episodes = arrived;
+  s.collision_episodes = collided;
+  s.eta = arrived / 20.0;
+  s.xi = collided / 20.0;
+  s.terminal_distance = distance;
+  s.arrival_gap = gap;
+  s.arrival_gap_episodes = gap_episodes;
+  s.spl = 0.5;
+  s.intervention_rate = 0.1;
+  s.episode_length = 300;
+  s.per_agent_success = {0.5, 0.5};
+  s.mean_gate_weights = std::move(gates);
   return r;
 }
 
@@ -143,8 +146,8 @@ TEST_CASE("Cell results round-trip through their JSON", "[experiment][results]")
   CHECK(back.variant == c.variant);
   CHECK(back.seed == c.seed);
   REQUIRE(back.evaluations.size() == 2);
-  CHECK(back.evaluations[1].arrived_episodes == 15);
-  CHECK(back.evaluations[1].gate_weights == c.evaluations[1].gate_weights);
+  CHECK(back.evaluations[1].summary.all_arrived_episodes == 15);
+  CHECK(back.evaluations[1].summary.mean_gate_weights == c.evaluations[1].summary.mean_gate_weights);
   CHECK_THROWS_WITH(ParseCellResult("{\"variant\": 3}", "r.json"), Catch::Contains("r.json: /variant"));
 }
 

@@ -58,9 +58,9 @@ TEST_CASE("Finished cells are skipped and a half-written cell resumes its traini
   CHECK(r.algorithm == "masac");
   CHECK(r.train_episodes == 3);
   REQUIRE(r.evaluations.size() == 1);
-  CHECK(r.evaluations[0].episodes == 2);
+  CHECK(r.evaluations[0].summary.episodes == 2);
   CHECK(r.evaluations[0].intervention);  // paper.json evaluates with the intervention
-  CHECK(r.evaluations[0].gate_weights.size() == 2);
+  CHECK(r.evaluations[0].summary.mean_gate_weights.size() == 2);
   const CellResult g = ParseCellResult(ReadFile(greedy + "/result.json"), "result.json");
   CHECK(g.kind == "scripted");
   CHECK_FALSE(g.evaluations[0].intervention);

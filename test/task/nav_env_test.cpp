@@ -199,10 +199,10 @@ TEST_CASE("RunRollouts reports the S12 metrics and their JSON keys", "[task][nav
   options.scenario = "maze_01";
   options.episodes = 2;
   const RolloutReport r = RunRollouts(options);
-  CHECK(r.episodes == 2);
+  CHECK(r.summary.episodes == 2);
   CHECK(r.records.size() == 2);
-  CHECK(r.eta >= 0.0);
-  CHECK(r.eta <= 1.0);
+  CHECK(r.summary.eta >= 0.0);
+  CHECK(r.summary.eta <= 1.0);
   const std::string json = RolloutReportJson(r);
   for (const char* key : {"\"eta\"", "\"xi\"", "\"terminal_distance\"", "\"arrival_gap\"", "\"intervention_rate\"",
                           "\"episodes\"", "\"ci\"", "\"xi_by_type\"", "\"per_agent\"", "\"records\""})

@@ -85,42 +85,25 @@ const char* kMetricRule = "---|---|---|---|---|---|---|\n";
 
 }  // namespace
 
-ScenarioResult ScenarioResultFrom(const std::string& scenario, bool intervention, const MetricSummary& s) {
-  ScenarioResult r;
-  r.scenario = scenario;
-  r.intervention = intervention;
-  r.episodes = s.episodes;
-  r.arrived_episodes = s.all_arrived_episodes;
-  r.collision_episodes = s.collision_episodes;
-  r.terminal_distance = s.terminal_distance;
-  r.arrival_gap = s.arrival_gap;
-  r.arrival_gap_episodes = s.arrival_gap_episodes;
-  r.spl = s.spl;
-  r.intervention_rate = s.intervention_rate;
-  r.episode_length = s.episode_length;
-  r.per_agent_success = s.per_agent_success;
-  r.gate_weights = s.mean_gate_weights;
-  return r;
-}
-
 std::string CellResultJson(const CellResult& c) {
   Json evals = Json::array();
   for (const ScenarioResult& e : c.evaluations) {
+    const MetricSummary& s = e.summary;
     evals.push_back({{"scenario", e.scenario},
                      {"intervention", e.intervention},
-                     {"episodes", e.episodes},
-                     {"arrived_episodes", e.arrived_episodes},
-                     {"collision_episodes", e.collision_episodes},
-                     {"eta", e.eta()},
-                     {"xi", e.xi()},
-                     {"terminal_distance", e.terminal_distance},
-                     {"arrival_gap", e.arrival_gap_episodes > 0 ? Json(e.arrival_gap) : Json(nullptr)},
-                     {"arrival_gap_episodes", e.arrival_gap_episodes},
-                     {"spl", e.spl},
-                     {"intervention_rate", e.intervention_rate},
-                     {"episode_length", e.episode_length},
-                     {"per_agent_success", e.per_agent_success},
-                     {"gate_weights", e.gate_weights}});
+                     {"episodes", s.episodes},
+                     {"arrived_episodes", s.all_arrived_episodes},
+                     {"collision_episodes", s.collision_episodes},
+                     {"eta", s.eta},
+                     {"xi", s.xi},
+                     {"terminal_distance", s.terminal_distance},
+                     {"arrival_gap", s.arrival_gap_episodes > 0 ? Json(s.arrival_gap) : Json(nullptr)},
+                     {"arrival_gap_episodes", s.arrival_gap_episodes},
+                     {"spl", s.spl},
+                     {"intervention_rate", s.intervention_rate},
+                     {"episode_length", s.episode_length},
+                     {"per_agent_success", s.per_agent_success},
+                     {"gate_weights", s.mean_gate_weights}});
   }
   Json j = {{"variant", c.variant},
             {"seed", c.seed},
@@ -158,19 +141,23 @@ CellResult ParseCellResult(const std::string& text, const std::string& source) {
     ScenarioResult r;
     r.scenario = e["scenario"].String();
     r.intervention = e["intervention"].Bool();
-    r.episodes = static_cast<int>(e["episodes"].IntegerIn(0, INT32_MAX));
-    r.arrived_episodes = static_cast<int>(e["arrived_episodes"].IntegerIn(0, r.episodes));
-    r.collision_episodes = static_cast<int>(e["collision_episodes"].IntegerIn(0, r.episodes));
-    r.terminal_distance = e["terminal_distance"].Number();
-    r.arrival_gap_episodes = static_cast<int>(e["arrival_gap_episodes"].IntegerIn(0, r.episodes));
-    r.arrival_gap = r.arrival_gap_episodes > 0 ? e["arrival_gap"].Number() : 0.0;
-    r.spl = e["spl"].Number();
-    r.intervention_rate = e["intervention_rate"].Number();
-    r.episode_length = e["episode_length"].Number();
+    MetricSummary& s = r.summary;
+    s.episodes = static_cast<int>(e["episodes"].IntegerIn(0, INT32_MAX));
+    s.all_arrived_episodes = static_cast<int>(e["arrived_episodes"].IntegerIn(0, s.episodes));
+    s.collision_episodes = static_cast<int>(e["collision_episodes"].IntegerIn(0, s.episodes));
+    // The rates from the counts, as Summarize computes them (the file's "eta" and "xi" agree).
+    s.eta = s.episodes > 0 ? static_cast<double>(s.all_arrived_episodes) / s.episodes : 0.0;
+    s.xi = s.episodes > 0 ? static_cast<double>(s.collision_episodes) / s.episodes : 0.0;
+    s.terminal_distance = e["terminal_distance"].Number();
+    s.arrival_gap_episodes = static_cast<int>(e["arrival_gap_episodes"].IntegerIn(0, s.episodes));
+    s.arrival_gap = s.arrival_gap_episodes > 0 ? e["arrival_gap"].Number() : 0.0;
+    s.spl = e["spl"].Number();
+    s.intervention_rate = e["intervention_rate"].Number();
+    s.episode_length = e["episode_length"].Number();
     const JsonView pa = e["per_agent_success"];
     pa.ExpectArray();
-    for (std::size_t k = 0; k < pa.Size(); ++k) r.per_agent_success.push_back(pa[k].Number());
-    r.gate_weights = ReadMatrix(e["gate_weights"]);
+    for (std::size_t k = 0; k < pa.Size(); ++k) s.per_agent_success.push_back(pa[k].Number());
+    s.mean_gate_weights = ReadMatrix(e["gate_weights"]);
     c.evaluations.push_back(std::move(r));
   }
   return c;
@@ -209,6 +196,7 @@ std::vector<PooledResult> PoolResults(const ExperimentPlan& plan, const std::vec
   for (const PlanVariant& v : plan.variants) {
     for (const std::string& scenario : plan.eval_scenarios) {
       PooledResult p;
+      int gated = 0;  // evaluations with gate weights
       p.variant = v.name;
       p.label = v.label;
       p.paper = v.paper;
@@ -216,36 +204,35 @@ std::vector<PooledResult> PoolResults(const ExperimentPlan& plan, const std::vec
       std::vector<double> eta, xi, dist, spl, gap, rate, length;
       for (const CellResult& c : cells) {
         if (c.variant != v.name) continue;
-        for (const ScenarioResult& e : c.evaluations) {
-          if (e.scenario != scenario) continue;
+        for (const ScenarioResult& r : c.evaluations) {
+          if (r.scenario != scenario) continue;
+          const MetricSummary& e = r.summary;
           ++p.seeds;
           p.episodes += e.episodes;
-          p.arrived_episodes += e.arrived_episodes;
+          p.arrived_episodes += e.all_arrived_episodes;
           p.collision_episodes += e.collision_episodes;
-          eta.push_back(e.eta());
-          xi.push_back(e.xi());
+          eta.push_back(e.eta);
+          xi.push_back(e.xi);
           dist.push_back(e.terminal_distance);
           spl.push_back(e.spl);
           if (e.arrival_gap_episodes > 0) gap.push_back(e.arrival_gap);
           rate.push_back(e.intervention_rate);
           length.push_back(e.episode_length);
-          if (!e.gate_weights.empty()) {
+          const std::vector<std::vector<double>>& gates = e.mean_gate_weights;
+          if (!gates.empty()) {
+            ++gated;
             if (p.gate_weights.empty()) {
-              p.gate_weights.assign(e.gate_weights.size(), std::vector<double>(e.gate_weights[0].size(), 0.0));
+              p.gate_weights.assign(gates.size(), std::vector<double>(gates[0].size(), 0.0));
             }
-            for (std::size_t i = 0; i < p.gate_weights.size() && i < e.gate_weights.size(); ++i) {
-              for (std::size_t k = 0; k < p.gate_weights[i].size() && k < e.gate_weights[i].size(); ++k) {
-                p.gate_weights[i][k] += e.gate_weights[i][k];
+            for (std::size_t i = 0; i < p.gate_weights.size() && i < gates.size(); ++i) {
+              for (std::size_t k = 0; k < p.gate_weights[i].size() && k < gates[i].size(); ++k) {
+                p.gate_weights[i][k] += gates[i][k];
               }
             }
           }
         }
       }
       if (p.seeds == 0) continue;
-      int gated = 0;
-      for (const CellResult& c : cells) {
-        for (const ScenarioResult& e : c.evaluations) gated += c.variant == v.name && e.scenario == scenario && !e.gate_weights.empty();
-      }
       for (auto& row : p.gate_weights) {
         for (double& w : row) w /= gated;
       }

@@ -129,7 +129,7 @@ bool RunCell(const ExperimentPlan& plan, const std::string& out_dir, const PlanC
   for (const std::string& scenario : plan.eval_scenarios) {
     if (stop && stop->load()) return false;
     const RolloutReport r = team->Evaluate(scenario, plan.eval_episodes, CellEvalSeed(cell), intervention, /*record_episode=*/0);
-    result.evaluations.push_back(ScenarioResultFrom(scenario, intervention, r.summary));
+    result.evaluations.push_back({scenario, intervention, r.summary});
     const auto& ep = r.records.front();
     const std::string title = v.label + " seed " + std::to_string(cell.seed) + ": " + r.scenario + " " + ep.record.variant +
                               (ep.record.AllArrived() ? " (all arrived)" : " (not all arrived)");

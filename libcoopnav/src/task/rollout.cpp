@@ -1,7 +1,6 @@
 #include "coopnav/task/rollout.hpp"
 
 #include <cmath>
-#include <limits>
 
 #include "core/json.hpp"
 #include "coopnav/core/error.hpp"
@@ -27,7 +26,6 @@ RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy
   report.policy = policy->name();
   report.intervention = env->task_config().intervention.enabled;
   report.safety = env->task_config().safety.enabled;
-  report.episodes = episodes;
   // A* lengths for SPL, once per (scenario, variant) flown.
   std::vector<std::vector<std::vector<double>>> shortest(static_cast<std::size_t>(num_scenarios));
   std::uint64_t seed_stream = seed;
@@ -133,12 +131,6 @@ void SummarizeReport(RolloutReport* report) {
   records.reserve(report->records.size());
   for (const RolloutEpisode& ep : report->records) records.push_back(ep.record);
   report->summary = Summarize(records);
-  report->eta = report->summary.eta;
-  report->xi = report->summary.xi;
-  report->terminal_distance = report->summary.terminal_distance;
-  report->arrival_gap = report->summary.arrival_gap_episodes > 0 ? report->summary.arrival_gap
-                                                                : std::numeric_limits<double>::quiet_NaN();
-  report->intervention_rate = report->summary.intervention_rate;
 }
 
 static_assert(kNumCollisionTypes == 3, "EpisodeRecord::collisions_by_type has one entry per CollisionType");

@@ -19,26 +19,16 @@
 
 namespace coopnav {
 
-// One evaluation of one cell on one scenario.
+// One evaluation of one cell on one scenario: the scenario's summary (task/metrics.hpp), as the
+// evaluation computed it. A cell's result.json keeps the summary's counts and means (episodes,
+// all_arrived_episodes as "arrived_episodes", collision_episodes, eta, xi, terminal_distance,
+// arrival_gap and its episodes, spl, intervention_rate, episode_length, per_agent_success,
+// mean_gate_weights as "gate_weights"); ParseCellResult reads those back, the rest stays default.
 struct ScenarioResult {
   std::string scenario;
   bool intervention = false;
-  int episodes = 0;
-  int arrived_episodes = 0;        // all agents arrived (eta = arrived_episodes / episodes)
-  int collision_episodes = 0;      // any collision (xi = collision_episodes / episodes)
-  double terminal_distance = 0.0;  // m, mean over agents and episodes
-  double arrival_gap = 0.0;        // steps, mean over all-arrived episodes
-  int arrival_gap_episodes = 0;    // 0: arrival_gap undefined
-  double spl = 0.0;
-  double intervention_rate = 0.0;
-  double episode_length = 0.0;
-  std::vector<double> per_agent_success;         // (N)
-  std::vector<std::vector<double>> gate_weights;  // (N, experts), empty without a gate
-  double eta() const { return episodes > 0 ? static_cast<double>(arrived_episodes) / episodes : 0.0; }
-  double xi() const { return episodes > 0 ? static_cast<double>(collision_episodes) / episodes : 0.0; }
+  MetricSummary summary;
 };
-
-ScenarioResult ScenarioResultFrom(const std::string& scenario, bool intervention, const MetricSummary& summary);
 
 struct CellResult {
   std::string variant;

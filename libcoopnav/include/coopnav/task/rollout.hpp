@@ -26,18 +26,13 @@ struct RolloutEpisode {
   std::vector<std::vector<Eigen::Vector3d>> trajectories;  // (N, steps + 1) if recorded
 };
 
+// An evaluation of one scenario (or pool): what was flown, the summary of S12 and every episode.
 struct RolloutReport {
   std::string scenario;
   std::string policy;
   bool intervention = false;
   bool safety = false;             // the safety filter flew (task.safety.enabled)
-  int episodes = 0;
-  double eta = 0.0;                // fraction of episodes where every agent arrived within T
-  double xi = 0.0;                 // fraction of episodes with any collision
-  double terminal_distance = 0.0;  // m, mean of EpisodeRecord::terminal_distance
-  double arrival_gap = 0.0;        // steps, mean over all-arrived episodes; NaN if none
-  double intervention_rate = 0.0;  // overridden agent-steps / agent-steps (Summarize)
-  MetricSummary summary;           // every S12 metric with its interval
+  MetricSummary summary;           // every S12 metric with its interval (Summarize of the records)
   std::vector<RolloutEpisode> records;
 };
 
@@ -82,7 +77,7 @@ class EpisodeRecorder {
   bool trajectories_ = false;
 };
 
-// Fills report->summary (Summarize) and the headline fields (eta, xi, ...) from report->records.
+// Fills report->summary (Summarize) from report->records.
 void SummarizeReport(RolloutReport* report);
 
 RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episodes, std::uint64_t seed,
