@@ -3,6 +3,8 @@
 #include <catch2/catch.hpp>
 
 #include <filesystem>
+#include <memory>
+#include <utility>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
@@ -68,4 +70,74 @@ TEST_CASE("A config naming a scenario that does not load is refused before the r
                                              "train": {"final_eval": ["maze_mix"]})"),
                                   "cfg.json", ok, one, nullptr, {}));
   CHECK(fs::exists(ok + "/policy.safetensors"));
+}
+
+namespace {
+// TrainFromConfig of `config_json` for `episodes` episodes into `run`, then EvalTeam::FromRun of
+// the run evaluated twice on `scenario`: the report of a fresh team and of the same team again.
+std::pair<RolloutReport, RolloutReport> TrainAndEvaluate(const std::string& config_json, const std::string& run,
+                                                         int episodes, const std::string& scenario,
+                                                         TrainRunSummary* summary, std::unique_ptr<EvalTeam>* team) {
+  TrainRunOptions options;
+  options.episodes = episodes;
+  *summary = TrainFromConfig(config_json, "cfg.json", run, options);
+  *team = EvalTeam::FromRun(run);
+  const RolloutReport a = (*team)->Evaluate(scenario, 2, 5, (*team)->default_intervention());
+  const RolloutReport b = (*team)->Evaluate(scenario, 2, 5, (*team)->default_intervention());
+  return {a, b};
+}
+}  // namespace
+
+TEST_CASE("TrainFromConfig runs a MASAC config and EvalTeam flies the policy it wrote", "[train][run][smoke]") {
+  const std::string d = coopnav::test::TempDir("run_masac_smoke");
+  TrainConfig c = coopnav::test::TinyConfig(d);
+  c.episodes = 2;
+  TrainRunSummary s;
+  std::unique_ptr<EvalTeam> team;
+  const auto [a, b] = TrainAndEvaluate(TrainConfigToJson(c), d + "/run", 2, c.curriculum.stages.front(), &s, &team);
+  CHECK(s.algorithm == "masac");
+  CHECK(s.episodes == 2);
+  CHECK_FALSE(s.interrupted);
+  CHECK(s.env_steps > 0);
+  CHECK(fs::exists(d + "/run/policy.safetensors"));
+  CHECK(team->name() == "masac");
+  CHECK(team->default_intervention() == c.eval.intervention);
+  CHECK(a.policy == "masac");
+  CHECK(a.records.size() == 2);
+  // Deterministic actors: the same team flies the same episodes again.
+  CHECK(RolloutReportJson(a) == RolloutReportJson(b));
+  // A second team loaded from the same run flies them too.
+  CHECK(RolloutReportJson(EvalTeam::FromRun(d + "/run")->Evaluate(c.curriculum.stages.front(), 2, 5,
+                                                                  c.eval.intervention)) == RolloutReportJson(a));
+}
+
+TEST_CASE("TrainFromConfig runs a MAPPO config and EvalTeam flies the policy it wrote", "[train][run][smoke][mappo]") {
+  const std::string d = coopnav::test::TempDir("run_mappo_smoke");
+  const std::string arena = coopnav::test::TinyConfig(d).curriculum.stages.front();  // writes the tiny arena
+  // As coopnav-train reads it: one update per episode, an evaluation and policy.safetensors at episode 2.
+  const std::string config = R"({"algorithm": "mappo", "seed": 3, "episodes": 2, "scenarios": [")" + arena + R"("],
+    "obs": {"history": 4}, "rl": {"window": 4, "hidden": 16, "critic_hidden": 16, "rollout_episodes": 1, "epochs": 1},
+    "eval": {"interval": 2, "episodes": 1}})";
+  TrainRunSummary s;
+  std::unique_ptr<EvalTeam> team;
+  const auto [a, b] = TrainAndEvaluate(config, d + "/run", 2, arena, &s, &team);
+  CHECK(s.algorithm == "mappo");
+  CHECK(s.episodes == 2);
+  CHECK(s.updates == 2);  // one per episode (rollout_episodes 1)
+  CHECK(s.mastered.empty());
+  CHECK(team->name() == "mappo");
+  CHECK_FALSE(team->default_intervention());  // MAPPO is evaluated as trained: without the intervention
+  CHECK(a.policy == "mappo");
+  CHECK(a.records.size() == 2);
+  CHECK(RolloutReportJson(a) == RolloutReportJson(b));
+}
+
+TEST_CASE("EvalTeam::Scripted flies the scripted baselines and refuses unknown names", "[train][run]") {
+  const std::unique_ptr<EvalTeam> greedy = EvalTeam::Scripted("greedy");
+  CHECK(greedy->name() == "greedy");
+  CHECK(greedy->default_intervention());
+  const RolloutReport r = greedy->Evaluate("maze_01", 1, 3, /*intervention=*/true);
+  CHECK(r.policy == "greedy");
+  CHECK(r.records.size() == 1);
+  REQUIRE_THROWS_WITH(EvalTeam::Scripted("masac"), Catch::StartsWith("unknown scripted policy 'masac'"));
 }

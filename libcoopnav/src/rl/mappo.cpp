@@ -807,17 +807,4 @@ std::uint64_t MappoLearner::Hash() const {
 
 // ---- Policy adapter -----------------------------------------------------------------------------
 
-MappoPolicy::MappoPolicy(MappoLearner* learner, bool deterministic, std::string name)
-    : learner_(learner), deterministic_(deterministic), name_(std::move(name)) {
-  COOPNAV_THROW_UNLESS(learner_ != nullptr, "MappoPolicy: null learner");
-}
-
-void MappoPolicy::Act(const MultiAgentObs& obs, Rng& /*rng: the learner's acting stream*/, Eigen::MatrixX3d* actions) {
-  COOPNAV_THROW_UNLESS(obs.num_agents() == learner_->num_agents(),
-                       "MappoPolicy: " << obs.num_agents() << " agents in the observation, the policy was trained for "
-                                       << learner_->num_agents());
-  learner_->Act(obs, deterministic_, &actions_);
-  *actions = actions_.cast<double>();
-}
-
 }  // namespace coopnav

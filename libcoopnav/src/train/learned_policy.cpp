@@ -23,4 +23,17 @@ void LearnedPolicy::Act(const MultiAgentObs& obs, Rng& /*rng: each agent samples
   for (int i = 0; i < n; ++i) gates_.row(i) = learner_->last_gate(i).row(0).cast<double>();
 }
 
+MappoPolicy::MappoPolicy(MappoLearner* learner, bool deterministic, std::string name)
+    : learner_(learner), deterministic_(deterministic), name_(std::move(name)) {
+  COOPNAV_THROW_UNLESS(learner_ != nullptr, "MappoPolicy: null learner");
+}
+
+void MappoPolicy::Act(const MultiAgentObs& obs, Rng& /*rng: the learner's acting stream*/, Eigen::MatrixX3d* actions) {
+  COOPNAV_THROW_UNLESS(obs.num_agents() == learner_->num_agents(),
+                       "MappoPolicy: " << obs.num_agents() << " agents in the observation, the policy was trained for "
+                                       << learner_->num_agents());
+  learner_->Act(obs, deterministic_, &actions_);
+  *actions = actions_.cast<double>();
+}
+
 }  // namespace coopnav

@@ -5,9 +5,24 @@
 
 namespace coopnav::detail {
 
-TrainLoop::TrainLoop(const SimConfig& train_sim, const TaskConfig& train_task, const SimConfig& eval_sim,
-                     const TaskConfig& eval_task, std::string run_dir, int log_window)
-    : train_env_(train_sim, train_task), eval_env_(eval_sim, eval_task), run_(std::move(run_dir)), log_window_(log_window) {
+TrainLoop::TrainLoop(const SimConfig& sim, const TaskConfig& task, int max_episode_steps, bool terminate_on_collision,
+                     bool eval_intervention, std::string run_dir, int log_window)
+    : train_env_(
+          [&] {
+            SimConfig s = sim;
+            s.terminate_on_collision = s.terminate_on_collision || terminate_on_collision;
+            s.max_steps = CappedSteps(s.max_steps, max_episode_steps);
+            return s;
+          }(),
+          task),
+      eval_env_(sim,
+                [&] {
+                  TaskConfig t = task;
+                  t.intervention.enabled = eval_intervention;
+                  return t;
+                }()),
+      run_(std::move(run_dir)),
+      log_window_(log_window) {
   observer_.loop = this;
 }
 

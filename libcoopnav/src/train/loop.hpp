@@ -79,8 +79,11 @@ class TrainLoop {
   // A side job after every counted training episode, in the order added.
   using Step = std::function<void(const RolloutEpisode& episode)>;
 
-  TrainLoop(const SimConfig& train_sim, const TaskConfig& train_task, const SimConfig& eval_sim,
-            const TaskConfig& eval_task, std::string run_dir, int log_window);
+  // Training episodes fly with `sim` capped at `max_episode_steps` (0: the scenario's horizon)
+  // and, with `terminate_on_collision`, ending at a collision; evaluations with `sim` as it is
+  // and the intervention as `eval_intervention` says.
+  TrainLoop(const SimConfig& sim, const TaskConfig& task, int max_episode_steps, bool terminate_on_collision,
+            bool eval_intervention, std::string run_dir, int log_window);
 
   void set_learner(TrainLearner* learner) { learner_ = learner; }
   void set_steps(std::vector<Step> steps) { steps_ = std::move(steps); }

@@ -154,19 +154,8 @@ std::string TrainConfigAlgorithm(const std::string& json_text, const std::string
 
 struct MappoTrainer::Impl {
   Impl(const MappoTrainConfig& c, int num_agents, Rng& learner_rng, const std::string& run_dir)
-      : loop(
-            [&] {
-              SimConfig s = c.sim;
-              s.max_steps = CappedSteps(s.max_steps, c.train.max_episode_steps);
-              return s;
-            }(),
-            c.task, c.sim,
-            [&] {
-              TaskConfig t = c.task;
-              t.intervention.enabled = c.eval.intervention;
-              return t;
-            }(),
-            run_dir, c.train.log_window),
+      : loop(c.sim, c.task, c.train.max_episode_steps, /*terminate_on_collision=*/false, c.eval.intervention, run_dir,
+             c.train.log_window),
         adapter(c, num_agents, learner_rng, &loop),
         evaluating(&adapter.learner, c.eval.deterministic) {
     loop.set_learner(&adapter);

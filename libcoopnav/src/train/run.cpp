@@ -5,55 +5,21 @@
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
-#include "coopnav/rl/masac.hpp"
 #include "coopnav/task/nav_env.hpp"
-#include "coopnav/train/learned_policy.hpp"
 #include "coopnav/train/mappo_trainer.hpp"
-#include "coopnav/train/trainer.hpp"
 #include "core/json.hpp"
 #include "env/scenario_json.hpp"
+#include "train/algorithms.hpp"
 #include "train/checkpoint.hpp"
 
 namespace coopnav {
 namespace fs = std::filesystem;
 
-namespace {
-
-// The progress line of either trainer's episode log (MASAC: EpisodeLog, MAPPO: MappoEpisodeLog).
-template <typename Log>
-TrainProgress ProgressOf(const Log& l, const std::string& stage, int budget, int first_episode, long first_steps) {
-  TrainProgress p;
-  p.episode = l.episode;
-  p.budget = budget;
-  p.first_episode = first_episode;
-  p.stage = stage;
-  p.recent_eta = l.recent_eta;
-  p.recent_xi = l.recent_xi;
-  p.team_return = l.team_return;
-  p.env_steps = l.env_steps;
-  p.first_env_steps = first_steps;
-  p.updates = l.updates;
-  p.seconds = l.seconds;
-  return p;
-}
-
-// The counters both trainers' summaries have (TrainSummary, MappoTrainSummary).
-template <typename Summary>
-void CopyCounters(const Summary& s, TrainRunSummary* out) {
-  out->episodes = s.episodes;
-  out->env_steps = s.env_steps;
-  out->updates = s.updates;
-  out->interrupted = s.interrupted;
-  out->seconds = s.seconds;
-}
-
-}  // namespace
-
 void CheckConfigScenarios(const std::string& json_text, const std::string& source, const std::string& algorithm,
                           double uav_radius) {
   const detail::Json root = detail::ParseJsonStrict(json_text, source);
   const detail::JsonView view(root, source);
-  const bool mappo = algorithm == "mappo";
+  const detail::Algorithm& a = detail::FindAlgorithm(algorithm);
   // The lists the file sets, by pointer; what it leaves out keeps the defaults (built-in mazes).
   auto list = [&](const char* section, const char* key) -> std::optional<detail::JsonView> {
     if (section == nullptr) {
@@ -63,11 +29,11 @@ void CheckConfigScenarios(const std::string& json_text, const std::string& sourc
     }
     return std::nullopt;
   };
-  const auto training = mappo ? list(nullptr, "scenarios") : list("curriculum", "stages");
+  const auto training = list(a.scenarios_section, a.scenarios_key);
   int agents = -1;
   std::string first;  // the first training scenario, for messages
   if (!training) {
-    const std::string name = mappo ? MappoTrainConfig{}.scenarios.front() : CurriculumConfig{}.stages.front();
+    const std::string name = a.default_scenario();
     agents = LoadScenario(name, uav_radius).num_agents();
     first = name + " (the default)";
   }
@@ -85,7 +51,7 @@ void CheckConfigScenarios(const std::string& json_text, const std::string& sourc
     }
   };
   if (training) check(*training, /*pools=*/false);
-  if (const auto variety = list("curriculum", "variety"); variety && !mappo) check(*variety, /*pools=*/true);
+  if (const auto variety = list("curriculum", "variety"); variety && a.variety) check(*variety, /*pools=*/true);
   if (const auto final_eval = list("train", "final_eval")) check(*final_eval, /*pools=*/true);
 }
 
@@ -99,38 +65,7 @@ TrainRunSummary TrainFromConfig(const std::string& config_json, const std::strin
     COOPNAV_THROW_UNLESS(fs::exists(where), run_dir << ": no config.json to resume from");
     text = ReadFile(where);
   }
-  TrainRunSummary out;
-  out.algorithm = TrainConfigAlgorithm(text, where);
-  if (out.algorithm == "mappo") {
-    MappoTrainConfig mc = ParseMappoTrainConfig(text, where);
-    CheckConfigScenarios(text, where, out.algorithm, mc.sim.uav.radius);
-    if (options.seed >= 0 && !options.resume) mc.seed = static_cast<std::uint64_t>(options.seed);
-    if (options.episodes > 0) mc.episodes = options.episodes;
-    MappoTrainer trainer(mc, run_dir);
-    if (options.resume) trainer.Resume();
-    const int first_episode = trainer.episode();
-    const long first_steps = trainer.env_steps();
-    const MappoTrainSummary s = trainer.Run(mc.episodes, stop, [&](const MappoEpisodeLog& l) {
-      if (on_progress) on_progress(ProgressOf(l, l.scenario, mc.episodes, first_episode, first_steps));
-    });
-    CopyCounters(s, &out);
-    return out;
-  }
-  TrainConfig config = ParseTrainConfig(text, where);
-  CheckConfigScenarios(text, where, out.algorithm, config.sim.uav.radius);
-  if (options.seed >= 0 && !options.resume) config.seed = static_cast<std::uint64_t>(options.seed);
-  if (options.episodes > 0) config.episodes = options.episodes;
-  Trainer trainer(config, run_dir);
-  if (options.resume) trainer.Resume();
-  const int first_episode = trainer.episode();
-  const long first_steps = trainer.env_steps();
-  const TrainSummary s = trainer.Run(config.episodes, stop, [&](const EpisodeLog& l) {
-    if (on_progress) on_progress(ProgressOf(l, l.stage, config.episodes, first_episode, first_steps));
-  });
-  CopyCounters(s, &out);
-  out.finished_curriculum = s.finished_curriculum;
-  out.mastered = s.mastered;
-  return out;
+  return detail::FindAlgorithm(TrainConfigAlgorithm(text, where)).train(text, where, run_dir, options, stop, on_progress);
 }
 
 #ifndef COOPNAV_DATA_DIR
@@ -152,23 +87,12 @@ EvalTeam::~EvalTeam() = default;
 
 std::unique_ptr<EvalTeam> EvalTeam::FromRun(const std::string& path, const std::string& name) {
   std::unique_ptr<EvalTeam> team(new EvalTeam());
-  const std::string dir = fs::is_directory(path) ? path : fs::path(path).parent_path().string();
-  const std::string config_path = detail::RunDirectory(dir.empty() ? std::string(".") : dir).config();
-  if (fs::exists(config_path) && TrainConfigAlgorithm(ReadFile(config_path), config_path) == "mappo") {
-    MappoTrainConfig mc;
-    team->mappo_ = LoadMappoRun(path, &mc);
-    team->name_ = "mappo";
-    team->sim_ = mc.sim;
-    team->task_ = mc.task;
-    team->default_intervention_ = mc.eval.intervention;
-    return team;
-  }
-  TrainConfig config;
-  team->masac_ = LoadTrainedLearner(path, &config);
-  team->name_ = name;
-  team->sim_ = config.sim;
-  team->task_ = config.task;
-  team->default_intervention_ = config.eval.intervention;
+  detail::TrainedTeam t = detail::AlgorithmOfRun(path).load(path, name);
+  team->policy_ = std::move(t.policy);
+  team->name_ = team->policy_->name();
+  team->sim_ = std::move(t.sim);
+  team->task_ = std::move(t.task);
+  team->default_intervention_ = t.default_intervention;
   return team;
 }
 
@@ -189,15 +113,9 @@ RolloutReport EvalTeam::Evaluate(const std::string& scenario, int episodes, std:
   if (safety) task.safety.enabled = *safety;
   NavEnv env(sim_, task);
   const std::vector<int> pool = env.ScenarioPool(scenario);
-  std::unique_ptr<Policy> policy;
-  if (masac_) {
-    policy = std::make_unique<LearnedPolicy>(masac_.get(), /*deterministic=*/true, name_);
-  } else if (mappo_) {
-    policy = std::make_unique<MappoPolicy>(mappo_.get(), /*deterministic=*/true);
-  } else {
-    policy = MakeScriptedPolicy(name_, env.GoalZScale(pool.front()));
-  }
-  RolloutReport r = RunRollouts(&env, pool, policy.get(), episodes, seed, record_episode, replay);
+  // A scripted team's policy depends on the scenario (GreedyPolicy's altitude scale).
+  std::unique_ptr<Policy> scripted = policy_ ? nullptr : MakeScriptedPolicy(name_, env.GoalZScale(pool.front()));
+  RolloutReport r = RunRollouts(&env, pool, policy_ ? policy_.get() : scripted.get(), episodes, seed, record_episode, replay);
   r.scenario = scenario;
   return r;
 }

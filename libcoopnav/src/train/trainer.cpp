@@ -74,20 +74,8 @@ int NumAgents(const CurriculumConfig& c, double radius) {
 
 struct Trainer::Impl {
   Impl(const TrainConfig& c, int num_agents, Rng& learner_rng, const std::string& run_dir, const Curriculum* curriculum)
-      : loop(
-            [&] {
-              SimConfig s = c.sim;
-              s.terminate_on_collision = s.terminate_on_collision || c.train.terminate_on_collision;
-              s.max_steps = CappedSteps(s.max_steps, c.train.max_episode_steps);
-              return s;
-            }(),
-            c.task, c.sim,
-            [&] {
-              TaskConfig t = c.task;
-              t.intervention.enabled = c.eval.intervention;
-              return t;
-            }(),
-            run_dir, c.train.log_window),
+      : loop(c.sim, c.task, c.train.max_episode_steps, c.train.terminate_on_collision, c.eval.intervention, run_dir,
+             c.train.log_window),
         adapter(c, num_agents, learner_rng, &loop, [curriculum] { return curriculum->current_stage(); }),
         evaluating(&adapter.learner, c.eval.deterministic) {
     loop.set_learner(&adapter);

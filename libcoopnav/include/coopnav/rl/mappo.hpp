@@ -289,20 +289,4 @@ class MappoLearner {
   nn::GradientHook gradient_hook_;
 };
 
-// The trained MAPPO actors behind the Policy interface (RunRollouts, evaluation).
-class MappoPolicy : public Policy {
- public:
-  // `learner` must outlive the policy. Deterministic: tanh(mu); otherwise sampled from the
-  // learner's acting stream.
-  MappoPolicy(MappoLearner* learner, bool deterministic, std::string name = "mappo");
-  std::string name() const override { return name_; }
-  void Act(const MultiAgentObs& obs, Rng& rng, Eigen::MatrixX3d* actions) override;
-
- private:
-  MappoLearner* learner_;
-  bool deterministic_;
-  std::string name_;
-  RlMatrix actions_;
-};
-
 }  // namespace coopnav

@@ -36,6 +36,7 @@
 #include "coopnav/rl/mappo.hpp"
 #include "coopnav/task/config.hpp"
 #include "coopnav/task/metrics.hpp"
+#include "coopnav/train/learned_policy.hpp"  // MappoPolicy
 
 namespace coopnav {
 

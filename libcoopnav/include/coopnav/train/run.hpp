@@ -1,7 +1,8 @@
 // One training run from a config, whichever trainer it needs, and the evaluation of a trained or
 // scripted team: the pieces `coopnav-train`, `coopnav-eval` and the experiment runner share.
-//   TrainFromConfig: dispatches on the config's "algorithm" (MASAC Trainer with the curriculum, or
-//     MappoTrainer), applies seed/budget overrides, resumes a run directory of either on request.
+//   TrainFromConfig: dispatches on the config's "algorithm" through the one registry of algorithms
+//     (src/train/algorithms.hpp: the MASAC Trainer with the curriculum, or MappoTrainer), applies
+//     seed/budget overrides, resumes a run directory of either on request.
 //   EvalTeam: a policy together with the simulator/task config it was trained with, evaluated by
 //     RunRollouts (task/rollout.hpp) with the S12 metrics.
 #pragma once
@@ -20,9 +21,6 @@
 #include "coopnav/task/rollout.hpp"
 
 namespace coopnav {
-
-class MasacLearner;
-class MappoLearner;
 
 struct TrainRunOptions {
   std::int64_t seed = -1;  // >= 0 overrides the config's seed (ignored on resume)
@@ -116,8 +114,7 @@ class EvalTeam {
   bool default_intervention_ = true;
   SimConfig sim_;
   TaskConfig task_;
-  std::unique_ptr<MasacLearner> masac_;
-  std::unique_ptr<MappoLearner> mappo_;
+  std::unique_ptr<Policy> policy_;  // a learned team's (owning its learner); null for a scripted team
 };
 
 }  // namespace coopnav

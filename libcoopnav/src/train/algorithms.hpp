@@ -1,0 +1,50 @@
+// The one registry from a training config's "algorithm" name to its implementation: how it
+// trains (TrainFromConfig), which lists of its config name training scenarios
+// (CheckConfigScenarios) and how its trained team is loaded for evaluation (EvalTeam). The
+// algorithm names are compared here and nowhere else in train/.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "coopnav/env/config.hpp"
+#include "coopnav/task/config.hpp"
+#include "coopnav/task/policy.hpp"
+#include "coopnav/train/run.hpp"
+
+namespace coopnav::detail {
+
+// A trained team loaded for evaluation: its deterministic policy (owning the learner) and the
+// configs it was trained with.
+struct TrainedTeam {
+  std::unique_ptr<Policy> policy;
+  SimConfig sim;
+  TaskConfig task;
+  bool default_intervention = true;  // the run's eval.intervention
+};
+
+struct Algorithm {
+  const char* name;  // the config's "algorithm"
+  // Where its configs list the training scenarios ({section, key}; section null: top level),
+  // the default when they do not, and whether curriculum.variety pools apply.
+  const char* scenarios_section;
+  const char* scenarios_key;
+  std::string (*default_scenario)();
+  bool variety;
+  // Parses `text` (from `source`), applies the options and trains into `run_dir`.
+  TrainRunSummary (*train)(const std::string& text, const std::string& source, const std::string& run_dir,
+                           const TrainRunOptions& options, const std::atomic<bool>* stop,
+                           const std::function<void(const TrainProgress&)>& on_progress);
+  // The team of a run directory or policy file; `label` names a MASAC policy ("masac", "builtin").
+  TrainedTeam (*load)(const std::string& path, const std::string& label);
+};
+
+// The algorithm called `name`; throws naming the known ones.
+const Algorithm& FindAlgorithm(const std::string& name);
+// The algorithm of the run at `path` (a run directory, or a file in one): its config.json's
+// "algorithm"; MASAC when there is no config.json (its loader names what is missing).
+const Algorithm& AlgorithmOfRun(const std::string& path);
+
+}  // namespace coopnav::detail
