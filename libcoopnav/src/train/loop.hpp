@@ -3,7 +3,7 @@
 // task/rollout.hpp with the learner watching every step, count it, let the learner update when
 // due) and the side jobs composed around it as steps run after every counted episode (the
 // episode log and progress, evaluation and curriculum, checkpoints). The algorithms plug in
-// through TrainLearner (train/learners.hpp).
+// through TrainLearner below (its MASAC and MAPPO adapters: train/learners.hpp).
 #pragma once
 
 #include <atomic>
