@@ -59,14 +59,7 @@ record() {
   "${train[@]}" --config "$configs/mappo.json" --seed 1 --episodes 6 --out "$out/mappo-resumed"
   "${train[@]}" --out "$out/mappo-resumed" --resume --episodes 12
   for threads in 1 2; do
-    python3 - "$src/test/data/configs/smoke.json" "$out/smoke-t$threads.json" "$threads" <<'PY'
-import json, sys
-c = json.load(open(sys.argv[1]))
-c["rl"]["threads"] = int(sys.argv[3])
-c.setdefault("train", {})["trace_params"] = True
-json.dump(c, open(sys.argv[2], "w"))
-PY
-    "${train[@]}" --config "$out/smoke-t$threads.json" --episodes 3 --out "$out/smoke-t$threads"
+    "${train[@]}" --config "$src/test/data/configs/smoke_trace_t$threads.json" --episodes 3 --out "$out/smoke-t$threads"
   done
   if [ $full = 1 ]; then
     "${train[@]}" --config "$configs/quick.json" --seed 1 --out "$out/quick-to-pass"

@@ -2,7 +2,7 @@
 # Determinism across processes (docs/reliability.md, section 6): coopnav-train runs twice, in two
 # separate processes, with the same config and seed, at rl.threads 1 and 2; the per-update
 # parameter traces (train.trace_params -> param_trace.csv) must be identical, row by row, and the
-# same across the two thread counts.
+# same across the two thread counts (test/data/configs/smoke_trace_t{1,2}.json).
 #   test/determinism_trace.sh BUILD_APPS_DIR SOURCE_DIR
 set -euo pipefail
 apps="$1"
@@ -10,15 +10,8 @@ src="$2"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 for threads in 1 2; do
-  python3 - "$src/test/data/configs/smoke.json" "$work/t$threads.json" "$threads" <<'PY'
-import json, sys
-c = json.load(open(sys.argv[1]))
-c["rl"]["threads"] = int(sys.argv[3])
-c.setdefault("train", {})["trace_params"] = True
-json.dump(c, open(sys.argv[2], "w"))
-PY
   for run in a b; do
-    "$apps/coopnav-train" --config "$work/t$threads.json" --out "$work/$run$threads" --episodes 1 >/dev/null
+    "$apps/coopnav-train" --config "$src/test/data/configs/smoke_trace_t$threads.json" --out "$work/$run$threads" --episodes 1 >/dev/null
   done
 done
 rows=$(($(wc -l < "$work/a1/param_trace.csv") - 1))
