@@ -10,7 +10,6 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
-#include <cstdint>
 #include <cstring>
 #include <vector>
 
@@ -313,68 +312,5 @@ TEST_CASE("A MoE actor step and its inference agree on the portable and AVX-512 
   for (std::size_t k = 0; k < a.grads.size(); ++k) {
     INFO("parameter " << k);
     CHECK(a.grads[k].isApprox(b.grads[k], 1e-4f));
-  }
-}
-
-TEST_CASE("The packed batch-1 recurrence gives the bits of the AVX-512 GEMM it replaces", "[nn][isa][lstm]") {
-  if (!HaveAvx512()) return;
-  const KernelTable& v4 = *detail::Avx512Kernels();
-  REQUIRE(v4.pack_nt != nullptr);
-  REQUIRE(detail::PortableKernels().pack_nt == nullptr);  // the portable path never packs
-  Rng rng(31);
-  for (const GemmCase g : {GemmCase{1, 512, 128}, GemmCase{1, 1, 1}, GemmCase{1, 3, 17}, GemmCase{1, 16, 16},
-                           GemmCase{1, 17, 33}, GemmCase{1, 100, 200}, GemmCase{1, 148, 37}}) {
-    CAPTURE(g.n, g.k);
-    const GemmOperands o = MakeOperands(rng, GemmOp::kNT, g);
-    const Matrix expected = RunGemm(v4, GemmOp::kNT, g, o, false);
-    std::vector<float> packed(static_cast<std::size_t>(v4.packed_floats(g.n, g.k)) + 16);
-    float* p = packed.data();
-    while (reinterpret_cast<std::uintptr_t>(p) % 64 != 0) ++p;
-    v4.pack_nt(g.n, g.k, o.b.data(), o.b.outerStride(), p);
-    Matrix got = o.c0;
-    v4.gemm_1xnt_packed(g.n, g.k, o.a.data(), p, got.data());
-    REQUIRE(std::memcmp(got.data(), expected.data(), sizeof(float) * static_cast<std::size_t>(g.n)) == 0);
-  }
-}
-
-// Inference keeps a packed copy of W_hh in its workspace (batch 1, AVX-512): it must follow
-// every change of the weights (an optimiser step, a checkpoint load, another actor on the same
-// workspace), never serve the copy of an earlier call.
-TEST_CASE("Batch-1 inference through a reused workspace follows every change of the weights", "[nn][isa][actor]") {
-  for (const KernelTable* table : {&detail::PortableKernels(), detail::Avx512Available() ? detail::Avx512Kernels() : nullptr}) {
-    if (!table) continue;
-    CAPTURE(table->isa);
-    const KernelTable* previous = detail::SetKernelsForTesting(table);
-    Rng rng(32);
-    MoeActorConfig config;
-    config.obs_dim = 9;
-    config.window = 6;
-    config.hidden = 24;
-    MoeActor actor(config, rng);
-    const Matrix window = RandomMatrix(rng, config.window, config.obs_dim);
-    const Matrix omega = RandomMatrix(rng, 1, config.omega_dim);
-    ActorWorkspace reused;
-    actor.Infer(window, omega, &reused);
-    const Matrix before = reused.mu;
-    auto fresh_mu = [&](const MoeActor& a) {
-      ActorWorkspace ws;
-      a.Infer(window, omega, &ws);
-      return Matrix(ws.mu);
-    };
-    // A change of W_hh alone (what an Adam step or a Load does to the recurrent weight).
-    actor.lstm().weight_hh().value *= 0.5f;
-    actor.Infer(window, omega, &reused);
-    CHECK(reused.mu != before);
-    CHECK(std::memcmp(reused.mu.data(), fresh_mu(actor).data(), sizeof(float) * reused.mu.size()) == 0);
-    // Another actor (a copy with other recurrent weights) through the same workspace.
-    MoeActor other = actor;
-    other.lstm().weight_hh().value.array() += 0.25f;
-    other.Infer(window, omega, &reused);
-    CHECK(std::memcmp(reused.mu.data(), fresh_mu(other).data(), sizeof(float) * reused.mu.size()) == 0);
-    actor = other;  // assignment, then the assigned-to actor through the same workspace again
-    actor.lstm().weight_hh().value.array() -= 0.125f;
-    actor.Infer(window, omega, &reused);
-    CHECK(std::memcmp(reused.mu.data(), fresh_mu(actor).data(), sizeof(float) * reused.mu.size()) == 0);
-    detail::SetKernelsForTesting(previous);
   }
 }

@@ -186,12 +186,6 @@ void LstmStepBackwardImpl(const LstmStepBackward& s) {
 
 }  // namespace
 
-#ifdef COOPNAV_KERNEL_FEW_ROWS
-const KernelTable kTable = {COOPNAV_KERNEL_ISA_NAME, &Gemm, &LstmStepForwardImpl, &LstmStepBackwardImpl,
-                            &PackedFloats, &PackTransposed, &OneRowTimesPacked};
-#else
-const KernelTable kTable = {COOPNAV_KERNEL_ISA_NAME, &Gemm, &LstmStepForwardImpl, &LstmStepBackwardImpl,
-                            nullptr, nullptr, nullptr};
-#endif
+const KernelTable kTable = {COOPNAV_KERNEL_ISA_NAME, &Gemm, &LstmStepForwardImpl, &LstmStepBackwardImpl};
 
 }  // namespace coopnav::nn::detail::COOPNAV_KERNEL_NS

@@ -83,12 +83,8 @@ inline constexpr int kLstmBufferCount = 8;
 inline LstmBuffers LstmBuffersOf(Matrix* m) { return LstmBuffers{m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7]}; }
 
 // Forward pass over `steps` steps; writes the last hidden state (B x H) to `h_last`.
-// `packed_w_hh`, when given, is scratch for a batch-1 copy of W_hh in the order the kernels'
-// recurrence reads it (KernelTable::pack_nt; same numbers): refilled on every call, so it can
-// never hold stale weights.
 void LstmForward(const Matrix& x, Index steps, const Matrix& w_ih, const Matrix& w_hh,
-                 const Matrix& b_ih, const Matrix& b_hh, LstmBuffers* buffers, Matrix* h_last,
-                 Matrix* packed_w_hh = nullptr);
+                 const Matrix& b_ih, const Matrix& b_hh, LstmBuffers* buffers, Matrix* h_last);
 
 // Backward pass from d loss / d h_last. Each output pointer may be null (input needs no
 // gradient); the others are accumulated into (+=).

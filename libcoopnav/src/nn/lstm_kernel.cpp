@@ -6,15 +6,12 @@
 // Backward keeps only the per-step dh GEMM inside the loop; the weight and input gradients are
 // three large GEMMs over all steps afterwards. The GEMMs and the gate code of each step run on
 // the kernels of this process (nn/isa.hpp); the loops, the biases and the sums stay here.
-#include <cstdint>
-
 #include "nn/kernels.hpp"
 
 namespace coopnav::nn::detail {
 
 void LstmForward(const Matrix& x, Index steps, const Matrix& w_ih, const Matrix& w_hh,
-                 const Matrix& b_ih, const Matrix& b_hh, LstmBuffers* buf, Matrix* h_last,
-                 Matrix* packed_w_hh) {
+                 const Matrix& b_ih, const Matrix& b_hh, LstmBuffers* buf, Matrix* h_last) {
   const KernelTable& kernels = Kernels();
   const Index hidden = w_hh.cols();
   const Index g4 = 4 * hidden;
@@ -33,22 +30,9 @@ void LstmForward(const Matrix& x, Index steps, const Matrix& w_ih, const Matrix&
   buf->h_prev.resize(x.rows(), hidden);
   h_last->resize(batch, hidden);
   for (Index b = 0; b < batch; ++b) buf->h_prev.row(b * steps).setZero();
-  // Batch 1 (acting): each step reads all of W_hh from the L2 cache; from the packed copy that
-  // is one aligned stream. Packing costs about one step, so it pays from three steps on.
-  const float* packed = nullptr;
-  if (packed_w_hh && batch == 1 && steps >= 3 && kernels.pack_nt) {
-    const Index floats = kernels.packed_floats(g4, hidden);
-    packed_w_hh->resize(1, floats + 16);  // + 16: room to start at a 64-byte boundary
-    float* p = packed_w_hh->data();
-    p += (16 - (reinterpret_cast<std::uintptr_t>(p) / sizeof(float)) % 16) % 16;
-    kernels.pack_nt(g4, hidden, w_hh.data(), w_hh.outerStride(), p);
-    packed = p;
-  }
 
   for (Index t = 0; t < steps; ++t) {
-    if (t > 0 && packed) {
-      kernels.gemm_1xnt_packed(g4, hidden, buf->h_prev.data() + t * hidden, packed, buf->scratch.data());
-    } else if (t > 0) {
+    if (t > 0) {
       const ConstStridedMap h_t(buf->h_prev.data() + t * hidden, batch, hidden,
                                 Eigen::OuterStride<>(steps * hidden));
       Gemm(GemmOp::kNT, h_t, w_hh, &buf->scratch, false);

@@ -137,7 +137,7 @@ const Matrix& Lstm::Infer(const Matrix& x, Index steps, LstmWorkspace* ws) const
   static_assert(sizeof(ws->buffers) / sizeof(ws->buffers[0]) == detail::kLstmBufferCount, "LstmWorkspace size");
   detail::LstmBuffers buffers = detail::LstmBuffersOf(ws->buffers);
   detail::LstmForward(x, steps, weight_ih_.value, weight_hh_.value, bias_ih_.value, bias_hh_.value, &buffers,
-                      &ws->h_last, &ws->packed_w_hh);
+                      &ws->h_last);
   return ws->h_last;
 }
 

@@ -108,7 +108,6 @@ class Mlp : public Module {
 // Scratch for Lstm::Infer.
 struct LstmWorkspace {
   Matrix buffers[8];  // internal: the fused kernel's buffers
-  Matrix packed_w_hh;  // internal: batch 1 only, W_hh in the kernels' reading order, refilled every call
   Matrix h_last;  // (batch x H) the result
 };
 
