@@ -184,18 +184,13 @@ void MasacLearner::ActorStep(int i, const ReplayBatch& batch, const BcBatch* bc,
 }
 
 namespace {
-// m.allFinite(), as one vectorised sum: x * 0 is +-0 for every finite x and NaN for an Inf or a
-// NaN, and a sum with a NaN in it is NaN. (Eigen 3.4's allFinite ends in a scalar loop over a
-// comparison, which cost about 3% of a trial-J update.)
-bool AllFinite(const RlMatrix& m) { return (m.array() * 0.0f).sum() == 0.0f; }
-
 // The first NaN/Inf among the update's inputs, described; "" when all are finite.
 std::string NonFiniteInput(const ReplayBatch& batch, const BcBatch* bc, const UpdateNoise* noise, int window) {
   using detail::Layout;
   std::string what;
   // The label is built only for a tensor that holds a non-finite value: a clean update allocates nothing.
   auto check = [&](const RlMatrix& m, const auto& label, Layout layout) {
-    if (what.empty() && !AllFinite(m)) what = detail::DescribeNonFinite(m, label(), layout, window);
+    if (what.empty() && !detail::AllFinite(m)) what = detail::DescribeNonFinite(m, label(), layout, window);
   };
   auto of_agent = [](const char* name, std::size_t i) {
     return [name, i] { return std::string(name) + " of agent " + std::to_string(i); };

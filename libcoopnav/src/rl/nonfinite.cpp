@@ -8,7 +8,7 @@
 namespace coopnav::detail {
 
 std::string DescribeNonFinite(const nn::Matrix& m, const std::string& name, Layout layout, int window) {
-  if (m.allFinite()) return "";
+  if (AllFinite(m)) return "";
   for (nn::Index r = 0; r < m.rows(); ++r) {
     for (nn::Index c = 0; c < m.cols(); ++c) {
       const float v = m(r, c);

@@ -19,6 +19,11 @@ enum class Layout {
   kObs,           // rows agents, columns observation indices (N x d_obs)
 };
 
+// m.allFinite(), as one vectorised sum: x * 0 is +-0 for every finite x and NaN for an Inf or a
+// NaN, and a sum with a NaN in it is NaN. (Eigen 3.4's allFinite ends in a scalar loop over a
+// comparison, which cost about 3% of a trial-J update.)
+inline bool AllFinite(const nn::Matrix& m) { return (m.array() * 0.0f).sum() == 0.0f; }
+
 // "" when every entry of `m` is finite; otherwise e.g. "batch.state: sample 3, agent 1
 // observation index 4 (velocity) = nan". `window` is K for kWindows.
 std::string DescribeNonFinite(const nn::Matrix& m, const std::string& name, Layout layout = Layout::kPlain, int window = 1);
