@@ -48,13 +48,14 @@ int main(int argc, char** argv) {
     std::signal(SIGINT, OnSignal);
     std::signal(SIGTERM, OnSignal);
     const bool tty = isatty(fileno(stderr));
-    auto progress = [&](const coopnav::TrainProgress& l) {
+    auto progress = [&](const coopnav::TrainProgress& p) {
+      const coopnav::TrainEpisodeLog& l = p.log;
       // Rates count this process's work only (a resumed run starts from the checkpoint's counters).
-      const double rate = l.seconds > 0 ? (l.env_steps - l.first_env_steps) / l.seconds : 0.0;
-      const int done = l.episode - l.first_episode;
-      const double eta_s = done > 0 ? l.seconds / done * (l.budget - l.episode) : 0.0;
+      const double rate = l.seconds > 0 ? (l.env_steps - p.first_env_steps) / l.seconds : 0.0;
+      const int done = l.episode - p.first_episode;
+      const double eta_s = done > 0 ? l.seconds / done * (p.budget - l.episode) : 0.0;
       std::ostringstream line;
-      line << std::fixed << std::setprecision(2) << "episode " << l.episode << "/" << l.budget << " stage " << l.stage
+      line << std::fixed << std::setprecision(2) << "episode " << l.episode << "/" << p.budget << " stage " << l.stage
            << " eta " << l.recent_eta << " xi " << l.recent_xi << " return " << std::setprecision(1) << l.team_return
            << " steps/s " << std::setprecision(0) << rate << " ETA " << eta_s / 60.0 << " min";
       if (tty) {
@@ -67,7 +68,7 @@ int main(int argc, char** argv) {
     if (tty) std::cerr << "\n";
     std::cout << (s.interrupted ? "interrupted" : "done") << ": " << s.episodes << " episodes, " << s.env_steps
               << " env steps, " << s.updates << " updates, " << std::fixed << std::setprecision(1) << s.seconds << " s";
-    if (s.algorithm == "masac") {
+    if (s.curriculum) {
       std::cout << "; mastered";
       if (s.mastered.empty()) std::cout << " no stage";
       for (const auto& m : s.mastered) std::cout << " " << m;

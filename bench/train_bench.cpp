@@ -66,7 +66,7 @@ nlohmann::json RunShape(const TrainShape& shape, const BenchOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   {
     Trainer trainer(config, dir.string());
-    auto mark = [&](const EpisodeLog& log) {
+    auto mark = [&](const TrainEpisodeLog& log) {
       Mark m;
       m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       m.env_steps = log.env_steps;
@@ -78,7 +78,7 @@ nlohmann::json RunShape(const TrainShape& shape, const BenchOptions& options) {
     // The callback runs after an episode's row is written and before that episode's evaluation
     // and checkpoint: a window of N episodes from one mark to the next holds the evaluations
     // and checkpoints of N episodes.
-    trainer.Run(config.episodes, &stop, [&](const EpisodeLog& log) {
+    trainer.Run(config.episodes, &stop, [&](const TrainEpisodeLog& log) {
       if (!started && log.env_steps >= config.rl.warmup_steps) {
         start = mark(log);
         started = true;

@@ -71,7 +71,7 @@ std::vector<CellResult> SyntheticCells() {
     c.seed = static_cast<std::uint64_t>(s + 1);
     c.kind = "trained";
     c.algorithm = "masac";
-    c.train_episodes = 10;
+    c.train.episodes = 10;
     c.evaluations.push_back(Eval("maze_05", 20, 0, 1.0, 5.0, 20, {{1.0, 0.0}, {0.0, 1.0}}));
     c.evaluations.push_back(Eval("maze_mix", arrived[s], collided[s], distance[s], gap[s], gap_episodes[s],
                                  {{gate[s], 1.0 - gate[s]}, {0.5, 0.5}}));

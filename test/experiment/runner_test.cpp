@@ -56,7 +56,7 @@ TEST_CASE("Finished cells are skipped and a half-written cell resumes its traini
   const CellResult r = ParseCellResult(ReadFile(full + "/result.json"), "result.json");
   CHECK(r.kind == "trained");
   CHECK(r.algorithm == "masac");
-  CHECK(r.train_episodes == 3);
+  CHECK(r.train.episodes == 3);
   REQUIRE(r.evaluations.size() == 1);
   CHECK(r.evaluations[0].summary.episodes == 2);
   CHECK(r.evaluations[0].intervention);  // paper.json evaluates with the intervention
@@ -76,7 +76,7 @@ TEST_CASE("Finished cells are skipped and a half-written cell resumes its traini
   bool resumed = false;
   for (const auto& l : lines) resumed = resumed || l.find("resuming from checkpoint-") != std::string::npos;
   CHECK(resumed);
-  CHECK(ParseCellResult(ReadFile(full + "/result.json"), "result.json").train_episodes == 3);
+  CHECK(ParseCellResult(ReadFile(full + "/result.json"), "result.json").train.episodes == 3);
 
   // The whole report from the finished cells.
   const ReportSummary s = WriteExperimentReport(plan, out);
@@ -113,7 +113,7 @@ TEST_CASE("A half-written MAPPO cell resumes its training from the checkpoint", 
   CHECK(resumed);
   const CellResult r = ParseCellResult(ReadFile(dir + "/result.json"), "result.json");
   CHECK(r.algorithm == "mappo");
-  CHECK(r.train_episodes == 3);
+  CHECK(r.train.episodes == 3);
   CHECK(ReadFile(dir + "/run/policy.safetensors") == policy);  // nothing left to train
 }
 

@@ -441,7 +441,7 @@ TEST_CASE("MappoTrainer runs a few episodes on maze_01 and writes a run director
   const std::string dir = TempDir("smoke");
   coopnav::MappoTrainer trainer(cfg, dir);
   int logged = 0;
-  const coopnav::MappoTrainSummary s = trainer.Run(0, nullptr, [&](const coopnav::MappoEpisodeLog& l) {
+  const coopnav::TrainRunSummary s = trainer.Run(0, nullptr, [&](const coopnav::TrainEpisodeLog& l) {
     ++logged;
     CHECK(l.steps > 0);
     CHECK(l.steps <= 30);
@@ -485,7 +485,7 @@ TEST_CASE("MappoTrainer stops after train.max_nonfinite_updates refused updates 
   });
   REQUIRE_THROWS_WITH(trainer.Run(), Contains("training stopped: 3 non-finite MAPPO updates in a row at update 3") &&
                                          Contains("train.max_nonfinite_updates") && Contains("critic gradient of"));
-  CHECK(trainer.episode() == 3);  // one update per episode: the third refused update stops the run
+  CHECK(trainer.counters().episode == 3);  // one update per episode: the third refused update stops the run
   const std::string events = coopnav::ReadFile(dir + "/events.jsonl");
   CHECK_THAT(events, Contains("\"event\":\"nonfinite_update\""));
   // The key round-trips through the resolved config.
@@ -516,7 +516,7 @@ TEST_CASE("MAPPO measurement run", "[.][mappo-measure]") {
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
   });
-  const coopnav::MappoTrainSummary s = trainer.Run(0, &stop, [&](const coopnav::MappoEpisodeLog& l) {
+  const coopnav::TrainRunSummary s = trainer.Run(0, &stop, [&](const coopnav::TrainEpisodeLog& l) {
     if (l.episode % 10 == 0)
       std::cerr << "episode " << l.episode << " " << l.scenario << " return " << l.team_return << " recent eta "
                 << l.recent_eta << " xi " << l.recent_xi << " updates " << l.updates << " t " << l.seconds << "\n";

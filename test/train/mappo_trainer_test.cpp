@@ -89,12 +89,12 @@ TEST_CASE("A MAPPO run of 2n episodes equals n, checkpoint, resume, n more", "[t
   WriteFileAtomic(events, ReadFile(events) + R"({"event":"evaluation","episode":4,"eta":1})" "\n" R"({"event":"chec)");
   MappoTrainer second(c, dir + "/split");
   second.Resume();
-  CHECK(second.episode() == 3);
+  CHECK(second.counters().episode == 3);
   CHECK(Lines(log).size() == 4);  // header + episodes 1..3
   second.Run(6);
-  CHECK(second.episode() == 6);
-  CHECK(second.env_steps() == straight.env_steps());
-  CHECK(second.updates() == straight.updates());
+  CHECK(second.counters().episode == 6);
+  CHECK(second.counters().env_steps == straight.counters().env_steps);
+  CHECK(second.counters().updates == straight.counters().updates);
   CHECK(second.learner().Hash() == straight.learner().Hash());
   if (value_norm) {
     CHECK(second.learner().value_norm().running_mean() == straight.learner().value_norm().running_mean());
@@ -200,7 +200,7 @@ TEST_CASE("A corrupt or mismatched MAPPO checkpoint is refused naming the file",
   // And the good checkpoint still resumes.
   MappoTrainer ok(c, run);
   ok.Resume();
-  CHECK(ok.episode() == 3);
+  CHECK(ok.counters().episode == 3);
 }
 
 TEST_CASE("A stop request checkpoints a MAPPO run without the episode it cut off", "[train][mappo][resume]") {
@@ -221,7 +221,7 @@ TEST_CASE("A stop request checkpoints a MAPPO run without the episode it cut off
   std::atomic<bool> stop{false};
   {
     MappoTrainer t(c, dir + "/run");
-    const MappoTrainSummary s = t.Run(0, &stop, [&](const MappoEpisodeLog& l) {
+    const TrainRunSummary s = t.Run(0, &stop, [&](const TrainEpisodeLog& l) {
       if (l.episode == 3) stop.store(true);
     });
     CHECK(s.interrupted);
@@ -230,7 +230,7 @@ TEST_CASE("A stop request checkpoints a MAPPO run without the episode it cut off
   CHECK(fs::exists(Latest(dir + "/run") + "/rollout.safetensors"));
   MappoTrainer resumed(c, dir + "/run");
   resumed.Resume();
-  CHECK(resumed.episode() == 3);
+  CHECK(resumed.counters().episode == 3);
   CHECK(resumed.Run(6).episodes == 6);
   CHECK(Lines(dir + "/run/episodes.csv").size() == 7);
 }

@@ -37,7 +37,7 @@ TEST_CASE("Training stops after max_nonfinite_updates refused updates and LATEST
   Trainer t(c, dir + "/run");
   t.Run(3);  // finite training; Run ends with a checkpoint
   const std::string latest = Trimmed(ReadFile(dir + "/run/LATEST"));
-  const long updates_before = t.updates();
+  const long updates_before = t.counters().updates;
   REQUIRE(updates_before > 0);
   const nn::TensorMap before = t.learner().StateTensors();
 
@@ -48,7 +48,7 @@ TEST_CASE("Training stops after max_nonfinite_updates refused updates and LATEST
   REQUIRE_THROWS_WITH(t.Run(20), Catch::Contains("training stopped: 3 non-finite updates in a row (train.max_nonfinite_updates)") &&
                                      Catch::Contains("last: critic gradient of") &&
                                      Catch::Contains("the newest checkpoint (LATEST) is the last finite one"));
-  CHECK(t.updates() == updates_before + 3);
+  CHECK(t.counters().updates == updates_before + 3);
   const std::string events = ReadFile(dir + "/run/events.jsonl");
   CHECK(Count(events, "\"event\":\"nonfinite_update\"") == 3);
   CHECK(Count(events, "\"skipped\":true") == 3);
@@ -68,7 +68,7 @@ TEST_CASE("Training stops after max_nonfinite_updates refused updates and LATEST
     for (float v : tensor.data) REQUIRE(std::isfinite(v));
   Trainer resumed(c, dir + "/run");
   resumed.Resume();
-  CHECK(resumed.episode() == 3);
+  CHECK(resumed.counters().episode == 3);
 }
 
 TEST_CASE("A finite update resets the non-finite count", "[train][trainer][nonfinite]") {
@@ -81,7 +81,7 @@ TEST_CASE("A finite update resets the non-finite count", "[train][trainer][nonfi
   t.learner().set_gradient_hook([&calls](const std::string& step, const std::vector<nn::NamedParameter>& params) {
     if (step == "critic" && calls++ % 2 == 0) params.front().parameter->grad(0, 0) = INFINITY;
   });
-  const TrainSummary s = t.Run(4);
+  const TrainRunSummary s = t.Run(4);
   CHECK(s.episodes == 4);
   const std::string events = ReadFile(dir + "/run/events.jsonl");
   CHECK(Count(events, "\"event\":\"nonfinite_update\"") == (s.updates + 1) / 2);

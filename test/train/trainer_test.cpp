@@ -24,7 +24,7 @@ TEST_CASE("Training writes the run directory: config, episode log, events, check
   const std::string dir = TempDir("smoke");
   const TrainConfig c = TinyConfig(dir);
   Trainer trainer(c, dir + "/run");
-  const TrainSummary s = trainer.Run();
+  const TrainRunSummary s = trainer.Run();
   CHECK(s.episodes == 6);
   CHECK(s.env_steps > 0);
   CHECK(s.updates > 0);
@@ -55,7 +55,7 @@ TEST_CASE("The same seed gives the same training trace and a different seed does
   a.Run(4);
   b.Run(4);
   CHECK(a.ParameterHash() == b.ParameterHash());
-  CHECK(a.env_steps() == b.env_steps());
+  CHECK(a.counters().env_steps == b.counters().env_steps);
   TrainConfig c2 = c;
   c2.seed = 8;
   Trainer d(c2, dir + "/d");
@@ -79,11 +79,11 @@ TEST_CASE("A run of 2n episodes equals n, checkpoint, resume, n more", "[train][
   }
   Trainer second(c, dir + "/split");
   second.Resume();
-  CHECK(second.episode() == 3);
+  CHECK(second.counters().episode == 3);
   second.Run(6);
-  CHECK(second.episode() == 6);
-  CHECK(second.env_steps() == straight.env_steps());
-  CHECK(second.updates() == straight.updates());
+  CHECK(second.counters().episode == 6);
+  CHECK(second.counters().env_steps == straight.counters().env_steps);
+  CHECK(second.counters().updates == straight.counters().updates);
   CHECK(second.ParameterHash() == straight.ParameterHash());
   CHECK(ReadFile(dir + "/split/episodes.csv").size() > 0);
 }
@@ -93,14 +93,14 @@ TEST_CASE("A stop request saves a checkpoint and returns", "[train][trainer][int
   const TrainConfig c = TinyConfig(dir);
   Trainer trainer(c, dir + "/run");
   std::atomic<bool> stop{false};
-  const TrainSummary s = trainer.Run(0, &stop, [&](const EpisodeLog& l) {
+  const TrainRunSummary s = trainer.Run(0, &stop, [&](const TrainEpisodeLog& l) {
     if (l.episode == 2) stop.store(true);
   });
   CHECK(s.interrupted);
   CHECK(s.episodes == 2);
   Trainer resumed(c, dir + "/run");
   resumed.Resume();
-  CHECK(resumed.episode() == 2);
+  CHECK(resumed.counters().episode == 2);
 }
 
 TEST_CASE("A resume drops the events a killed run logged after its checkpoint", "[train][trainer][resume]") {

@@ -46,6 +46,7 @@
 #include "coopnav/train/curriculum.hpp"
 #include "coopnav/train/learned_policy.hpp"
 #include "coopnav/train/mappo_trainer.hpp"
+#include "coopnav/train/progress.hpp"
 #include "coopnav/train/run.hpp"
 #include "coopnav/train/trainer.hpp"
 #include "coopnav/experiment/plan.hpp"

@@ -6,10 +6,9 @@
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
 #include "coopnav/env/scenario.hpp"
-#include "coopnav/train/config.hpp"
-#include "coopnav/train/mappo_trainer.hpp"
 #include "core/json.hpp"
 #include "env/scenario_json.hpp"
+#include "train/algorithms.hpp"
 #include "train/config_json.hpp"
 
 namespace coopnav {
@@ -54,29 +53,27 @@ void ResolveConfig(const ExperimentPlan& plan, const JsonView& where, PlanVarian
   const std::string path = v->config_path;
   if (!fs::is_regular_file(path)) where["config"].Fail("'" + v->config + "': no such file (" + path + ")");
   detail::TrainConfigJson file = detail::ReadTrainConfigJson(path);
-  v->algorithm = detail::ConfigAlgorithm(JsonView(file.json, file.source));
+  const detail::Algorithm& algorithm = detail::AlgorithmOfConfig(JsonView(file.json, file.source));
+  v->algorithm = algorithm.name;
   Json config = std::move(file.json);
-  config.merge_patch(Json::parse(v->algorithm == "mappo" ? plan.mappo_overrides_json : plan.masac_overrides_json));
+  const auto plan_patch = plan.overrides_json.find(v->algorithm);
+  if (plan_patch != plan.overrides_json.end()) config.merge_patch(Json::parse(plan_patch->second));
   config.merge_patch(Json::parse(v->overrides_json));
   config["episodes"] = plan.episodes;
-  if (v->algorithm == "mappo") {
-    config["scenarios"] = plan.train_scenarios;
-  } else {
-    if (!config.contains("curriculum") || !config["curriculum"].is_object()) config["curriculum"] = Json::object();
-    config["curriculum"]["stages"] = plan.train_scenarios;
+  // The plan's training scenarios where the algorithm's configs list them.
+  Json* scenarios_section = &config;
+  if (algorithm.scenarios_section != nullptr) {
+    Json& section = config[algorithm.scenarios_section];
+    if (!section.is_object()) section = Json::object();
+    scenarios_section = &section;
   }
+  (*scenarios_section)[algorithm.scenarios_key] = plan.train_scenarios;
   if (!config.contains("train") || !config["train"].is_object()) config["train"] = Json::object();
   config["train"]["final_eval"] = Json::array();
   v->config_json = config.dump(2) + "\n";
   // Parse it now, so that a bad override is reported before any cell runs.
   const std::string source = plan.source + ": variant '" + v->name + "' (" + v->config + " + plan overrides)";
-  if (v->algorithm == "mappo") {
-    MappoTrainConfig checked;
-    detail::ReadTrainConfig(JsonView(config, source), &checked);
-  } else {
-    TrainConfig checked;
-    detail::ReadTrainConfig(JsonView(config, source), &checked);
-  }
+  algorithm.check_config(JsonView(config, source));
 }
 
 }  // namespace
@@ -114,8 +111,8 @@ ExperimentPlan ParsePlan(const std::string& json_text, const std::string& source
   if (r.Has("overrides")) {
     const JsonView o = view["overrides"];
     FieldReader orr(o);
-    if (orr.Has("masac")) plan.masac_overrides_json = ReadPatch(o["masac"]);
-    if (orr.Has("mappo")) plan.mappo_overrides_json = ReadPatch(o["mappo"]);
+    for (const detail::Algorithm& a : detail::Algorithms())
+      if (orr.Has(a.name)) plan.overrides_json[a.name] = ReadPatch(o[a.name]);
     orr.Finish();
   }
   const JsonView variants = r.Required("variants");

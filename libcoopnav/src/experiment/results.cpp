@@ -110,11 +110,11 @@ std::string CellResultJson(const CellResult& c) {
             {"kind", c.kind},
             {"algorithm", c.algorithm},
             {"train",
-             {{"episodes", c.train_episodes},
-              {"env_steps", c.train_env_steps},
-              {"updates", c.train_updates},
-              {"seconds", c.train_seconds},
-              {"finished_curriculum", c.finished_curriculum}}},
+             {{"episodes", c.train.episodes},
+              {"env_steps", c.train.env_steps},
+              {"updates", c.train.updates},
+              {"seconds", c.train.seconds},
+              {"finished_curriculum", c.train.finished_curriculum}}},
             {"evaluations", evals}};
   return j.dump(2) + "\n";
 }
@@ -129,11 +129,11 @@ CellResult ParseCellResult(const std::string& text, const std::string& source) {
   c.kind = v["kind"].StringOneOf({"trained", "scripted"});
   c.algorithm = v["algorithm"].String();
   const JsonView t = v["train"];
-  c.train_episodes = static_cast<int>(t["episodes"].IntegerIn(0, INT32_MAX));
-  c.train_env_steps = static_cast<long>(t["env_steps"].IntegerIn(0, INT64_MAX));
-  c.train_updates = static_cast<long>(t["updates"].IntegerIn(0, INT64_MAX));
-  c.train_seconds = t["seconds"].Number();
-  c.finished_curriculum = t["finished_curriculum"].Bool();
+  c.train.episodes = static_cast<int>(t["episodes"].IntegerIn(0, INT32_MAX));
+  c.train.env_steps = static_cast<long>(t["env_steps"].IntegerIn(0, INT64_MAX));
+  c.train.updates = static_cast<long>(t["updates"].IntegerIn(0, INT64_MAX));
+  c.train.seconds = t["seconds"].Number();
+  c.train.finished_curriculum = t["finished_curriculum"].Bool();
   const JsonView evals = v["evaluations"];
   evals.ExpectArray();
   for (std::size_t i = 0; i < evals.Size(); ++i) {

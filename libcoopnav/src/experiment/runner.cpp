@@ -82,10 +82,11 @@ bool RunCell(const ExperimentPlan& plan, const std::string& out_dir, const PlanC
     options.resume = fs::is_regular_file(detail::RunDirectory(run_dir).latest());
     const std::string source = plan.source + ": variant '" + v.name + "' seed " + std::to_string(cell.seed);
     auto progress = [&](const TrainProgress& p) {
-      if (p.episode % 10 != 0 && p.episode != p.budget) return;
+      const TrainEpisodeLog& l = p.log;
+      if (l.episode % 10 != 0 && l.episode != p.budget) return;
       std::ostringstream line;
-      line << v.name << " seed " << cell.seed << ": episode " << p.episode << "/" << p.budget << " stage " << p.stage
-           << " eta " << p.recent_eta << " xi " << p.recent_xi << " (" << p.seconds << " s)";
+      line << v.name << " seed " << cell.seed << ": episode " << l.episode << "/" << p.budget << " stage " << l.stage
+           << " eta " << l.recent_eta << " xi " << l.recent_xi << " (" << l.seconds << " s)";
       Log(log, line.str());
     };
     TrainRunSummary s;
@@ -109,11 +110,7 @@ bool RunCell(const ExperimentPlan& plan, const std::string& out_dir, const PlanC
     if (s.interrupted || (stop && stop->load())) return false;
     result.kind = "trained";
     result.algorithm = s.algorithm;
-    result.train_episodes = s.episodes;
-    result.train_env_steps = s.env_steps;
-    result.train_updates = s.updates;
-    result.train_seconds = s.seconds;
-    result.finished_curriculum = s.finished_curriculum;
+    result.train = s;
     team = EvalTeam::FromRun(run_dir, v.name);
     intervention = team->default_intervention();
   } else {

@@ -32,16 +32,6 @@ class OwningPolicy final : public Policy {
   LearnerPolicy policy_;
 };
 
-// The progress line of either trainer's episode log; MASAC's stage is the curriculum stage being
-// learned, MAPPO's the scenario flown.
-const std::string& StageOf(const EpisodeLog& l) { return l.stage; }
-const std::string& StageOf(const MappoEpisodeLog& l) { return l.scenario; }
-void CopyCurriculum(const TrainSummary& s, TrainRunSummary* out) {
-  out->finished_curriculum = s.finished_curriculum;
-  out->mastered = s.mastered;
-}
-void CopyCurriculum(const MappoTrainSummary& /*no curriculum*/, TrainRunSummary* /*out*/) {}
-
 // One run of `TrainerType` from its parsed config, as TrainFromConfig promises.
 template <typename TrainerType, typename Config>
 TrainRunSummary TrainWith(const char* name, const JsonView& view, const std::string& run_dir,
@@ -54,33 +44,11 @@ TrainRunSummary TrainWith(const char* name, const JsonView& view, const std::str
   if (options.episodes > 0) config.episodes = options.episodes;
   TrainerType trainer(config, run_dir);
   if (options.resume) trainer.Resume();
-  const int first_episode = trainer.episode();
-  const long first_steps = trainer.env_steps();
-  const auto s = trainer.Run(config.episodes, stop, [&](const auto& l) {
-    if (!on_progress) return;
-    TrainProgress p;
-    p.episode = l.episode;
-    p.budget = config.episodes;
-    p.first_episode = first_episode;
-    p.stage = StageOf(l);
-    p.recent_eta = l.recent_eta;
-    p.recent_xi = l.recent_xi;
-    p.team_return = l.team_return;
-    p.env_steps = l.env_steps;
-    p.first_env_steps = first_steps;
-    p.updates = l.updates;
-    p.seconds = l.seconds;
-    on_progress(p);
+  const int first_episode = trainer.counters().episode;
+  const long first_steps = trainer.counters().env_steps;
+  return trainer.Run(config.episodes, stop, [&](const TrainEpisodeLog& l) {
+    if (on_progress) on_progress(TrainProgress{l, config.episodes, first_episode, first_steps});
   });
-  TrainRunSummary out;
-  out.algorithm = name;
-  out.episodes = s.episodes;
-  out.env_steps = s.env_steps;
-  out.updates = s.updates;
-  out.interrupted = s.interrupted;
-  out.seconds = s.seconds;
-  CopyCurriculum(s, &out);
-  return out;
 }
 
 TrainRunSummary TrainMasac(const JsonView& view, const std::string& run_dir, const TrainRunOptions& options,
@@ -107,26 +75,64 @@ TrainedTeam LoadMappo(const std::string& path, const std::string& /*label: alway
           config.task, config.eval.intervention};
 }
 
-const Algorithm kAlgorithms[] = {
-    {"masac", "curriculum", "stages", [] { return CurriculumConfig{}.stages.front(); }, /*variety=*/true, TrainMasac,
-     LoadMasac},
-    {"mappo", nullptr, "scenarios", [] { return MappoTrainConfig{}.scenarios.front(); }, /*variety=*/false, TrainMappo,
-     LoadMappo},
-};
+template <typename Config>
+void CheckConfig(const JsonView& view) {
+  Config config;
+  ReadTrainConfig(view, &config);
+}
 
 }  // namespace
 
+const std::vector<Algorithm>& Algorithms() {
+  static const std::vector<Algorithm> algorithms = {
+      {"masac", "curriculum", "stages", [] { return CurriculumConfig{}.stages.front(); }, /*variety=*/true,
+       CheckConfig<TrainConfig>, TrainMasac, LoadMasac},
+      {"mappo", nullptr, "scenarios", [] { return MappoTrainConfig{}.scenarios.front(); }, /*variety=*/false,
+       CheckConfig<MappoTrainConfig>, TrainMappo, LoadMappo},
+  };
+  return algorithms;
+}
+
+namespace {
+// "masac or mappo", quoted or not.
+std::string AlgorithmNames(const char* quote) {
+  std::string names;
+  for (const Algorithm& a : Algorithms())
+    names += (names.empty() ? "" : " or ") + std::string(quote) + a.name + quote;
+  return names;
+}
+}  // namespace
+
 const Algorithm& FindAlgorithm(const std::string& name) {
-  for (const Algorithm& a : kAlgorithms)
+  for (const Algorithm& a : Algorithms())
     if (name == a.name) return a;
-  COOPNAV_THROW("unknown training algorithm '" << name << "' (expected masac or mappo)");
+  COOPNAV_THROW("unknown training algorithm '" << name << "' (expected " << AlgorithmNames("") << ")");
+}
+
+const Algorithm& AlgorithmOfConfig(const JsonView& view) {
+  view.ExpectObject();
+  if (!view.Has("algorithm")) return Algorithms().front();
+  const std::string name = view["algorithm"].String();
+  for (const Algorithm& a : Algorithms())
+    if (name == a.name) return a;
+  view["algorithm"].Fail("expected " + AlgorithmNames("\"") + ", got \"" + name + "\"");
 }
 
 const Algorithm& AlgorithmOfRun(const std::string& path) {
   const std::string dir = fs::is_directory(path) ? path : fs::path(path).parent_path().string();
   const std::string config_path = RunDirectory(dir.empty() ? std::string(".") : dir).config();
-  if (!fs::exists(config_path)) return kAlgorithms[0];
-  return FindAlgorithm(TrainConfigAlgorithm(ReadFile(config_path), config_path));
+  if (!fs::exists(config_path)) return Algorithms().front();
+  const Json root = ParseJsonStrict(ReadFile(config_path), config_path);
+  return AlgorithmOfConfig(JsonView(root, config_path));
 }
 
 }  // namespace coopnav::detail
+
+namespace coopnav {
+
+std::string TrainConfigAlgorithm(const std::string& json_text, const std::string& source) {
+  const detail::Json root = detail::ParseJsonStrict(json_text, source);
+  return detail::AlgorithmOfConfig(detail::JsonView(root, source)).name;
+}
+
+}  // namespace coopnav

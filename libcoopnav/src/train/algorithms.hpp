@@ -8,6 +8,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "coopnav/env/config.hpp"
 #include "coopnav/task/config.hpp"
@@ -34,6 +35,8 @@ struct Algorithm {
   const char* scenarios_key;
   std::string (*default_scenario)();
   bool variety;
+  // Reads its config from the parsed `view` (throws at the first bad field), for a check.
+  void (*check_config)(const JsonView& view);
   // Reads its config from the parsed `view`, applies the options and trains into `run_dir`.
   TrainRunSummary (*train)(const JsonView& view, const std::string& run_dir, const TrainRunOptions& options,
                            const std::atomic<bool>* stop, const std::function<void(const TrainProgress&)>& on_progress);
@@ -44,8 +47,13 @@ struct Algorithm {
 // CheckConfigScenarios (coopnav/train/run.hpp) of a parsed config.
 void CheckConfigScenarios(const JsonView& view, const std::string& algorithm, double uav_radius);
 
+// Every algorithm, MASAC (the default of a config without "algorithm") first.
+const std::vector<Algorithm>& Algorithms();
 // The algorithm called `name`; throws naming the known ones.
 const Algorithm& FindAlgorithm(const std::string& name);
+// The algorithm a parsed training config names in "algorithm" (the default when absent); fails
+// at /algorithm naming the known ones.
+const Algorithm& AlgorithmOfConfig(const JsonView& view);
 // The algorithm of the run at `path` (a run directory, or a file in one): its config.json's
 // "algorithm"; MASAC when there is no config.json (its loader names what is missing).
 const Algorithm& AlgorithmOfRun(const std::string& path);

@@ -11,12 +11,12 @@
 namespace coopnav::detail {
 namespace fs = std::filesystem;
 
-void RunDirectory::Create(const std::string& config_json, const char* csv_header) const {
+void RunDirectory::Create(const std::string& config_json, const std::string& csv_header) const {
   std::error_code ec;
   fs::create_directories(dir_, ec);
   COOPNAV_THROW_UNLESS(!ec && fs::is_directory(dir_), dir_ << ": cannot create the run directory (" << ec.message() << ")");
   WriteFileAtomic(config(), config_json);
-  if (!fs::exists(episodes())) WriteFileAtomic(episodes(), std::string(csv_header) + "\n");
+  if (!fs::exists(episodes())) WriteFileAtomic(episodes(), csv_header + "\n");
 }
 
 void RunDirectory::AppendEvent(const std::string& json_line) const {
@@ -24,9 +24,12 @@ void RunDirectory::AppendEvent(const std::string& json_line) const {
   out << json_line << "\n";
 }
 
-std::ofstream RunDirectory::AppendEpisodes() const { return std::ofstream(episodes(), std::ios::app); }
+void RunDirectory::AppendEpisode(const TrainEpisodeLog& log) const {
+  std::ofstream out(episodes(), std::ios::app);
+  out << EpisodesCsvRow(log);
+}
 
-void RunDirectory::TrimLogs(const char* csv_header, const std::string& checkpoint_name, std::int64_t episode,
+void RunDirectory::TrimLogs(const std::string& csv_header, const std::string& checkpoint_name, std::int64_t episode,
                             std::int64_t updates) const {
   KeepLogRowsUpTo(episodes(), csv_header, episode);
   if (fs::exists(events())) KeepEventsUpTo(events(), checkpoint_name, episode, updates);

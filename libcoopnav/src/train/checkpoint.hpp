@@ -16,6 +16,7 @@
 
 #include "coopnav/core/rng.hpp"
 #include "coopnav/nn/safetensors.hpp"
+#include "coopnav/train/progress.hpp"
 #include "core/json.hpp"
 
 namespace coopnav::detail {
@@ -37,18 +38,25 @@ class RunDirectory {
 
   // Creates the directory (throws naming it if it cannot), writes config.json and, unless
   // episodes.csv exists (a resumed or continued run appends to it), the CSV header.
-  void Create(const std::string& config_json, const char* csv_header) const;
-  // One line appended to events.jsonl; the stream episodes.csv rows are appended through.
+  void Create(const std::string& config_json, const std::string& csv_header) const;
+  // One line appended to events.jsonl; one row (EpisodesCsvRow) appended to episodes.csv.
   void AppendEvent(const std::string& json_line) const;
-  std::ofstream AppendEpisodes() const;
+  void AppendEpisode(const TrainEpisodeLog& log) const;
   // On resume: episodes.csv and events.jsonl cut back to what checkpoint `checkpoint_name` (at
   // `episode`, after `updates` updates) has seen (KeepLogRowsUpTo, KeepEventsUpTo below).
-  void TrimLogs(const char* csv_header, const std::string& checkpoint_name, std::int64_t episode,
+  void TrimLogs(const std::string& csv_header, const std::string& checkpoint_name, std::int64_t episode,
                 std::int64_t updates) const;
 
  private:
   std::string dir_;
 };
+
+// episodes.csv (coopnav/train/progress.hpp): the header for an algorithm's own `columns`, and the
+// row of one episode.
+std::string EpisodesCsvHeader(const std::vector<LearnerColumn>& columns);
+std::string EpisodesCsvRow(const TrainEpisodeLog& log);
+// The "end" event of events.jsonl: the summary's counters, and its curriculum when it has one.
+Json EndEventJson(const TrainRunSummary& summary);
 
 std::uint64_t Fnv1a(const std::string& bytes, std::uint64_t h = 1469598103934665603ULL);
 std::string Hex(std::uint64_t x);

@@ -10,27 +10,27 @@
 namespace coopnav {
 namespace detail {
 
-std::string ConfigAlgorithm(const JsonView& view) {
-  view.ExpectObject();
-  if (!view.Has("algorithm")) return "masac";
-  const std::string a = view["algorithm"].String();
-  if (a != "mappo" && a != "masac") view["algorithm"].Fail("expected \"mappo\" or \"masac\", got \"" + a + "\"");
-  return a;
+namespace {
+// A config read as algorithm `name`'s may say so in "algorithm"; any other name fails there
+// (TrainFromConfig picks the reader from that key: train/algorithms.hpp).
+void ExpectAlgorithm(JsonReadArchive* a, const char* name) {
+  if (!a->Has("algorithm")) return;
+  const JsonView v = a->view()["algorithm"];
+  const std::string given = v.String();
+  if (given != name) v.Fail(std::string("expected \"") + name + "\", got \"" + given + "\"");
 }
+}  // namespace
 
 void ReadTrainConfig(const JsonView& view, TrainConfig* out) {
   JsonReadArchive a(view);
   Serialize(&a, out);
-  if (a.Has("algorithm")) view["algorithm"].StringOneOf({"masac"});  // "mappo" configs go to MappoTrainer
+  ExpectAlgorithm(&a, "masac");
   a.Finish();
 }
 
 void ReadTrainConfig(const JsonView& view, MappoTrainConfig* out) {
   JsonReadArchive a(view);
-  if (a.Has("algorithm")) {
-    const std::string name = view["algorithm"].String();
-    if (name != "mappo") view["algorithm"].Fail("expected \"mappo\", got \"" + name + "\"");
-  }
+  ExpectAlgorithm(&a, "mappo");
   Serialize(&a, out);
   a.Finish();
 }
@@ -129,11 +129,6 @@ std::string MappoTrainConfigToJson(const MappoTrainConfig& c) {
   detail::Json j = detail::ConfigJson(c);
   j["algorithm"] = "mappo";
   return j.dump(2) + "\n";
-}
-
-std::string TrainConfigAlgorithm(const std::string& json_text, const std::string& source) {
-  const detail::Json root = detail::ParseJsonStrict(json_text, source);
-  return detail::ConfigAlgorithm(detail::JsonView(root, source));
 }
 
 }  // namespace coopnav

@@ -44,36 +44,53 @@ void Serialize(Archive* a, EvalConfig* c) {
 }
 
 template <typename Archive>
-void Serialize(Archive* a, TrainLoopConfig* c) {
+void Serialize(Archive* a, LoopConfig* c) {
   a->Visit("checkpoint_interval", &c->checkpoint_interval, 1, 1000000, "episodes between checkpoints");
   a->Visit("log_window", &c->log_window, 1, 100000, "training episodes in the recent eta/xi of the log");
   a->Visit("max_nonfinite_updates", &c->max_nonfinite_updates, 1, 1000000, "skipped updates in a row before stopping");
-  a->Visit("trace_params", &c->trace_params, "append every learner tensor's hash to param_trace.csv");
-  a->Visit("terminate_on_collision", &c->terminate_on_collision, "training episodes end at the first collision");
   a->Visit("max_episode_steps", &c->max_episode_steps, 0, 1000000, "steps, training episodes' horizon; 0 = full");
-  a->Visit("keep_pass_policies", &c->keep_pass_policies, "save the learner at every passed evaluation");
-  a->VisitList("final_eval", &c->final_eval, "scenarios evaluated when training ends");
+  a->VisitList("final_eval", &c->final_eval, "scenarios evaluated zero-shot when training ends");
 }
 
-// The file's "obs", "reward", "intervention" and "safety" sections are TrainConfig::task's.
 template <typename Archive>
-void Serialize(Archive* a, TrainConfig* c) {
+void Serialize(Archive* a, TrainLoopConfig* c) {
+  Serialize(a, static_cast<LoopConfig*>(c));
+  a->Visit("trace_params", &c->trace_params, "append every learner tensor's hash to param_trace.csv");
+  a->Visit("terminate_on_collision", &c->terminate_on_collision, "training episodes end at the first collision");
+  a->Visit("keep_pass_policies", &c->keep_pass_policies, "save the learner at every passed evaluation");
+}
+
+// The fields both training configs have, with the algorithm's own section(s) (`own`) after "rl".
+// The file's "obs", "reward", "intervention" and "safety" sections are the config's task.
+template <typename Archive, typename Config, typename Own>
+void SerializeTrainConfig(Archive* a, Config* c, const char* algorithm, const Own& own) {
   a->Visit("seed", &c->seed, 0, INT64_MAX, "seed of the run");
   a->Visit("episodes", &c->episodes, 1, 100000000, "training episode budget");
   a->VisitSection("sim", &c->sim, "the simulator");
   Serialize(a, &c->task);
-  a->VisitSection("rl", &c->rl, "MASAC");
-  a->VisitSection("curriculum", &c->curriculum, "the curriculum (S11)");
-  a->VisitSection("eval", &c->eval, "the curriculum's evaluations");
+  a->VisitSection("rl", &c->rl, algorithm);
+  own();
+  a->VisitSection("eval", &c->eval, "the evaluations");
   a->VisitSection("train", &c->train, "the training loop");
   a->Ignore("description", "free text");
-  // Rules between sections.
-  a->Rule([c](const JsonView& view) {
-    if (c->task.obs.history != c->rl.window) {
+}
+
+// The rule between sections: the actor's window is the observation history (where `tied` says
+// it must be; `what` ends the message).
+template <typename Archive, typename Config>
+void WindowIsHistory(Archive* a, Config* c, bool (*tied)(const Config&), const char* what) {
+  a->Rule([c, tied, what](const JsonView& view) {
+    if (tied(*c) && c->rl.window != c->task.obs.history) {
       view["rl"].Fail("window (" + std::to_string(c->rl.window) + ") must equal obs.history (" +
-                      std::to_string(c->task.obs.history) + ")");
+                      std::to_string(c->task.obs.history) + ")" + what);
     }
   });
+}
+
+template <typename Archive>
+void Serialize(Archive* a, TrainConfig* c) {
+  SerializeTrainConfig(a, c, "MASAC", [&] { a->VisitSection("curriculum", &c->curriculum, "the curriculum (S11)"); });
+  WindowIsHistory<Archive, TrainConfig>(a, c, [](const TrainConfig&) { return true; }, "");
 }
 
 template <typename Archive>
@@ -85,32 +102,12 @@ void Serialize(Archive* a, MappoEvalConfig* c) {
 }
 
 template <typename Archive>
-void Serialize(Archive* a, MappoLoopConfig* c) {
-  a->Visit("log_window", &c->log_window, 1, 100000, "episodes in the recent eta/xi of the log");
-  a->Visit("max_episode_steps", &c->max_episode_steps, 0, 1000000, "steps, training episodes' horizon; 0 = full");
-  a->Visit("max_nonfinite_updates", &c->max_nonfinite_updates, 1, 1000000, "non-finite updates in a row before stopping");
-  a->VisitList("final_eval", &c->final_eval, "scenarios evaluated zero-shot at the end");
-  a->Visit("checkpoint_interval", &c->checkpoint_interval, 1, 1000000, "episodes between checkpoints");
-}
-
-template <typename Archive>
 void Serialize(Archive* a, MappoTrainConfig* c) {
-  a->Visit("seed", &c->seed, 0, INT64_MAX, "seed of the run");
-  a->Visit("episodes", &c->episodes, 1, 100000000, "training episode budget");
-  a->VisitList("scenarios", &c->scenarios, "training scenarios, drawn uniformly", "expected at least one scenario");
-  a->VisitSection("sim", &c->sim, "the simulator");
-  Serialize(a, &c->task);
-  a->VisitSection("rl", &c->rl, "MAPPO");
-  a->VisitSection("eval", &c->eval, "the evaluations");
-  a->VisitSection("train", &c->train, "the training loop");
-  a->Ignore("description", "free text");
-  // Rules between sections.
-  a->Rule([c](const JsonView& view) {
-    if (c->rl.recurrent && c->rl.window != c->task.obs.history) {
-      view["rl"].Fail("window (" + std::to_string(c->rl.window) + ") must equal obs.history (" +
-                      std::to_string(c->task.obs.history) + ") for the recurrent actor");
-    }
+  SerializeTrainConfig(a, c, "MAPPO", [&] {
+    a->VisitList("scenarios", &c->scenarios, "training scenarios, drawn uniformly", "expected at least one scenario");
   });
+  WindowIsHistory<Archive, MappoTrainConfig>(a, c, [](const MappoTrainConfig& m) { return m.rl.recurrent; },
+                                             " for the recurrent actor");
 }
 
 // A whole training config file, parsed once: the merge of its chain of "base" files
@@ -122,7 +119,6 @@ struct TrainConfigJson {
 TrainConfigJson ReadTrainConfigJson(const std::string& path);
 
 // The readers of a parsed training config: ReadConfig with the "algorithm" key.
-std::string ConfigAlgorithm(const JsonView& view);  // TrainConfigAlgorithm's answer
 void ReadTrainConfig(const JsonView& view, TrainConfig* out);
 void ReadTrainConfig(const JsonView& view, MappoTrainConfig* out);
 

@@ -37,19 +37,15 @@ class MasacAdapter final : public TrainLearner {
   void AfterStep(const NavEnv& env, const StepResult& step) override;
   void UpdateWhenDue(bool episode_end) override;
   void EndEpisode(const NavEnv& env, const EpisodeRecord& record) override;
+  // The means of the episode's finite updates (0 if none), the BC weight, the buffers' sizes and
+  // the safety filter's rate and mean correction.
+  std::vector<LearnerColumn> LogColumns(const EpisodeRecord& record) override;
   void Save(const std::string& path) override { learner.Save(path); }
   void AddCheckpoint(std::vector<std::pair<std::string, std::string>>* files, Json* state) override;
   void RestoreCheckpoint(const std::string& dir, const JsonView& state) override;
 
   // FNV-1a over every learner tensor (Trainer::ParameterHash).
   std::uint64_t ParameterHash() const;
-
-  // The means over this episode's finite updates (0 if none), for episodes.csv.
-  struct EpisodeStats {
-    int updates = 0;
-    double critic_loss = 0.0, actor_loss = 0.0, bc_loss = 0.0, alpha = 0.0;
-  };
-  EpisodeStats episode_stats() const;
 
   MasacLearner learner;
   ReplayBuffer replay;
@@ -71,6 +67,11 @@ class MasacAdapter final : public TrainLearner {
     LearnedPolicy learned_;
   };
   void AppendParamTrace() const;
+  // The sums of this episode's finite updates' losses and alpha.
+  struct EpisodeStats {
+    int updates = 0;
+    double critic_loss = 0.0, actor_loss = 0.0, bc_loss = 0.0, alpha = 0.0;
+  };
 
   const TrainConfig& config_;
   TrainLoop* loop_;
@@ -99,6 +100,9 @@ class MappoAdapter final : public TrainLearner {
   void AfterStep(const NavEnv& env, const StepResult& step) override;
   void UpdateWhenDue(bool episode_end) override;
   void EndEpisode(const NavEnv& /*env*/, const EpisodeRecord& /*record*/) override {}
+  // The most recent update's losses and diagnostics, and the mean log sigma over actors and action
+  // dimensions.
+  std::vector<LearnerColumn> LogColumns(const EpisodeRecord& record) override;
   void Save(const std::string& path) override { learner.Save(path); }
   void AddCheckpoint(std::vector<std::pair<std::string, std::string>>* files, Json* state) override;
   void RestoreCheckpoint(const std::string& dir, const JsonView& state) override;

@@ -1,5 +1,7 @@
 #include "train/loop.hpp"
 
+#include <filesystem>
+
 #include "coopnav/core/error.hpp"
 #include "train/recent_outcomes.hpp"
 
@@ -78,6 +80,49 @@ void TrainLoop::FinalEvaluations(Policy* policy, const std::vector<std::string>&
               {"xi", e.xi}, {"terminal_distance", e.terminal_distance}, {"spl", e.spl},
               {"intervention_rate", e.intervention_rate}});
   }
+}
+
+void TrainLoop::CreateRun(const std::string& config_json) const {
+  run_.Create(config_json, EpisodesCsvHeader(learner_->LogColumns(EpisodeRecord{})));
+}
+
+void TrainLoop::TrimLogs(const std::string& dir) const {
+  run_.TrimLogs(EpisodesCsvHeader(learner_->LogColumns(EpisodeRecord{})), std::filesystem::path(dir).filename().string(),
+                counters.episode, counters.updates);
+}
+
+TrainEpisodeLog TrainLoop::LogEpisode(const RolloutEpisode& episode, std::string stage) {
+  const EpisodeRecord& r = episode.record;
+  TrainEpisodeLog log;
+  log.episode = counters.episode;
+  log.stage = std::move(stage);
+  log.scenario = r.scenario;
+  log.variant = r.variant;
+  log.steps = r.steps;
+  log.team_return = episode.team_return;
+  log.all_arrived = r.AllArrived();
+  for (int c : r.collisions) log.collisions += c;
+  int overridden = 0;
+  for (int c : r.intervention_steps) overridden += c;
+  log.intervention_rate = AgentStepRate(overridden, static_cast<double>(r.steps * r.num_agents()));
+  PushRecent(r, &log.recent_eta, &log.recent_xi);
+  log.env_steps = counters.env_steps;
+  log.updates = counters.updates;
+  log.learner = learner_->LogColumns(r);
+  log.seconds = seconds();
+  run_.AppendEpisode(log);
+  return log;
+}
+
+TrainRunSummary TrainLoop::Summary(std::string algorithm, bool interrupted) const {
+  TrainRunSummary s;
+  s.algorithm = std::move(algorithm);
+  s.episodes = counters.episode;
+  s.env_steps = counters.env_steps;
+  s.updates = counters.updates;
+  s.interrupted = interrupted;
+  s.seconds = seconds();
+  return s;
 }
 
 void TrainLoop::PushRecent(const EpisodeRecord& record, double* eta, double* xi) {

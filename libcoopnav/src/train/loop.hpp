@@ -18,19 +18,12 @@
 #include "coopnav/core/rng.hpp"
 #include "coopnav/task/nav_env.hpp"
 #include "coopnav/task/rollout.hpp"
+#include "coopnav/train/progress.hpp"
 #include "coopnav/train/trainer.hpp"
 #include "core/json.hpp"
 #include "train/checkpoint.hpp"
 
 namespace coopnav::detail {
-
-// The counters of a run: kept by the loop, advanced by the learner (updates) and the steps.
-struct LoopCounters {
-  int episode = 0;      // counted training episodes
-  long env_steps = 0;   // steps of counted training episodes
-  long updates = 0;     // learner updates
-  int evaluations = 0;  // evaluation rounds (their seeds count them)
-};
 
 // Adds the wall-clock seconds of f() to *seconds and returns what f returns (the timers of
 // TrainTiming, which coopnav-bench train reports).
@@ -61,6 +54,9 @@ class TrainLearner : public EpisodeObserver {
   virtual void UpdateWhenDue(bool episode_end) = 0;
   // After an episode flown to its end (not one a stop cut off).
   virtual void EndEpisode(const NavEnv& env, const EpisodeRecord& record) = 0;
+  // Its own columns of episodes.csv after a counted training episode with `record`, in the
+  // file's order (the header takes the names of a call with an empty record).
+  virtual std::vector<LearnerColumn> LogColumns(const EpisodeRecord& record) = 0;
   // The policy file (policy.safetensors).
   virtual void Save(const std::string& path) = 0;
   // The checkpoint: its files (name, bytes) and the learner's fields of state.json, and back.
@@ -104,10 +100,16 @@ class TrainLoop {
   // train.final_eval: one "final_evaluation" event per scenario.
   void FinalEvaluations(Policy* policy, const std::vector<std::string>& names, int episodes, std::uint64_t seed);
 
-  // The fields of an episodes.csv row both algorithms log (EpisodeLog, MappoEpisodeLog), with the
-  // recent eta and xi over the last log_window counted episodes.
-  template <typename Log>
-  Log EpisodeLogOf(const RolloutEpisode& episode);
+  // The run directory with config.json and the episodes.csv header (for the learner's columns).
+  void CreateRun(const std::string& config_json) const;
+  // On resume, after RestoreCheckpoint: the logs cut back to what checkpoint `dir` has seen.
+  void TrimLogs(const std::string& dir) const;
+  // The log of the counted training episode `episode` (the recent eta and xi over the last
+  // log_window counted episodes, the learner's columns), appended to episodes.csv.
+  TrainEpisodeLog LogEpisode(const RolloutEpisode& episode, std::string stage);
+  // The run's counters as they stand, and the "end" event that reports them.
+  TrainRunSummary Summary(std::string algorithm, bool interrupted) const;
+  void LogEnd(const TrainRunSummary& summary) const { LogEvent(EndEventJson(summary)); }
   double seconds() const;
   void LogEvent(const Json& event) const { run_.AppendEvent(event.dump()); }
 
@@ -123,7 +125,7 @@ class TrainLoop {
   NavEnv& train_env() { return train_env_; }
   NavEnv& eval_env() { return eval_env_; }
   const RunDirectory& run() const { return run_; }
-  LoopCounters counters;
+  TrainCounters counters;  // kept by the loop, advanced by the learner (updates) and the steps
   Rng episode_rng{0};  // scenario, variant and seed of each episode
   TrainTiming timing;
 
@@ -148,26 +150,5 @@ class TrainLoop {
   int checkpoint_episode_ = -1;               // the episode of the newest checkpoint written or resumed
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
-
-template <typename Log>
-Log TrainLoop::EpisodeLogOf(const RolloutEpisode& episode) {
-  const EpisodeRecord& r = episode.record;
-  Log log;
-  log.episode = counters.episode;
-  log.scenario = r.scenario;
-  log.variant = r.variant;
-  log.steps = r.steps;
-  log.team_return = episode.team_return;
-  log.all_arrived = r.AllArrived();
-  for (int c : r.collisions) log.collisions += c;
-  int overridden = 0;
-  for (int c : r.intervention_steps) overridden += c;
-  log.intervention_rate = AgentStepRate(overridden, static_cast<double>(r.steps * r.num_agents()));
-  PushRecent(r, &log.recent_eta, &log.recent_xi);
-  log.env_steps = counters.env_steps;
-  log.updates = counters.updates;
-  log.seconds = seconds();
-  return log;
-}
 
 }  // namespace coopnav::detail

@@ -45,7 +45,7 @@ void MappoAdapter::AfterStep(const NavEnv& env, const StepResult& r) {
 
 void MappoAdapter::UpdateWhenDue(bool episode_end) {
   if (!episode_end || ++episodes_in_buffer_ < config_.rl.rollout_episodes) return;
-  LoopCounters& c = loop_->counters;
+  TrainCounters& c = loop_->counters;
   const MappoUpdateStats s = learner.Update(buffer);
   buffer.Clear();
   episodes_in_buffer_ = 0;
@@ -95,6 +95,16 @@ MappoUpdateStats UpdateStatsFromJson(const JsonView& v) {
 }
 
 }  // namespace
+
+std::vector<LearnerColumn> MappoAdapter::LogColumns(const EpisodeRecord& /*record*/) {
+  double log_std = 0.0;
+  for (int a = 0; a < learner.num_actors(); ++a) log_std += learner.log_std(a).value.mean();
+  log_std /= learner.num_actors();
+  return {{"critic_loss", false, last.value_loss},   {"actor_loss", false, last.policy_loss},
+          {"entropy", false, last.entropy},          {"approx_kl", false, last.approx_kl},
+          {"clip_fraction", false, last.clip_fraction}, {"explained_variance", false, last.explained_variance},
+          {"log_std", false, log_std}};
+}
 
 void MappoAdapter::AddCheckpoint(std::vector<std::pair<std::string, std::string>>* files, Json* state) {
   // An episode cut off by a stop request is not part of the state: a resumed run flies a fresh

@@ -1,7 +1,6 @@
 #include "coopnav/train/mappo_trainer.hpp"
 
 #include <filesystem>
-#include <fstream>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
@@ -20,12 +19,6 @@ using detail::Json;
 using detail::JsonView;
 
 namespace {
-
-// The MASAC trainer's columns where they mean the same; critic_loss / actor_loss are MAPPO's
-// value and surrogate losses, and the MASAC-only columns give way to PPO diagnostics.
-constexpr const char* kMappoCsvHeader =
-    "episode,stage,scenario,variant,steps,team_return,all_arrived,collisions,intervention_rate,recent_eta,recent_xi,"
-    "env_steps,updates,critic_loss,actor_loss,entropy,approx_kl,clip_fraction,explained_variance,log_std,seconds";
 
 int NumAgents(const std::vector<std::string>& scenarios, double radius) {
   COOPNAV_THROW_UNLESS(!scenarios.empty(), "scenarios: expected at least one scenario");
@@ -73,41 +66,21 @@ MappoTrainer::MappoTrainer(const MappoTrainConfig& config, std::string run_dir)
     impl_->loop.eval_env().ScenarioIndex(name);
   }
   // Only now, with every scenario loaded and checked, is anything written.
-  detail::RunDirectory(run_dir_).Create(MappoTrainConfigToJson(config_), kMappoCsvHeader);
+  impl_->loop.CreateRun(MappoTrainConfigToJson(config_));
 }
 
 MappoTrainer::~MappoTrainer() = default;
 
 MappoLearner& MappoTrainer::learner() { return impl_->adapter.learner; }
-int MappoTrainer::episode() const { return impl_->loop.counters.episode; }
-long MappoTrainer::env_steps() const { return impl_->loop.counters.env_steps; }
-long MappoTrainer::updates() const { return impl_->loop.counters.updates; }
+const TrainCounters& MappoTrainer::counters() const { return impl_->loop.counters; }
 
 MetricSummary MappoTrainer::Evaluate(const std::string& scenario, int episodes, std::uint64_t seed) {
   return impl_->loop.Evaluate(&impl_->evaluating, scenario, episodes, seed);
 }
 
-void MappoTrainer::LogEpisode(const RolloutEpisode& episode, const std::function<void(const MappoEpisodeLog&)>& on_episode) {
-  Impl& m = *impl_;
-  MappoEpisodeLog log = m.loop.EpisodeLogOf<MappoEpisodeLog>(episode);
-  log.last_update = m.adapter.last;
-  for (int a = 0; a < learner().num_actors(); ++a) log.log_std += learner().log_std(a).value.mean();
-  log.log_std /= learner().num_actors();
-  {
-    std::ofstream out = m.loop.run().AppendEpisodes();
-    const MappoUpdateStats& u = log.last_update;
-    out << log.episode << "," << log.scenario << "," << log.scenario << "," << log.variant << "," << log.steps << ","
-        << log.team_return << "," << log.all_arrived << "," << log.collisions << "," << log.intervention_rate << ","
-        << log.recent_eta << "," << log.recent_xi << "," << log.env_steps << "," << log.updates << "," << u.value_loss
-        << "," << u.policy_loss << "," << u.entropy << "," << u.approx_kl << "," << u.clip_fraction << ","
-        << u.explained_variance << "," << log.log_std << "," << log.seconds << "\n";
-  }
-  if (on_episode) on_episode(log);
-}
-
 void MappoTrainer::EvaluateScenarios() {
   detail::TrainLoop& loop = impl_->loop;
-  const detail::LoopCounters& c = loop.counters;
+  const TrainCounters& c = loop.counters;
   ++loop.counters.evaluations;
   for (const auto& name : config_.scenarios) {
     const MetricSummary e = Evaluate(name, config_.eval.episodes, config_.seed * 1000003ULL + static_cast<std::uint64_t>(c.evaluations));
@@ -118,17 +91,20 @@ void MappoTrainer::EvaluateScenarios() {
   impl_->adapter.Save(loop.run().policy());
 }
 
-MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* stop,
-                                    const std::function<void(const MappoEpisodeLog&)>& on_episode) {
+TrainRunSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* stop,
+                                  const std::function<void(const TrainEpisodeLog&)>& on_episode) {
   Impl& m = *impl_;
   const int budget = max_episodes > 0 ? max_episodes : config_.episodes;
-  // The side jobs after every training episode, in this order.
-  m.loop.set_steps({[&](const RolloutEpisode& episode) { LogEpisode(episode, on_episode); },
-                    [&](const RolloutEpisode&) {
-                      if (episode() % config_.eval.interval == 0) EvaluateScenarios();
+  // The side jobs after every training episode, in this order. The stage is the scenario flown.
+  m.loop.set_steps({[&](const RolloutEpisode& episode) {
+                      const TrainEpisodeLog l = m.loop.LogEpisode(episode, episode.record.scenario);
+                      if (on_episode) on_episode(l);
                     },
                     [&](const RolloutEpisode&) {
-                      if (episode() % config_.train.checkpoint_interval == 0) SaveCheckpoint();
+                      if (counters().episode % config_.eval.interval == 0) EvaluateScenarios();
+                    },
+                    [&](const RolloutEpisode&) {
+                      if (counters().episode % config_.train.checkpoint_interval == 0) SaveCheckpoint();
                     }});
   const bool interrupted = m.loop.Run(budget, stop, /*stop_first=*/false, [] { return false; }, [&] {
     const int k = static_cast<int>(m.loop.episode_rng.UniformInt(m.scenario_index.size()));
@@ -136,24 +112,18 @@ MappoTrainSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* s
     return detail::EpisodePick{scenario, scenario};
   });
   m.loop.set_steps({});
-  MappoTrainSummary summary;
-  summary.interrupted = interrupted;
   // Before the final evaluation, which advances the acting stream: a resumed run continues from
   // the state an uninterrupted one had here. Not twice for the same state (a budget that is a
   // multiple of train.checkpoint_interval, or a resumed run with nothing left to do).
-  if (interrupted || m.loop.checkpoint_episode() != episode()) SaveCheckpoint();
+  if (interrupted || m.loop.checkpoint_episode() != counters().episode) SaveCheckpoint();
   m.adapter.Save(m.loop.run().policy());
   if (!interrupted) {
     m.loop.FinalEvaluations(&m.evaluating, config_.train.final_eval, config_.eval.episodes, config_.seed * 7919ULL + 1);
     // Evaluation advanced the acting stream: the file holds the learner exactly as it ends.
     m.adapter.Save(m.loop.run().policy());
   }
-  summary.episodes = episode();
-  summary.env_steps = env_steps();
-  summary.updates = updates();
-  summary.seconds = m.loop.seconds();
-  m.loop.LogEvent({{"event", "end"}, {"episode", summary.episodes}, {"env_steps", summary.env_steps},
-                   {"updates", summary.updates}, {"interrupted", interrupted}, {"seconds", summary.seconds}});
+  const TrainRunSummary summary = m.loop.Summary("mappo", interrupted);
+  m.loop.LogEnd(summary);
   return summary;
 }
 
@@ -161,8 +131,8 @@ void MappoTrainer::SaveCheckpoint() { impl_->loop.SaveCheckpoint(Json::object())
 
 void MappoTrainer::Resume() {
   const auto [dir, state] = impl_->loop.RestoreCheckpoint(/*ranged=*/true);
-  detail::RunDirectory(run_dir_).TrimLogs(kMappoCsvHeader, fs::path(dir).filename().string(), episode(), updates());
-  impl_->loop.LogEvent({{"event", "resume"}, {"episode", episode()}, {"checkpoint", dir}});
+  impl_->loop.TrimLogs(dir);
+  impl_->loop.LogEvent({{"event", "resume"}, {"episode", counters().episode}, {"checkpoint", dir}});
 }
 
 std::unique_ptr<MappoLearner> LoadMappoRun(const std::string& path, MappoTrainConfig* config_out) {

@@ -64,7 +64,7 @@ void MasacAdapter::AfterStep(const NavEnv& env, const StepResult& r) {
 
 void MasacAdapter::UpdateWhenDue(bool episode_end) {
   const MasacConfig& rl = config_.rl;
-  LoopCounters& c = loop_->counters;
+  TrainCounters& c = loop_->counters;
   if (episode_end || c.env_steps < rl.warmup_steps || c.env_steps % rl.update_interval != 0 ||
       replay.size() < rl.batch_size)
     return;
@@ -109,7 +109,7 @@ void MasacAdapter::UpdateWhenDue(bool episode_end) {
   }
 }
 
-MasacAdapter::EpisodeStats MasacAdapter::episode_stats() const {
+std::vector<LearnerColumn> MasacAdapter::LogColumns(const EpisodeRecord& record) {
   EpisodeStats m = sums_;
   if (m.updates > 0) {
     m.critic_loss /= m.updates;
@@ -117,7 +117,21 @@ MasacAdapter::EpisodeStats MasacAdapter::episode_stats() const {
     m.bc_loss /= m.updates;
     m.alpha /= m.updates;
   }
-  return m;
+  int individual = 0;
+  for (int i = 0; i < learner.num_agents(); ++i) individual += demos.individual(i).occupancy();
+  int corrected = 0;
+  for (int c : record.safety_steps) corrected += c;
+  const double safety_rate = AgentStepRate(corrected, static_cast<double>(record.steps * record.num_agents()));
+  return {{"critic_loss", false, m.critic_loss},
+          {"actor_loss", false, m.actor_loss},
+          {"bc_loss", false, m.bc_loss},
+          {"alpha", false, m.alpha},
+          {"beta_coop", false, demos.Beta()},
+          {"replay_size", true, static_cast<double>(replay.size())},
+          {"coop_occupancy", true, static_cast<double>(demos.coop().occupancy())},
+          {"ind_occupancy", true, static_cast<double>(individual)},
+          {"safety_rate", false, safety_rate},
+          {"safety_correction", false, corrected > 0 ? record.safety_correction_sum / corrected : 0.0}};
 }
 
 void MasacAdapter::EndEpisode(const NavEnv& env, const EpisodeRecord& rec) {

@@ -75,7 +75,7 @@ TrainRunSummary TrainFromConfig(const std::string& config_json, const std::strin
   // The text is parsed once; the registry's entry reads the parsed view.
   const detail::Json root = detail::ParseJsonStrict(text, where);
   const detail::JsonView view(root, where);
-  return detail::FindAlgorithm(detail::ConfigAlgorithm(view)).train(view, run_dir, options, stop, on_progress);
+  return detail::AlgorithmOfConfig(view).train(view, run_dir, options, stop, on_progress);
 }
 
 #ifndef COOPNAV_DATA_DIR

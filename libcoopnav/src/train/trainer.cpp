@@ -4,7 +4,6 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
@@ -25,11 +24,6 @@ using detail::ReadLatestCheckpoint;
 using detail::RequireFinite;
 
 namespace {
-
-constexpr const char* kEpisodeCsvHeader =
-    "episode,stage,scenario,variant,steps,team_return,all_arrived,collisions,intervention_rate,recent_eta,recent_xi,"
-    "env_steps,updates,critic_loss,actor_loss,bc_loss,alpha,beta_coop,replay_size,coop_occupancy,ind_occupancy,"
-    "safety_rate,safety_correction,seconds";
 
 // Stage names of `stages` (indices into `names`), for events.
 Json StageNamesJson(const std::vector<std::string>& names, const std::vector<int>& stages) {
@@ -116,47 +110,17 @@ Trainer::Trainer(const TrainConfig& config, std::string run_dir)
     }
   }
   // Only now, with every scenario loaded and checked, is anything written.
-  detail::RunDirectory(run_dir_).Create(TrainConfigToJson(config_), kEpisodeCsvHeader);
+  impl_->loop.CreateRun(TrainConfigToJson(config_));
 }
 
 Trainer::~Trainer() = default;
 
 MasacLearner& Trainer::learner() { return impl_->adapter.learner; }
-int Trainer::episode() const { return impl_->loop.counters.episode; }
-long Trainer::env_steps() const { return impl_->loop.counters.env_steps; }
-long Trainer::updates() const { return impl_->loop.counters.updates; }
+const TrainCounters& Trainer::counters() const { return impl_->loop.counters; }
 const TrainTiming& Trainer::timing() const { return impl_->loop.timing; }
 std::uint64_t Trainer::ParameterHash() const { return impl_->adapter.ParameterHash(); }
 
 void Trainer::LogEvent(const std::string& json_line) { detail::RunDirectory(run_dir_).AppendEvent(json_line); }
-
-void Trainer::LogEpisode(const RolloutEpisode& episode, const std::function<void(const EpisodeLog&)>& on_episode) {
-  Impl& m = *impl_;
-  const EpisodeRecord& rec = episode.record;
-  EpisodeLog l = m.loop.EpisodeLogOf<EpisodeLog>(episode);
-  l.stage = config_.curriculum.stages[curriculum_.current_stage()];
-  int corrected = 0;
-  for (int c : rec.safety_steps) corrected += c;
-  l.safety_rate = AgentStepRate(corrected, static_cast<double>(rec.steps * rec.num_agents()));
-  l.safety_correction = corrected > 0 ? rec.safety_correction_sum / corrected : 0.0;
-  const detail::MasacAdapter::EpisodeStats u = m.adapter.episode_stats();
-  l.critic_loss = u.critic_loss;
-  l.actor_loss = u.actor_loss;
-  l.bc_loss = u.bc_loss;
-  l.alpha = u.alpha;
-  l.beta_coop = m.adapter.demos.Beta();
-  l.replay_size = m.adapter.replay.size();
-  l.coop_occupancy = m.adapter.demos.coop().occupancy();
-  for (int i = 0; i < m.adapter.learner.num_agents(); ++i) l.ind_occupancy += m.adapter.demos.individual(i).occupancy();
-  std::ofstream out = detail::RunDirectory(run_dir_).AppendEpisodes();
-  out << l.episode << "," << l.stage << "," << l.scenario << "," << l.variant << "," << l.steps << "," << l.team_return << ","
-      << l.all_arrived << "," << l.collisions << "," << l.intervention_rate << "," << l.recent_eta << "," << l.recent_xi << ","
-      << l.env_steps << "," << l.updates << "," << l.critic_loss << "," << l.actor_loss << "," << l.bc_loss << "," << l.alpha
-      << "," << l.beta_coop << "," << l.replay_size << "," << l.coop_occupancy << "," << l.ind_occupancy << ","
-      << l.safety_rate << "," << l.safety_correction << "," << l.seconds << "\n";
-  out.close();
-  if (on_episode) on_episode(l);
-}
 
 detail::EpisodePick Trainer::PickEpisode() {
   Impl& m = *impl_;
@@ -198,7 +162,7 @@ void Trainer::Prefill(const std::vector<int>& stages, const std::atomic<bool>* s
       if (stop && stop->load()) return;
       impl_->loop.FlyEpisode(s, s, /*training=*/false, stop);
     }
-    LogEvent(Json({{"event", "prefill"}, {"episode", episode()}, {"stage", config_.curriculum.stages[s]},
+    LogEvent(Json({{"event", "prefill"}, {"episode", counters().episode}, {"stage", config_.curriculum.stages[s]},
                    {"episodes", config_.curriculum.prefill_episodes}, {"replay_size", impl_->adapter.replay.size()}})
                  .dump());
   }
@@ -211,11 +175,11 @@ void Trainer::ApplyLearningRateSchedule() {
 }
 
 void Trainer::HandleEvaluation(const std::atomic<bool>* stop) {
-  const int episode = this->episode();
+  const int episode = counters().episode;
   const int stage = curriculum_.current_stage();
   const StageEvaluation current = EvaluateStage(stage);
   const CurriculumEvent e = curriculum_.OnEvaluation(current, [this](int s) { return EvaluateStage(s); });
-  Json j = {{"event", "evaluation"}, {"episode", episode}, {"env_steps", env_steps()},
+  Json j = {{"event", "evaluation"}, {"episode", episode}, {"env_steps", counters().env_steps},
             {"stage", config_.curriculum.stages[stage]}, {"eta", current.eta}, {"xi", current.xi}, {"passed", e.passed}};
   if (e.passed) {
     j["retrospective"] = StageResultsJson(config_.curriculum.stages, e);
@@ -239,37 +203,35 @@ void Trainer::HandleEvaluation(const std::atomic<bool>* stop) {
   if (e.passed && !curriculum_.finished()) Prefill(e.prefill, stop);
 }
 
-TrainSummary Trainer::Run(int max_episodes, const std::atomic<bool>* stop, const std::function<void(const EpisodeLog&)>& on_episode) {
+TrainRunSummary Trainer::Run(int max_episodes, const std::atomic<bool>* stop,
+                             const std::function<void(const TrainEpisodeLog&)>& on_episode) {
   Impl& m = *impl_;
   const int budget = max_episodes > 0 ? max_episodes : config_.episodes;
   // The side jobs after every training episode, in this order.
-  m.loop.set_steps({[&](const RolloutEpisode& episode) { LogEpisode(episode, on_episode); },
-                    [&](const RolloutEpisode&) {
-                      if (episode() % config_.curriculum.eval_interval == 0) HandleEvaluation(stop);
+  m.loop.set_steps({[&](const RolloutEpisode& episode) {
+                      const TrainEpisodeLog l = m.loop.LogEpisode(episode, config_.curriculum.stages[curriculum_.current_stage()]);
+                      if (on_episode) on_episode(l);
                     },
                     [&](const RolloutEpisode&) {
-                      if (episode() % config_.train.checkpoint_interval == 0) SaveCheckpoint();
+                      if (counters().episode % config_.curriculum.eval_interval == 0) HandleEvaluation(stop);
+                    },
+                    [&](const RolloutEpisode&) {
+                      if (counters().episode % config_.train.checkpoint_interval == 0) SaveCheckpoint();
                     }});
   m.loop.Run(budget, stop, /*stop_first=*/true, [&] { return curriculum_.finished(); }, [&] { return PickEpisode(); });
   m.loop.set_steps({});
-  TrainSummary summary;
-  summary.interrupted = stop && stop->load();
+  const bool interrupted = stop && stop->load();
   SaveCheckpoint();
   m.adapter.Save(detail::RunDirectory(run_dir_).policy());
   // Zero-shot evaluation on held-out scenarios (e.g. maze_mix), after training.
-  if (!summary.interrupted)
+  if (!interrupted)
     m.loop.FinalEvaluations(&m.evaluating, config_.train.final_eval, config_.curriculum.eval_episodes,
                             config_.seed * 7919ULL + 1);
-  summary.episodes = episode();
-  summary.env_steps = env_steps();
-  summary.updates = updates();
+  TrainRunSummary summary = m.loop.Summary("masac", interrupted);
+  summary.curriculum = true;
   summary.finished_curriculum = curriculum_.finished();
   for (int s : curriculum_.mastered()) summary.mastered.push_back(config_.curriculum.stages[s]);
-  summary.seconds = m.loop.seconds();
-  LogEvent(Json({{"event", "end"}, {"episode", summary.episodes}, {"env_steps", summary.env_steps},
-                 {"updates", summary.updates}, {"finished_curriculum", summary.finished_curriculum},
-                 {"interrupted", summary.interrupted}, {"mastered", summary.mastered}, {"seconds", summary.seconds}})
-               .dump());
+  m.loop.LogEnd(summary);
   return summary;
 }
 
@@ -290,13 +252,13 @@ void Trainer::Resume() {
     return out;
   };
   curriculum_.Restore(ints("mastered"), ints("queue"));
+  impl_->loop.TrimLogs(dir);
   const detail::RunDirectory run(run_dir_);
-  run.TrimLogs(kEpisodeCsvHeader, fs::path(dir).filename().string(), episode(), updates());
-  if (fs::exists(run.param_trace())) detail::KeepLogRowsUpTo(run.param_trace(), kParamTraceHeader, updates());
-  LogEvent(Json({{"event", "resume"}, {"episode", episode()}, {"checkpoint", dir}}).dump());
+  if (fs::exists(run.param_trace())) detail::KeepLogRowsUpTo(run.param_trace(), kParamTraceHeader, counters().updates);
+  LogEvent(Json({{"event", "resume"}, {"episode", counters().episode}, {"checkpoint", dir}}).dump());
   // Startup evaluation (Algorithm 1): mastered stages are re-checked and prefilled.
   const CurriculumEvent e = curriculum_.StartupEvaluation([this](int s) { return EvaluateStage(s); });
-  LogEvent(Json({{"event", "startup_evaluation"}, {"episode", episode()}, {"results", StageResultsJson(config_.curriculum.stages, e)},
+  LogEvent(Json({{"event", "startup_evaluation"}, {"episode", counters().episode}, {"results", StageResultsJson(config_.curriculum.stages, e)},
                  {"reinstated", StageNamesJson(config_.curriculum.stages, e.reinstated)}})
                .dump());
   Prefill(e.prefill, nullptr);

@@ -17,6 +17,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -52,8 +53,7 @@ struct ExperimentPlan {
   std::vector<std::string> train_scenarios;
   std::vector<std::string> eval_scenarios;
   int eval_episodes = 20;
-  std::string masac_overrides_json = "{}";
-  std::string mappo_overrides_json = "{}";
+  std::map<std::string, std::string> overrides_json;  // the plan's merge patch by algorithm name (none: no patch)
   std::vector<PlanVariant> variants;
 };
 

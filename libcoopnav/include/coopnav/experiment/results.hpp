@@ -16,6 +16,7 @@
 
 #include "coopnav/experiment/plan.hpp"
 #include "coopnav/task/metrics.hpp"
+#include "coopnav/train/progress.hpp"
 
 namespace coopnav {
 
@@ -35,11 +36,9 @@ struct CellResult {
   std::uint64_t seed = 0;
   std::string kind;       // "trained" | "scripted"
   std::string algorithm;  // "masac" | "mappo" | the scripted policy
-  int train_episodes = 0;
-  long train_env_steps = 0;
-  long train_updates = 0;
-  double train_seconds = 0.0;
-  bool finished_curriculum = false;
+  // A trained cell's run as it ended; result.json keeps its episodes, env_steps, updates, seconds
+  // and finished_curriculum (ParseCellResult reads those back). Zeros for a scripted cell.
+  TrainRunSummary train;
   std::vector<ScenarioResult> evaluations;  // in the plan's evaluation order
 };
 

@@ -21,24 +21,29 @@ struct EvalConfig {
   bool deterministic = true;  // tanh(mu)
 };
 
-struct TrainLoopConfig {
-  int checkpoint_interval = 50;      // episodes between checkpoints
-  int log_window = 20;               // training episodes in the "recent eta/xi" of the log
-  int max_nonfinite_updates = 5;     // consecutive skipped (non-finite) updates before stopping
-  bool trace_params = false;         // append "update,fnv1a" of every learner tensor to param_trace.csv after each update
-  // Training episodes (and pre-fill) end at the first collision, a terminal transition in the
-  // replay; evaluations keep sim.terminate_on_collision (S2: false). A deviation from S2 for
-  // training only, off by default (docs/notebook.md).
-  bool terminate_on_collision = false;
+// The training loop's settings both algorithms have (MAPPO's "train" section is exactly this).
+struct LoopConfig {
+  int checkpoint_interval = 50;   // episodes between checkpoints (also one at the end of a run)
+  int log_window = 20;            // training episodes in the "recent eta/xi" of the log
+  int max_nonfinite_updates = 5;  // consecutive skipped (non-finite) updates before stopping
   // Training (and pre-fill) episodes are truncated after this many steps (0 = the scenario's
   // horizon, or sim.max_steps); evaluations keep the full horizon. A budget setting
   // (docs/experiments.md), off by default.
   int max_episode_steps = 0;
+  std::vector<std::string> final_eval = {};  // scenarios evaluated zero-shot when training ends
+};
+
+// MASAC's "train" section: the shared settings and its own.
+struct TrainLoopConfig : LoopConfig {
+  bool trace_params = false;  // append "update,fnv1a" of every learner tensor to param_trace.csv after each update
+  // Training episodes (and pre-fill) end at the first collision, a terminal transition in the
+  // replay; evaluations keep sim.terminate_on_collision (S2: false). A deviation from S2 for
+  // training only, off by default (docs/notebook.md).
+  bool terminate_on_collision = false;
   // At every passed evaluation the learner (the policy that passed) is saved to
   // passes/<stage>-episode-<N>.safetensors (~2 MB), so the policy of each pass survives the
   // pruning of checkpoints; `coopnav-eval --checkpoint` reads it (the config is one level up).
   bool keep_pass_policies = true;
-  std::vector<std::string> final_eval = {};  // scenarios evaluated when training ends
 };
 
 struct TrainConfig {

@@ -36,11 +36,11 @@
 #include "coopnav/rl/mappo.hpp"
 #include "coopnav/task/config.hpp"
 #include "coopnav/task/metrics.hpp"
+#include "coopnav/train/config.hpp"
+#include "coopnav/train/progress.hpp"
 #include "coopnav/train/learned_policy.hpp"  // MappoPolicy
 
 namespace coopnav {
-
-struct RolloutEpisode;
 
 struct MappoEvalConfig {
   int interval = 50;          // training episodes between evaluations
@@ -49,13 +49,8 @@ struct MappoEvalConfig {
   bool deterministic = true;  // tanh(mu)
 };
 
-struct MappoLoopConfig {
-  int log_window = 20;                       // episodes in the "recent eta/xi" of the log
-  int max_episode_steps = 0;                 // training episodes only, as TrainLoopConfig's
-  int max_nonfinite_updates = 5;             // consecutive updates with a non-finite loss before stopping
-  std::vector<std::string> final_eval = {};  // scenarios evaluated zero-shot at the end
-  int checkpoint_interval = 50;              // episodes between checkpoints (also one at the end of Run)
-};
+// MAPPO's "train" section: the loop settings both algorithms have (train/config.hpp).
+using MappoLoopConfig = LoopConfig;
 
 // TaskConfig with the intervention switched off, MAPPO's default.
 TaskConfig MappoDefaultTaskConfig();
@@ -80,33 +75,6 @@ std::string MappoTrainConfigToJson(const MappoTrainConfig& config);
 // absent (every MASAC config); throws on any other value. For the CLIs' dispatch.
 std::string TrainConfigAlgorithm(const std::string& json_text, const std::string& source);
 
-// One training episode, as logged (episodes.csv).
-struct MappoEpisodeLog {
-  int episode = 0;  // 1-based
-  std::string scenario;
-  std::string variant;
-  int steps = 0;
-  double team_return = 0.0;  // sum of r_t (unscaled)
-  bool all_arrived = false;
-  int collisions = 0;
-  double intervention_rate = 0.0;
-  double recent_eta = 0.0;  // over the last log_window training episodes
-  double recent_xi = 0.0;
-  long env_steps = 0;
-  long updates = 0;
-  MappoUpdateStats last_update;  // of the most recent update (zeros before the first)
-  double log_std = 0.0;          // mean log sigma over actors and action dimensions
-  double seconds = 0.0;
-};
-
-struct MappoTrainSummary {
-  int episodes = 0;
-  long env_steps = 0;
-  long updates = 0;
-  bool interrupted = false;
-  double seconds = 0.0;
-};
-
 class MappoTrainer {
  public:
   // Creates `run_dir`, writes config.json and (if absent, as the MASAC trainer) the episodes.csv
@@ -124,23 +92,19 @@ class MappoTrainer {
 
   // Trains until `max_episodes` training episodes (<= 0: the config's budget) or *stop is set
   // (checked between steps). Writes a checkpoint and policy.safetensors before returning.
-  MappoTrainSummary Run(int max_episodes = 0, const std::atomic<bool>* stop = nullptr,
-                        const std::function<void(const MappoEpisodeLog&)>& on_episode = {});
+  TrainRunSummary Run(int max_episodes = 0, const std::atomic<bool>* stop = nullptr,
+                      const std::function<void(const TrainEpisodeLog&)>& on_episode = {});
 
   // The current policy (eval.deterministic, eval.intervention) on a scenario.
   MetricSummary Evaluate(const std::string& scenario, int episodes, std::uint64_t seed);
 
   const MappoTrainConfig& config() const { return config_; }
   const std::string& run_dir() const { return run_dir_; }
-  int episode() const;
-  long env_steps() const;
-  long updates() const;
+  const TrainCounters& counters() const;
   MappoLearner& learner();
 
  private:
   struct Impl;
-  // The episodes.csv row of a training episode, then the progress callback.
-  void LogEpisode(const RolloutEpisode& episode, const std::function<void(const MappoEpisodeLog&)>& on_episode);
   // Every eval.interval episodes: each training scenario evaluated, then policy.safetensors.
   void EvaluateScenarios();
 

@@ -19,6 +19,7 @@
 #include "coopnav/task/config.hpp"
 #include "coopnav/task/policy.hpp"
 #include "coopnav/task/rollout.hpp"
+#include "coopnav/train/progress.hpp"
 
 namespace coopnav {
 
@@ -26,32 +27,6 @@ struct TrainRunOptions {
   std::int64_t seed = -1;  // >= 0 overrides the config's seed (ignored on resume)
   int episodes = 0;        // > 0 overrides the episode budget
   bool resume = false;     // continue the newest checkpoint of the run directory (either trainer)
-};
-
-// What the progress callback sees after each training episode (both trainers).
-struct TrainProgress {
-  int episode = 0;      // 1-based, counted over the whole run (a resumed run continues the count)
-  int budget = 0;       // the episode budget
-  int first_episode = 0;  // episodes already done when this process started (resume)
-  std::string stage;    // MASAC: the curriculum stage being learned; MAPPO: the scenario flown
-  double recent_eta = 0.0;
-  double recent_xi = 0.0;
-  double team_return = 0.0;
-  long env_steps = 0;
-  long first_env_steps = 0;  // env steps already done when this process started
-  long updates = 0;
-  double seconds = 0.0;  // since this process started training
-};
-
-struct TrainRunSummary {
-  std::string algorithm;  // "masac" | "mappo"
-  int episodes = 0;
-  long env_steps = 0;
-  long updates = 0;
-  bool interrupted = false;
-  bool finished_curriculum = false;  // MASAC only
-  std::vector<std::string> mastered;  // MASAC only
-  double seconds = 0.0;
 };
 
 // Every scenario a training config (MASAC or MAPPO) names loads now, before a run writes anything

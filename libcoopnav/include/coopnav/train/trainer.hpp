@@ -23,44 +23,16 @@
 #include <vector>
 
 #include "coopnav/train/config.hpp"
+#include "coopnav/train/progress.hpp"
 #include "coopnav/task/metrics.hpp"
 
 namespace coopnav {
 
 class MasacLearner;
 class NavEnv;
-struct RolloutEpisode;
 namespace detail {
 struct EpisodePick;
 }
-
-// One training episode, as logged.
-struct EpisodeLog {
-  int episode = 0;              // 1-based count of training episodes
-  std::string stage;            // the curriculum stage being learned
-  std::string scenario;         // the scenario this episode flew (a mastered one under p_hist)
-  std::string variant;
-  int steps = 0;
-  double team_return = 0.0;     // sum of r_t
-  bool all_arrived = false;
-  int collisions = 0;
-  double intervention_rate = 0.0;
-  double recent_eta = 0.0;      // over the last log_window training episodes
-  double recent_xi = 0.0;
-  long env_steps = 0;           // total training env steps so far
-  long updates = 0;
-  double critic_loss = 0.0;     // means over this episode's updates (0 if none)
-  double actor_loss = 0.0;
-  double bc_loss = 0.0;
-  double alpha = 0.0;
-  double beta_coop = 0.0;
-  int replay_size = 0;
-  int coop_occupancy = 0;
-  int ind_occupancy = 0;        // summed over agents
-  double seconds = 0.0;         // wall-clock since the run (or resume) started
-  double safety_rate = 0.0;     // agent-steps the safety filter corrected / agent-steps
-  double safety_correction = 0.0;  // mean ||u - u_f|| over corrected agent-steps
-};
 
 // Wall-clock seconds of a trainer's work by kind, summed since it was built (coopnav-bench train
 // reports their shares). Only the calls named are timed; the rest of a run (replay and demo
@@ -71,16 +43,6 @@ struct TrainTiming {
   double update = 0.0;      // MasacLearner::Update
   double sampling = 0.0;    // replay and demo minibatches for the updates
   double evaluation = 0.0;  // curriculum evaluations, env and policy together
-};
-
-struct TrainSummary {
-  int episodes = 0;
-  long env_steps = 0;
-  long updates = 0;
-  bool finished_curriculum = false;
-  bool interrupted = false;
-  std::vector<std::string> mastered;
-  double seconds = 0.0;
 };
 
 class Trainer {
@@ -96,8 +58,8 @@ class Trainer {
   // Trains until every stage is mastered, `max_episodes` training episodes have run in total
   // (<= 0: the config's budget) or *stop is set (checked between steps). Writes a checkpoint and
   // the final policy before returning.
-  TrainSummary Run(int max_episodes = 0, const std::atomic<bool>* stop = nullptr,
-                   const std::function<void(const EpisodeLog&)>& on_episode = {});
+  TrainRunSummary Run(int max_episodes = 0, const std::atomic<bool>* stop = nullptr,
+                      const std::function<void(const TrainEpisodeLog&)>& on_episode = {});
 
   // Writes checkpoint-<episode>/ and then LATEST (atomically), and removes older checkpoints.
   void SaveCheckpoint();
@@ -107,9 +69,7 @@ class Trainer {
 
   const TrainConfig& config() const { return config_; }
   const std::string& run_dir() const { return run_dir_; }
-  int episode() const;
-  long env_steps() const;
-  long updates() const;
+  const TrainCounters& counters() const;
   const Curriculum& curriculum() const { return curriculum_; }
   MasacLearner& learner();
   const TrainTiming& timing() const;
@@ -128,8 +88,6 @@ class Trainer {
   void HandleEvaluation(const std::atomic<bool>* stop);
   void LogEvent(const std::string& json_line);
   void ApplyLearningRateSchedule();  // curriculum.lr_decay after passes_ passed evaluations
-  // The episodes.csv row of a training episode, then the progress callback.
-  void LogEpisode(const RolloutEpisode& episode, const std::function<void(const EpisodeLog&)>& on_episode);
 
   TrainConfig config_;
   std::string run_dir_;
