@@ -1,8 +1,11 @@
 #include "coopnav/rl/config.hpp"
 
+#include <cmath>
+
 #include <catch2/catch.hpp>
 
 #include "coopnav/core/error.hpp"
+#include "coopnav/rl/mappo.hpp"
 
 TEST_CASE("MasacConfig defaults follow the paper's hyper-parameter table", "[rl][config]") {
   const coopnav::MasacConfig c;
@@ -55,4 +58,28 @@ TEST_CASE("ParseMasacConfig names the file and field of bad input", "[rl][config
 TEST_CASE("data/configs/masac.json holds exactly the defaults", "[rl][config]") {
   const auto c = coopnav::LoadMasacConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/masac.json");
   CHECK(coopnav::MasacConfigToJson(c) == coopnav::MasacConfigToJson(coopnav::MasacConfig{}));
+}
+
+TEST_CASE("Validate checks a config built in code against the same field list as a file", "[rl][config]") {
+  using Catch::Matchers::Contains;
+  coopnav::MasacConfig m;
+  m.window = 2000;  // above the list's bound, which a file could not hold either
+  CHECK_THROWS_WITH(m.Validate(), Contains("MasacConfig: /window: expected an integer in [1, 1024], got 2000"));
+  CHECK_THROWS_WITH(coopnav::ParseMasacConfig(R"({"window": 2000})", "m.json"),
+                    Contains("m.json: /window: expected an integer in [1, 1024], got 2000"));
+  m = coopnav::MasacConfig{};
+  m.gamma = std::nanf("");
+  CHECK_THROWS_WITH(m.Validate("cfg"), Contains("cfg: /gamma: expected a finite number"));
+  m = coopnav::MasacConfig{};
+  m.initial_alpha = 1e-8f;  // the list's lower bound, as a float (below 1e-8 as a double)
+  CHECK_NOTHROW(m.Validate());
+  m.pair_quota = m.scenario_quota + 1;  // a rule between fields
+  CHECK_THROWS_WITH(m.Validate(), Contains("/pair_quota: expected <= scenario_quota"));
+
+  coopnav::MappoConfig p;
+  p.epochs = 0;
+  CHECK_THROWS_WITH(p.Validate(), Contains("MappoConfig: /epochs: expected an integer in [1, 10000], got 0"));
+  p = coopnav::MappoConfig{};
+  p.clip_ratio = 1.0f;  // within the list's [0, 10], outside the open interval the rule states
+  CHECK_THROWS_WITH(p.Validate(), Contains("/clip_ratio: expected in (0, 1)"));
 }

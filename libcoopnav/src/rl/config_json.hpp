@@ -1,5 +1,6 @@
 // The field lists of the learners' configs (core/json_archive.hpp), for loaders that embed them
-// ("rl": {...}). Each struct's Validate() runs after reading, for the rules between fields.
+// ("rl": {...}). Each struct's Validate() runs after reading, for the rules between fields; for a
+// config built in code it also checks every field against these bounds (detail::CheckFields).
 #pragma once
 
 #include "coopnav/rl/config.hpp"

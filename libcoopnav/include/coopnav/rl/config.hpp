@@ -62,7 +62,9 @@ struct MasacConfig {
   // ---- execution ----
   int threads = 1;                 // actor-update threads (1 or one per agent); results do not depend on it
 
-  // Throws coopnav::Error naming the first bad field (`source` prefixes the message).
+  // Throws coopnav::Error naming the first bad field (`source` prefixes the message): each field
+  // against the bounds of its field list (src/rl/config_json.hpp, the same as a config file's),
+  // then the rules between fields.
   void Validate(const std::string& source = "MasacConfig") const;
 };
 

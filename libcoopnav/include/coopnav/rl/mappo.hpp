@@ -91,7 +91,9 @@ struct MappoConfig {
   float critic_lr = 1e-3f;
   float max_grad_norm = 0.5f;     // global L2 norm per network; <= 0: off
 
-  // Throws coopnav::Error naming the first bad field (`source` prefixes the message).
+  // Throws coopnav::Error naming the first bad field (`source` prefixes the message): each field
+  // against the bounds of its field list (src/rl/config_json.hpp, the same as a config file's),
+  // then the rules between fields.
   void Validate(const std::string& source = "MappoConfig") const;
 };
 
