@@ -5,7 +5,9 @@
 #include <cmath>
 
 #include "coopnav/core/error.hpp"
+#include "coopnav/core/rng.hpp"
 #include "coopnav/task/nav_env.hpp"
+#include "coopnav/task/policy.hpp"
 
 using namespace coopnav;
 
@@ -28,4 +30,39 @@ TEST_CASE("NavEnv rejects a non-finite action naming the agent and component", "
   a(1, 2) = INFINITY;
   REQUIRE_THROWS_WITH(env.Step(a), Catch::Contains("actions: agent 1 component 2 is not finite (inf)"));
   CHECK(env.state().step == 0);
+}
+
+TEST_CASE("A step rejected for a non-finite action leaves the environment as it was", "[task][nav_env][nonfinite]") {
+  // Two environments fly the same greedy steps on maze_04 until agent 0's override runs; one of
+  // them is then handed a step whose last agent's action is NaN. Its next step must equal the
+  // other's: the rejected step advanced no agent's override, monitor or memory.
+  NavEnv a, b;
+  const int sc = a.ScenarioIndex("maze_04");
+  b.ScenarioIndex("maze_04");
+  GreedyPolicy greedy(a.model(sc).scenario().diagonal());
+  Rng rng(1);
+  const MultiAgentObs* obs = &a.Reset(1, sc, 0);
+  b.Reset(1, sc, 0);
+  Eigen::MatrixX3d actions;
+  bool overriding = false;
+  while (!a.done() && !overriding) {
+    greedy.Act(*obs, rng, &actions);
+    const StepResult& r = a.Step(actions);
+    b.Step(actions);
+    overriding = r.info.intervention_active[0] != 0;
+    obs = &r.obs;
+  }
+  REQUIRE(overriding);
+  greedy.Act(*obs, rng, &actions);
+  Eigen::MatrixX3d bad = actions;
+  bad(a.num_agents() - 1, 0) = NAN;
+  REQUIRE_THROWS_WITH(b.Step(bad), Catch::Contains("is not finite"));
+  const StepResult ra = a.Step(actions);
+  const StepResult& rb = b.Step(actions);
+  CHECK(ra.obs.current == rb.obs.current);
+  CHECK(ra.reward == rb.reward);
+  CHECK(ra.info.intervention_active == rb.info.intervention_active);
+  CHECK(ra.info.executed_actions == rb.info.executed_actions);
+  CHECK(a.override_steps() == b.override_steps());
+  CHECK(a.state().step == b.state().step);
 }

@@ -217,6 +217,12 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
   COOPNAV_THROW_UNLESS(actions.rows() == n && actions.cols() == kActionDim,
                        "NavEnv::Step: actions must be (" << n << ", 3), got (" << actions.rows() << ", "
                                                          << actions.cols() << ")");
+  // Every action is checked before anything moves: a rejected step leaves the environment as it was.
+  for (int i = 0; i < n; ++i) {
+    for (int c = 0; c < kActionDim; ++c)
+      COOPNAV_THROW_UNLESS(std::isfinite(actions(i, c)),
+                           "actions: agent " << i << " component " << c << " is not finite (" << actions(i, c) << ")");
+  }
   for (int i = 0; i < n; ++i) CommandOrOverride(i, actions);
   const WorldModel& m = current_model();
   FilterCommands(m);
@@ -230,12 +236,8 @@ const StepResult& NavEnv::Step(const Eigen::MatrixX3d& actions) {
 }
 
 // Stage 1, per agent in index order: the clipped command, or while the agent's override runs the
-// escape's action (TeamIntervention::Override). A non-finite action throws when its agent comes
-// up, as before: the agents before it have had their stage 1.
+// escape's action (TeamIntervention::Override).
 void NavEnv::CommandOrOverride(int i, const Eigen::MatrixX3d& actions) {
-  for (int c = 0; c < kActionDim; ++c)
-    COOPNAV_THROW_UNLESS(std::isfinite(actions(i, c)),
-                         "actions: agent " << i << " component " << c << " is not finite (" << actions(i, c) << ")");
   command_.row(i) = actions.row(i).cwiseMax(-1.0).cwiseMin(1.0);
   Eigen::Vector3d override_action;
   const bool overridden = intervention_.Override(i, state_, memory_[i], &override_action);
