@@ -103,6 +103,20 @@ TEST_CASE("A stop request saves a checkpoint and returns", "[train][trainer][int
   CHECK(resumed.counters().episode == 2);
 }
 
+TEST_CASE("A stop raised as the last episode ends leaves a finished run, final evaluations included", "[train][trainer][interrupt]") {
+  const std::string dir = TempDir("stop_at_end");
+  TrainConfig c = TinyConfig(dir);
+  c.train.final_eval = {c.curriculum.stages.front()};
+  Trainer trainer(c, dir + "/run");
+  std::atomic<bool> stop{false};
+  const TrainRunSummary s = trainer.Run(0, &stop, [&](const TrainEpisodeLog& l) {
+    if (l.episode == c.episodes) stop.store(true);
+  });
+  CHECK_FALSE(s.interrupted);
+  CHECK(s.episodes == c.episodes);
+  CHECK(ReadFile(dir + "/run/events.jsonl").find("\"final_evaluation\"") != std::string::npos);
+}
+
 TEST_CASE("A resume drops the events a killed run logged after its checkpoint", "[train][trainer][resume]") {
   const std::string dir = TempDir("events_trim");
   const TrainConfig c = TinyConfig(dir);

@@ -218,9 +218,13 @@ TrainRunSummary Trainer::Run(int max_episodes, const std::atomic<bool>* stop,
                     [&](const RolloutEpisode&) {
                       if (counters().episode % config_.train.checkpoint_interval == 0) SaveCheckpoint();
                     }});
-  m.loop.Run(budget, stop, /*stop_first=*/true, [&] { return curriculum_.finished(); }, [&] { return PickEpisode(); });
+  const bool cut_off =
+      m.loop.Run(budget, stop, /*stop_first=*/true, [&] { return curriculum_.finished(); }, [&] { return PickEpisode(); });
   m.loop.set_steps({});
-  const bool interrupted = stop && stop->load();
+  // A stop that cut an episode off or came before the budget (or the curriculum) ran out; one
+  // raised as the last episode ended does not undo a finished run.
+  const bool interrupted =
+      cut_off || (stop && stop->load() && counters().episode < budget && !curriculum_.finished());
   SaveCheckpoint();
   m.adapter.Save(detail::RunDirectory(run_dir_).policy());
   // Zero-shot evaluation on held-out scenarios (e.g. maze_mix), after training.
