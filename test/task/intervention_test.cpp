@@ -757,6 +757,12 @@ TEST_CASE("TeamIntervention: a UAV stuck in a dead end triggers, escapes its ope
     CHECK(steps == ic.max_override);
     CHECK(held.override_steps() == steps);
   }
+  SECTION("a new episode starts without the last one's escape") {
+    REQUIRE_FALSE(team.escape(0).candidates.empty());
+    team.Reset(s);
+    CHECK(team.escape(0).candidates.empty());
+    CHECK_FALSE(team.escape(0).dead_end);
+  }
   SECTION("arrived: never overridden, the monitor stopped") {
     s.arrived = {1};
     team.Reset(s);

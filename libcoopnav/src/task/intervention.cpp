@@ -293,6 +293,7 @@ void TeamIntervention::Reset(const WorldState& s) {
     motion_[i].setZero();
     approaching_[i] = 0;
     dead_end_[i] = 0;
+    escapes_[i] = EscapeChoice{};  // no choice yet this episode (each is made afresh when an override starts)
     if (s.arrived[i]) monitors_[i].Stop();
   }
   override_steps_ = 0;
