@@ -10,12 +10,16 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <filesystem>
 #include <vector>
 
 #include "coopnav/core/rng.hpp"
 #include "coopnav/nn/moe_actor.hpp"
 #include "coopnav/nn/ops.hpp"
+#include "coopnav/nn/optim.hpp"
+#include "coopnav/nn/safetensors.hpp"
 #include "nn/gradcheck.hpp"  // libcoopnav/src/nn
 #include "nn/isa.hpp"
 
@@ -312,5 +316,157 @@ TEST_CASE("A MoE actor step and its inference agree on the portable and AVX-512 
   for (std::size_t k = 0; k < a.grads.size(); ++k) {
     INFO("parameter " << k);
     CHECK(a.grads[k].isApprox(b.grads[k], 1e-4f));
+  }
+}
+
+TEST_CASE("The packed batch-1 recurrence gives the bits of the AVX-512 GEMM it replaces", "[nn][isa][lstm]") {
+  REQUIRE(detail::PortableKernels().pack_nt == nullptr);  // the portable path never packs
+  if (!HaveAvx512()) return;
+  const KernelTable& v4 = *detail::Avx512Kernels();
+  REQUIRE(v4.pack_nt != nullptr);
+  Rng rng(31);
+  for (const GemmCase g : {GemmCase{1, 512, 128}, GemmCase{1, 1, 1}, GemmCase{1, 3, 17}, GemmCase{1, 16, 16},
+                           GemmCase{1, 17, 33}, GemmCase{1, 100, 200}, GemmCase{1, 148, 37}}) {
+    CAPTURE(g.n, g.k);
+    const GemmOperands o = MakeOperands(rng, GemmOp::kNT, g);
+    const Matrix expected = RunGemm(v4, GemmOp::kNT, g, o, false);
+    std::vector<float> packed(static_cast<std::size_t>(v4.packed_floats(g.n, g.k)) + 16);
+    float* p = packed.data();
+    while (reinterpret_cast<std::uintptr_t>(p) % 64 != 0) ++p;
+    v4.pack_nt(g.n, g.k, o.b.data(), o.b.outerStride(), p);
+    Matrix got = o.c0;
+    v4.gemm_1xnt_packed(g.n, g.k, o.a.data(), p, got.data());
+    REQUIRE(std::memcmp(got.data(), expected.data(), sizeof(float) * static_cast<std::size_t>(g.n)) == 0);
+  }
+}
+
+TEST_CASE("Every writer of a Parameter gives it a version no other contents had; copies keep it", "[nn][isa][lstm]") {
+  Rng rng(33);
+  Lstm lstm(5, 4, rng);
+  const Lstm& read = lstm;
+  const std::uint64_t v0 = read.weight_hh().version;
+  CHECK(v0 != 0);
+  Lstm copy = lstm;
+  CHECK(static_cast<const Lstm&>(copy).weight_hh().version == v0);  // the same contents
+  Lstm other(5, 4, rng);
+  CHECK(static_cast<const Lstm&>(other).weight_hh().version != v0);
+
+  std::vector<std::uint64_t> seen{v0, static_cast<const Lstm&>(other).weight_hh().version};
+  auto check_new = [&](const char* writer) {
+    INFO(writer);
+    const std::uint64_t v = read.weight_hh().version;
+    for (const std::uint64_t old : seen) CHECK(v != old);
+    seen.push_back(v);
+  };
+  // Adam::Step
+  for (Parameter* p : lstm.Parameters()) p->grad.setConstant(0.5f);
+  Adam adam(lstm.NamedParameters(), AdamConfig{});
+  adam.Step();
+  check_new("Adam::Step");
+  PolyakUpdate(other, 0.5f, &lstm);
+  check_new("PolyakUpdate");
+  AssignModuleTensors(ModuleTensors(other), "", "test", &lstm);
+  check_new("AssignModuleTensors");
+  const std::filesystem::path file = std::filesystem::temp_directory_path() / "coopnav_isa_version_test.safetensors";
+  SaveModule(file.string(), copy);
+  LoadModule(file.string(), &lstm);
+  std::filesystem::remove(file);
+  check_new("LoadModule");
+  Parameter plain(3, 2, {3, 2});
+  const std::uint64_t before_init = plain.version;
+  InitUniform(0.1f, rng, &plain);
+  CHECK(plain.version != before_init);
+  for (const std::uint64_t old : seen) CHECK(plain.version != old);
+  lstm.weight_hh();  // mutable access
+  check_new("Lstm::weight_hh()");
+  Parameter& held = lstm.weight_hh();
+  held.MarkChanged();
+  check_new("MarkChanged");
+  lstm = other;
+  CHECK(read.weight_hh().version == static_cast<const Lstm&>(other).weight_hh().version);  // assignment
+}
+
+// Inference keeps a packed copy of W_hh in its workspace between calls (batch 1, AVX-512): it
+// must follow every change of the weights (an optimiser step, Polyak averaging, a checkpoint
+// load, an assignment, another actor on the same workspace, a copied workspace), and never serve
+// the copy of an earlier call. Each case compares a reused workspace with a fresh one, bit for bit.
+TEST_CASE("Batch-1 inference's kept copy of W_hh follows every writer of the weights", "[nn][isa][actor]") {
+  for (const KernelTable* table :
+       {&detail::PortableKernels(), detail::Avx512Available() ? detail::Avx512Kernels() : nullptr}) {
+    if (!table) continue;
+    CAPTURE(table->isa);
+    const KernelTable* previous = detail::SetKernelsForTesting(table);
+    Rng rng(32);
+    MoeActorConfig config;
+    config.obs_dim = 9;
+    config.window = 6;
+    config.hidden = 24;
+    MoeActor actor(config, rng);
+    const MoeActor source(config, rng);  // other weights, for the writers that copy from one
+    const Matrix window = RandomMatrix(rng, config.window, config.obs_dim);
+    const Matrix omega = RandomMatrix(rng, 1, config.omega_dim);
+    ActorWorkspace reused;
+    auto fresh_mu = [&](const MoeActor& a) {
+      ActorWorkspace ws;
+      a.Infer(window, omega, &ws);
+      return Matrix(ws.mu);
+    };
+    auto same_as_fresh = [&](const MoeActor& a, const char* writer) {
+      INFO(writer);
+      const Matrix before = reused.mu;
+      a.Infer(window, omega, &reused);
+      CHECK(reused.mu != before);  // the writer did change the output
+      CHECK(std::memcmp(reused.mu.data(), fresh_mu(a).data(), sizeof(float) * reused.mu.size()) == 0);
+    };
+    actor.Infer(window, omega, &reused);
+    const bool packs = table->pack_nt != nullptr;
+    CHECK((reused.lstm.packed_version != 0) == packs);
+    // A second call on the same weights reuses the copy.
+    const std::uint64_t packed = reused.lstm.packed_version;
+    actor.Infer(window, omega, &reused);
+    CHECK(reused.lstm.packed_version == packed);
+
+    Tape tape;
+    const ActorOutput y = actor.Forward(tape, tape.Constant(window), tape.Constant(omega));
+    actor.ZeroGrad();
+    tape.Backward(Sum(y.mu) + Sum(y.log_sigma));
+    AdamConfig adam_config;
+    adam_config.learning_rate = 0.05f;
+    Adam adam(actor.NamedParameters(), adam_config);
+    adam.Step();
+    same_as_fresh(actor, "Adam::Step");
+    PolyakUpdate(source, 0.5f, &actor);
+    same_as_fresh(actor, "PolyakUpdate");
+    MoeActor scaled = source;
+    scaled.lstm().weight_hh().value *= 0.5f;  // through the mutable accessor
+    AssignModuleTensors(ModuleTensors(scaled), "", "test", &actor);
+    same_as_fresh(actor, "AssignModuleTensors");
+    const std::filesystem::path file = std::filesystem::temp_directory_path() / "coopnav_isa_cache_test.safetensors";
+    SaveModule(file.string(), source);
+    LoadModule(file.string(), &actor);
+    std::filesystem::remove(file);
+    same_as_fresh(actor, "LoadModule");
+    InitUniform(0.2f, rng, &actor.lstm().weight_hh());
+    same_as_fresh(actor, "InitUniform");
+    Parameter& held = actor.lstm().weight_hh();
+    actor.Infer(window, omega, &reused);
+    held.value.array() += 0.125f;  // a reference held across a call: MarkChanged after writing
+    held.MarkChanged();
+    same_as_fresh(actor, "MarkChanged");
+    // Another actor (a copy with other recurrent weights) through the same workspace, and back.
+    MoeActor other = actor;
+    other.lstm().weight_hh().value.array() -= 0.25f;
+    same_as_fresh(other, "another actor");
+    same_as_fresh(actor, "the first actor again");
+    actor = other;
+    same_as_fresh(actor, "assignment");
+    // A copied workspace: its buffer may start at another offset from a 64-byte boundary.
+    for (int i = 0; i < 4; ++i) {
+      std::vector<Matrix> shift(static_cast<std::size_t>(i), Matrix(1, 4));  // moves where malloc puts the copy
+      ActorWorkspace copied = reused;
+      actor.Infer(window, omega, &copied);
+      CHECK(std::memcmp(copied.mu.data(), fresh_mu(actor).data(), sizeof(float) * copied.mu.size()) == 0);
+    }
+    detail::SetKernelsForTesting(previous);
   }
 }

@@ -52,6 +52,13 @@ struct KernelTable {
                const float* b, KernelIndex ldb, float* c, KernelIndex ldc, bool accumulate);
   void (*lstm_step_forward)(const LstmStepForward& step);
   void (*lstm_step_backward)(const LstmStepBackward& step);
+  // The batch-1 recurrence on a copy of the weight laid out in the order the product reads it
+  // (null in a copy without one; then `gemm` serves). packed_floats(n, k) floats at a 64-byte
+  // aligned address; pack_nt fills them from B (n x k, row-major); gemm_1xnt_packed computes
+  // c (1 x n) = a (1 x k) B^T with exactly the operations `gemm` does for that product.
+  KernelIndex (*packed_floats)(KernelIndex n, KernelIndex k);
+  void (*pack_nt)(KernelIndex n, KernelIndex k, const float* b, KernelIndex ldb, float* packed);
+  void (*gemm_1xnt_packed)(KernelIndex n, KernelIndex k, const float* a, const float* packed, float* c);
 };
 
 // The portable kernels: always built, run on any CPU the library was compiled for.

@@ -186,6 +186,12 @@ void LstmStepBackwardImpl(const LstmStepBackward& s) {
 
 }  // namespace
 
-const KernelTable kTable = {COOPNAV_KERNEL_ISA_NAME, &Gemm, &LstmStepForwardImpl, &LstmStepBackwardImpl};
+#ifdef COOPNAV_KERNEL_FEW_ROWS
+const KernelTable kTable = {COOPNAV_KERNEL_ISA_NAME, &Gemm, &LstmStepForwardImpl, &LstmStepBackwardImpl,
+                            &PackedFloats, &PackTransposed, &OneRowTimesPacked};
+#else
+const KernelTable kTable = {COOPNAV_KERNEL_ISA_NAME, &Gemm, &LstmStepForwardImpl, &LstmStepBackwardImpl,
+                            nullptr, nullptr, nullptr};
+#endif
 
 }  // namespace coopnav::nn::detail::COOPNAV_KERNEL_NS

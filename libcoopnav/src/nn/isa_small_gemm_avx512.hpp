@@ -157,5 +157,48 @@ inline void FewRowsTimesTransposed(std::ptrdiff_t m, std::ptrdiff_t n, std::ptrd
   }
 }
 
+// The batch-1 recurrence (one row of A against the whole W_hh, every step of the LSTM) reads B
+// 16 rows at a time in chunks of 16 floats: 16 streams 512 bytes apart, each load split across
+// two cache lines when B is not 64-byte aligned (Eigen aligns to 32). A copy in that reading
+// order, 64-byte aligned, turns them into one aligned stream from the L2 cache: panel p (rows
+// 16p..16p+15), chunk q (floats 16q..16q+15) of row r at packed + (p * chunks + q) * 256 + 16 r,
+// zero where B has no row or column. The arithmetic is OneBySixteen's: the same products, added
+// to the same accumulators in the same order, and the same SumEachOf16.
+inline std::ptrdiff_t PackedFloats(std::ptrdiff_t n, std::ptrdiff_t k) { return (n + 15) / 16 * ((k + 15) / 16) * 256; }
+
+inline void PackTransposed(std::ptrdiff_t n, std::ptrdiff_t k, const float* b, std::ptrdiff_t ldb, float* packed) {
+  const std::ptrdiff_t chunks = (k + 15) / 16;
+  for (std::ptrdiff_t p = 0; p < (n + 15) / 16; ++p) {
+    for (std::ptrdiff_t q = 0; q < chunks; ++q) {
+      const __mmask16 mask = FirstLanes(k - 16 * q);
+      float* out = packed + (p * chunks + q) * 256;
+      for (std::ptrdiff_t r = 0; r < 16; ++r) {
+        const std::ptrdiff_t row = 16 * p + r;
+        const __m512 v = row < n ? _mm512_maskz_loadu_ps(mask, b + row * ldb + 16 * q) : _mm512_setzero_ps();
+        _mm512_store_ps(out + 16 * r, v);
+      }
+    }
+  }
+}
+
+inline void OneRowTimesPacked(std::ptrdiff_t n, std::ptrdiff_t k, const float* a, const float* packed, float* c) {
+  const std::ptrdiff_t chunks = (k + 15) / 16;
+  for (std::ptrdiff_t j0 = 0; j0 < n; j0 += 16) {
+    const float* panel = packed + (j0 / 16) * chunks * 256;
+    __m512 acc[16];
+#pragma GCC unroll 16
+    for (int r = 0; r < 16; ++r) acc[r] = _mm512_setzero_ps();
+    for (std::ptrdiff_t q = 0; q < chunks; ++q) {
+      // Past k, A's lanes are zero (as in Dots16's masked tail) and so are the packed ones.
+      const __m512 x = _mm512_maskz_loadu_ps(FirstLanes(k - 16 * q), a + 16 * q);
+      const float* p = panel + q * 256;
+#pragma GCC unroll 16
+      for (int r = 0; r < 16; ++r) acc[r] = _mm512_fmadd_ps(_mm512_load_ps(p + 16 * r), x, acc[r]);
+    }
+    const std::ptrdiff_t rows = n - j0 < 16 ? n - j0 : 16;
+    _mm512_mask_storeu_ps(c + j0, FirstLanes(rows), SumEachOf16(acc));
+  }
+}
+
 }  // namespace
 }  // namespace coopnav::nn::detail::isa_v4

@@ -46,6 +46,7 @@ void InitUniform(float bound, Rng& rng, Parameter* p) {
   for (Index i = 0; i < p->value.size(); ++i) {
     p->value.data()[i] = static_cast<float>(rng.Uniform(-bound, bound));
   }
+  p->MarkChanged();
 }
 
 // ---- Linear ------------------------------------------------------------------------------------
@@ -136,8 +137,13 @@ const Matrix& Lstm::Infer(const Matrix& x, Index steps, LstmWorkspace* ws) const
                                           << "-step sequences of " << weight_ih_.value.cols() << " features");
   static_assert(sizeof(ws->buffers) / sizeof(ws->buffers[0]) == detail::kLstmBufferCount, "LstmWorkspace size");
   detail::LstmBuffers buffers = detail::LstmBuffersOf(ws->buffers);
+  const float* packed =
+      x.rows() == steps ? detail::PackedRecurrentWeightFor(
+                              weight_hh_.value, weight_hh_.version, steps,
+                              {ws->packed_w_hh, ws->packed_version, ws->packed_kernels, ws->packed_offset})
+                        : nullptr;
   detail::LstmForward(x, steps, weight_ih_.value, weight_hh_.value, bias_ih_.value, bias_hh_.value, &buffers,
-                      &ws->h_last);
+                      &ws->h_last, packed);
   return ws->h_last;
 }
 

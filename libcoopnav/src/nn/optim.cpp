@@ -68,6 +68,7 @@ float Adam::Step() {
     m = b1 * m + (1.0f - b1) * g;
     v = b2 * v + (1.0f - b2) * g.square();
     p.value.array() -= step_size * m / (v.sqrt() * inv_sqrt_bc2 + eps);
+    p.MarkChanged();
   }
   return norm;
 }
@@ -139,6 +140,7 @@ void PolyakUpdate(const Module& source, float tau, Module* target) {
                                                         << s.cols() << " in the source but \"" << dst[k].name
                                                         << "\" " << d.rows() << "x" << d.cols() << " in the target");
     d = (1.0f - tau) * d + tau * s;
+    dst[k].parameter->MarkChanged();
   }
 }
 

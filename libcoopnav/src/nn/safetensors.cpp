@@ -255,6 +255,7 @@ void AssignModuleTensors(const TensorMap& tensors, const std::string& prefix, co
   for (auto& p : params) {
     const Tensor& t = tensors.at(prefix + p.name);
     std::copy(t.data.begin(), t.data.end(), p.parameter->value.data());
+    p.parameter->MarkChanged();
     p.parameter->grad.setZero(p.parameter->value.rows(), p.parameter->value.cols());
   }
 }

@@ -3,6 +3,7 @@
 #include "coopnav/nn/tape.hpp"
 
 #include <algorithm>
+#include <atomic>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/nn/ops.hpp"
@@ -15,6 +16,12 @@ using detail::OpCode;
 
 Parameter::Parameter(Index rows, Index cols, std::vector<std::int64_t> torch_shape)
     : value(Matrix::Zero(rows, cols)), grad(Matrix::Zero(rows, cols)), shape(std::move(torch_shape)) {}
+
+std::uint64_t Parameter::NewParameterVersion() {
+  // Only uniqueness matters (no ordering with other memory), hence relaxed.
+  static std::atomic<std::uint64_t> counter{0};
+  return counter.fetch_add(1, std::memory_order_relaxed) + 1;
+}
 
 const Matrix& Var::value() const {
   COOPNAV_THROW_UNLESS(tape_ != nullptr, "nn::Var: used before being assigned");

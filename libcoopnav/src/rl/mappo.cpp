@@ -286,6 +286,7 @@ MappoLearner::MappoLearner(const MappoConfig& config, int num_agents, Rng& rng)
       a->mlp = nn::Mlp({kMappoObsDim, h, h, kActionDim}, init);
     }
     a->log_std.value.setConstant(config_.initial_log_std);
+    a->log_std.MarkChanged();
     a->log_std.grad.setZero();
     for (const nn::NamedParameter& p : a->mlp.NamedParameters()) params.push_back(p);
     params.push_back({"log_std", &a->log_std});
@@ -688,6 +689,7 @@ void MappoLearner::LoadStateTensors(const nn::TensorMap& tensors, const std::str
     COOPNAV_THROW_UNLESS(ls.data.size() == static_cast<std::size_t>(kActionDim),
                          source << ": log_std" << p << ": expected shape [" << kActionDim << "]");
     for (int j = 0; j < kActionDim; ++j) a.log_std.value(0, j) = ls.data[static_cast<std::size_t>(j)];
+    a.log_std.MarkChanged();
     a.adam->LoadStateTensors(tensors, "actor_adam" + p + ".", source);
   }
   nn::AssignModuleTensors(tensors, "critic.", source, &critic_);

@@ -47,6 +47,7 @@ MasacLearner::MasacLearner(const MasacConfig& config, int num_agents, Rng& rng)
     if (AveragesActor()) agent->averaged = agent->policy;
     agent->adam = std::make_unique<nn::Adam>(agent->policy.network().NamedParameters(), actor_adam);
     agent->log_alpha.value(0, 0) = std::log(config_.initial_alpha);
+    agent->log_alpha.MarkChanged();
     agent->log_alpha.grad.setZero();
     agent->alpha_adam = std::make_unique<nn::Adam>(
         std::vector<nn::NamedParameter>{{"log_alpha", &agent->log_alpha}}, alpha_adam);
@@ -358,6 +359,7 @@ void MasacLearner::LoadStateTensors(const nn::TensorMap& tensors, const std::str
     const nn::Tensor& la = Need(tensors, p + "log_alpha", source);
     COOPNAV_THROW_UNLESS(la.data.size() == 1, source << ": " << p << "log_alpha: expected shape [1]");
     a.log_alpha.value(0, 0) = la.data[0];
+    a.log_alpha.MarkChanged();
     a.alpha_adam->LoadStateTensors(tensors, p + "alpha_adam.", source);
     a.rng.set_state(RngFromTensor(Need(tensors, p + "rng", source), source, p + "rng"));
   }

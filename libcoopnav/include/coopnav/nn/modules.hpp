@@ -109,6 +109,13 @@ class Mlp : public Module {
 struct LstmWorkspace {
   Matrix buffers[8];  // internal: the fused kernel's buffers
   Matrix h_last;  // (batch x H) the result
+  // Internal: at batch 1 on kernels that have one (AVX-512), W_hh in the order the recurrence
+  // reads it, 64-byte aligned, kept between calls; valid while the weight's Parameter::version,
+  // the kernels and the start offset inside `packed_w_hh` are those recorded here.
+  Matrix packed_w_hh;
+  std::uint64_t packed_version = 0;  // 0: nothing packed
+  const void* packed_kernels = nullptr;
+  Index packed_offset = 0;  // floats from packed_w_hh.data() to the 64-byte aligned copy
 };
 
 // One-layer torch.nn.LSTM(in, hidden, batch_first=True) with zero initial state, returning the
@@ -124,12 +131,24 @@ class Lstm : public Module {
   void CollectParameters(const std::string& prefix, std::vector<NamedParameter>* out) override;
 
   Index hidden() const { return weight_hh_.value.cols(); }
-  Parameter& weight_ih() { return weight_ih_; }
-  Parameter& weight_hh() { return weight_hh_; }
-  Parameter& bias_ih() { return bias_ih_; }
-  Parameter& bias_hh() { return bias_hh_; }
+  // Mutable access counts as a change (Parameter::MarkChanged), so a write through the returned
+  // reference before the next Infer is seen by Infer's kept copy of W_hh. A reference held
+  // across an Infer call must be followed by MarkChanged after writing.
+  Parameter& weight_ih() { return Changed(&weight_ih_); }
+  Parameter& weight_hh() { return Changed(&weight_hh_); }
+  Parameter& bias_ih() { return Changed(&bias_ih_); }
+  Parameter& bias_hh() { return Changed(&bias_hh_); }
+  const Parameter& weight_ih() const { return weight_ih_; }
+  const Parameter& weight_hh() const { return weight_hh_; }
+  const Parameter& bias_ih() const { return bias_ih_; }
+  const Parameter& bias_hh() const { return bias_hh_; }
 
  private:
+  static Parameter& Changed(Parameter* p) {
+    p->MarkChanged();
+    return *p;
+  }
+
   Parameter weight_ih_;  // (4H x in)
   Parameter weight_hh_;  // (4H x H)
   Parameter bias_ih_;    // (1 x 4H)

@@ -25,13 +25,25 @@ using Index = Eigen::Index;
 // A trainable tensor. `value` and `grad` have the same (rows x cols) shape; `shape` is the
 // tensor's shape in checkpoints, as PyTorch names it (a bias is stored here as 1 x out and has
 // shape [out]).
+//
+// `version` names the contents of `value`: a number taken from one process-wide counter, so no
+// two different contents ever share one (a copy of a Parameter has its contents and so its
+// version). Whoever writes `value` calls MarkChanged() afterwards (Adam::Step, PolyakUpdate,
+// AssignModuleTensors, InitUniform and the learners' own writes do); copies derived from `value`
+// and kept between calls (Lstm::Infer's batch-1 copy of W_hh) are refreshed when it moves.
 struct Parameter {
   Parameter() = default;
   Parameter(Index rows, Index cols, std::vector<std::int64_t> torch_shape);
 
+  void MarkChanged() { version = NewParameterVersion(); }
+
   Matrix value;
   Matrix grad;
   std::vector<std::int64_t> shape;
+  std::uint64_t version = NewParameterVersion();
+
+  // The next number of the process-wide counter (thread-safe; never 0).
+  static std::uint64_t NewParameterVersion();
 };
 
 class Tape;
