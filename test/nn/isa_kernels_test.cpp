@@ -333,10 +333,70 @@ TEST_CASE("The packed batch-1 recurrence gives the bits of the AVX-512 GEMM it r
     std::vector<float> packed(static_cast<std::size_t>(v4.packed_floats(g.n, g.k)) + 16);
     float* p = packed.data();
     while (reinterpret_cast<std::uintptr_t>(p) % 64 != 0) ++p;
-    v4.pack_nt(g.n, g.k, o.b.data(), o.b.outerStride(), p);
+    v4.pack_nt(g.n, g.k, o.b.data(), o.b.outerStride(), 0, p);
     Matrix got = o.c0;
     v4.gemm_1xnt_packed(g.n, g.k, o.a.data(), p, got.data());
     REQUIRE(std::memcmp(got.data(), expected.data(), sizeof(float) * static_cast<std::size_t>(g.n)) == 0);
+  }
+}
+
+TEST_CASE("The batch-1 input projection on transposed panels gives the bits of the AVX-512 GEMM it replaces",
+          "[nn][isa][lstm]") {
+  REQUIRE(detail::PortableKernels().pack_t == nullptr);  // the portable path never packs
+  if (!HaveAvx512()) return;
+  const KernelTable& v4 = *detail::Avx512Kernels();
+  REQUIRE(v4.pack_t != nullptr);
+  Rng rng(34);
+  for (const GemmCase g : {GemmCase{16, 512, 128}, GemmCase{16, 128, 33}, GemmCase{1, 1, 1}, GemmCase{3, 17, 5},
+                           GemmCase{4, 16, 16}, GemmCase{5, 33, 31}, GemmCase{13, 100, 200}, GemmCase{16, 48, 47},
+                           GemmCase{7, 64, 17}}) {
+    CAPTURE(g.m, g.n, g.k);
+    const GemmOperands o = MakeOperands(rng, GemmOp::kNT, g);
+    const Matrix expected = RunGemm(v4, GemmOp::kNT, g, o, false);
+    std::vector<float> packed(static_cast<std::size_t>(v4.packed_t_floats(g.n, g.k)) + 16);
+    float* p = packed.data();
+    while (reinterpret_cast<std::uintptr_t>(p) % 64 != 0) ++p;
+    v4.pack_t(g.n, g.k, o.b.data(), o.b.outerStride(), p);
+    // The layout itself: panel j / 16, row kk, lane j % 16 holds B(j, kk).
+    bool layout = true;
+    for (Index j = 0; j < g.n; ++j) {
+      for (Index kk = 0; kk < g.k; ++kk) layout = layout && p[((j / 16) * g.k + kk) * 16 + j % 16] == o.b(j, kk);
+    }
+    CHECK(layout);
+    Matrix got = o.c0;
+    v4.gemm_rows_packed_t(g.m, g.n, g.k, o.a.data(), o.a.outerStride(), p, got.data(), got.outerStride());
+    const Matrix got_c = got.leftCols(g.n);
+    REQUIRE(std::memcmp(got_c.data(), expected.data(), sizeof(float) * static_cast<std::size_t>(expected.size())) == 0);
+    CHECK(got.rightCols(2) == o.c0.rightCols(2));  // nothing written past n
+  }
+}
+
+// Lstm::Infer at batch 1 runs on the kept copies (the transposed-panel input projection, the
+// fused product-and-gate step, or the plain packed product when H is not a multiple of 16); the
+// tape's LstmLastHidden runs on the unpacked weights. The same numbers, bit for bit.
+TEST_CASE("Batch-1 LSTM inference on the packed weights equals the tape's LSTM bit for bit", "[nn][isa][lstm]") {
+  for (const KernelTable* table :
+       {&detail::PortableKernels(), detail::Avx512Available() ? detail::Avx512Kernels() : nullptr}) {
+    if (!table) continue;
+    const KernelTable* previous = detail::SetKernelsForTesting(table);
+    Rng rng(35);
+    for (const Index hidden : {24, 32, 128}) {
+      for (const Index steps : {3, 6, 16, 17}) {
+        CAPTURE(table->isa, hidden, steps);
+        const Index in = hidden == 128 ? 128 : 13;
+        Lstm lstm(in, hidden, rng);
+        const Matrix x = RandomMatrix(rng, steps, in);
+        Tape tape;
+        const Var h = lstm.Forward(tape, tape.Constant(x), steps);
+        LstmWorkspace ws;
+        const Matrix& got = lstm.Infer(x, steps, &ws);
+        CHECK((ws.packed_w_hh.version != 0) == (table->pack_nt != nullptr));
+        CHECK((ws.packed_w_ih.version != 0) == (table->pack_t != nullptr && steps <= 16));
+        REQUIRE(got.rows() == 1);
+        CHECK(std::memcmp(got.data(), h.value().data(), sizeof(float) * static_cast<std::size_t>(hidden)) == 0);
+      }
+    }
+    detail::SetKernelsForTesting(previous);
   }
 }
 
@@ -420,11 +480,13 @@ TEST_CASE("Batch-1 inference's kept copy of W_hh follows every writer of the wei
     };
     actor.Infer(window, omega, &reused);
     const bool packs = table->pack_nt != nullptr;
-    CHECK((reused.lstm.packed_version != 0) == packs);
-    // A second call on the same weights reuses the copy.
-    const std::uint64_t packed = reused.lstm.packed_version;
+    CHECK((reused.lstm.packed_w_hh.version != 0) == packs);
+    CHECK((reused.lstm.packed_w_ih.version != 0) == packs);
+    // A second call on the same weights reuses the copies.
+    const std::uint64_t packed_ih = reused.lstm.packed_w_ih.version, packed_hh = reused.lstm.packed_w_hh.version;
     actor.Infer(window, omega, &reused);
-    CHECK(reused.lstm.packed_version == packed);
+    CHECK(reused.lstm.packed_w_ih.version == packed_ih);
+    CHECK(reused.lstm.packed_w_hh.version == packed_hh);
 
     Tape tape;
     const ActorOutput y = actor.Forward(tape, tape.Constant(window), tape.Constant(omega));

@@ -14,7 +14,7 @@ using namespace coopnav::nn::detail;
 
 namespace {
 // A table that is never called: only its address and name are compared.
-const KernelTable kStandIn = {"stand-in", nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
+const KernelTable kStandIn = {"stand-in", nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
 }  // namespace
 
 TEST_CASE("COOPNAV_ISA unset or auto picks the AVX-512 kernels only when they exist and the CPU runs them",

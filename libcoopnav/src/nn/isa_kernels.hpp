@@ -54,12 +54,29 @@ struct KernelTable {
   void (*lstm_step_backward)(const LstmStepBackward& step);
   // The batch-1 recurrence on a copy of the weight laid out in the order the product reads it
   // (null in a copy without one; then `gemm` serves). packed_floats(n, k) floats at a 64-byte
-  // aligned address; pack_nt fills them from B (n x k, row-major); gemm_1xnt_packed computes
-  // c (1 x n) = a (1 x k) B^T with exactly the operations `gemm` does for that product.
+  // aligned address; pack_nt fills them from B (n x k, row-major), with gate_panels 0 for
+  // gemm_1xnt_packed, which computes c (1 x n) = a (1 x k) B^T with exactly the operations `gemm`
+  // does for that product, or LstmPackedGatePanels(H) for lstm_step_forward_packed.
   KernelIndex (*packed_floats)(KernelIndex n, KernelIndex k);
-  void (*pack_nt)(KernelIndex n, KernelIndex k, const float* b, KernelIndex ldb, float* packed);
+  void (*pack_nt)(KernelIndex n, KernelIndex k, const float* b, KernelIndex ldb, KernelIndex gate_panels, float* packed);
   void (*gemm_1xnt_packed)(KernelIndex n, KernelIndex k, const float* a, const float* packed, float* c);
+  // A step t > 0 of batch 1 on that copy: step.recurrent (a 4H scratch, written) =
+  // h_prev (1 x H) W_hh^T by gemm_1xnt_packed's operations, then lstm_step_forward's gate code,
+  // block by block (the same numbers as the two calls in turn).
+  void (*lstm_step_forward_packed)(const LstmStepForward& step, const float* h_prev, const float* packed_w_hh);
+  // The batch-1 input projection on a copy of B in transposed panels (null without one):
+  // packed_t_floats(n, k) floats at a 64-byte aligned address, filled by pack_t from B (n x k);
+  // gemm_rows_packed_t computes C (m x n) = A (m x k) B^T for m <= 16 with the numbers of
+  // `gemm` (kNT, not accumulating) for that product.
+  KernelIndex (*packed_t_floats)(KernelIndex n, KernelIndex k);
+  void (*pack_t)(KernelIndex n, KernelIndex k, const float* b, KernelIndex ldb, float* packed);
+  void (*gemm_rows_packed_t)(KernelIndex m, KernelIndex n, KernelIndex k, const float* a, KernelIndex lda,
+                             const float* packed, float* c, KernelIndex ldc);
 };
+
+// How lstm_step_forward_packed wants W_hh (4H x H) packed: H / 16 panels of 16 rows per gate
+// side by side when H is a multiple of 16, else in plain order (0).
+inline KernelIndex LstmPackedGatePanels(KernelIndex hidden) { return hidden % 16 == 0 ? hidden / 16 : 0; }
 
 // The portable kernels: always built, run on any CPU the library was compiled for.
 const KernelTable& PortableKernels();

@@ -184,14 +184,46 @@ void LstmStepBackwardImpl(const LstmStepBackward& s) {
   }
 }
 
+#ifdef COOPNAV_KERNEL_FEW_ROWS
+// A step t > 0 at batch 1 on the packed W_hh (KernelTable::lstm_step_forward_packed): when H is a
+// multiple of 16, each block of 16 hidden units takes the four panels of the recurrent product it
+// needs (gates i, f, g, o) and then its gate code, so the gate arithmetic runs while the next
+// panels stream in from the L2 cache. Each element gets the operations of gemm_1xnt_packed
+// followed by LstmStepForwardImpl: the same products and sums, and the same 16-float chunks of
+// the gate code (ForEachSpan's). W_hh is packed with gate_panels = H / 16 when H is a multiple of
+// 16, else without (LstmPackedGatePanels).
+void LstmStepForwardPackedImpl(const LstmStepForward& s, const float* h_prev, const float* packed_w_hh) {
+  const Index hidden = s.hidden, g4 = 4 * hidden;
+  float* rec = const_cast<float*>(s.recurrent);  // the step's scratch: written here, then read as the input
+  const GateForward f{s.gates + s.t * g4,
+                      rec,
+                      s.cells + (s.t - 1) * hidden,
+                      s.cells + s.t * hidden,
+                      s.tanh_cells + s.t * hidden,
+                      s.h_next,
+                      hidden};
+  if (LstmPackedGatePanels(hidden) == 0) {
+    OneRowTimesPacked(g4, hidden, h_prev, packed_w_hh, rec);
+    ForEachSpan(hidden, f);
+    return;
+  }
+  for (Index o = 0; o < hidden; o += 16) {
+    // W_hh packed with gate_panels = H / 16: the four panels of this block at slots 4 (o / 16) + q.
+    for (Index q = 0; q < 4; ++q) OneRowTimesPackedPanel(hidden, h_prev, packed_w_hh, 4 * (o / 16) + q, 16, rec + q * hidden + o);
+    f.template operator()<16>(o, 16);
+  }
+}
+#endif
+
 }  // namespace
 
 #ifdef COOPNAV_KERNEL_FEW_ROWS
 const KernelTable kTable = {COOPNAV_KERNEL_ISA_NAME, &Gemm, &LstmStepForwardImpl, &LstmStepBackwardImpl,
-                            &PackedFloats, &PackTransposed, &OneRowTimesPacked};
+                            &PackedFloats, &PackTransposed, &OneRowTimesPacked, &LstmStepForwardPackedImpl,
+                            &PackedTransposedFloats, &PackTransposedPanels, &FewRowsTimesPackedPanels};
 #else
 const KernelTable kTable = {COOPNAV_KERNEL_ISA_NAME, &Gemm, &LstmStepForwardImpl, &LstmStepBackwardImpl,
-                            nullptr, nullptr, nullptr};
+                            nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
 #endif
 
 }  // namespace coopnav::nn::detail::COOPNAV_KERNEL_NS

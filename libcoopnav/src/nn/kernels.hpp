@@ -83,23 +83,12 @@ inline constexpr int kLstmBufferCount = 8;
 inline LstmBuffers LstmBuffersOf(Matrix* m) { return LstmBuffers{m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7]}; }
 
 // Forward pass over `steps` steps; writes the last hidden state (B x H) to `h_last`.
-// `packed_w_hh`, when not null, is W_hh in the order KernelTable::gemm_1xnt_packed reads it
-// (batch 1 only), used for steps 1..K-1 instead of `w_hh` (the same numbers).
+// At batch 1 only, the copies of Lstm::Infer (the same numbers as w_ih and w_hh), or null:
+// `packed_w_ih` W_ih in KernelTable::pack_t's layout (steps <= 16), `packed_w_hh` W_hh in
+// pack_nt's with LstmPackedGatePanels(H).
 void LstmForward(const Matrix& x, Index steps, const Matrix& w_ih, const Matrix& w_hh,
                  const Matrix& b_ih, const Matrix& b_hh, LstmBuffers* buffers, Matrix* h_last,
-                 const float* packed_w_hh = nullptr);
-
-// Batch-1 inference's copy of W_hh kept between calls (LstmWorkspace::packed_*): returns it,
-// refilled first unless it holds `w_hh` at `version` for the kernels of this process, or null
-// when these kernels have no packed recurrence or it would not pay (fewer than 3 steps).
-struct PackedRecurrentWeight {
-  Matrix& storage;
-  std::uint64_t& version;
-  const void*& kernels;
-  Index& offset;
-};
-const float* PackedRecurrentWeightFor(const Matrix& w_hh, std::uint64_t version, Index steps,
-                                      PackedRecurrentWeight cache);
+                 const float* packed_w_ih = nullptr, const float* packed_w_hh = nullptr);
 
 // Backward pass from d loss / d h_last. Each output pointer may be null (input needs no
 // gradient); the others are accumulated into (+=).

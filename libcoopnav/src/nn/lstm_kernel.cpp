@@ -6,40 +6,13 @@
 // Backward keeps only the per-step dh GEMM inside the loop; the weight and input gradients are
 // three large GEMMs over all steps afterwards. The GEMMs and the gate code of each step run on
 // the kernels of this process (nn/isa.hpp); the loops, the biases and the sums stay here.
-#include <cstdint>
-
 #include "nn/kernels.hpp"
 
 namespace coopnav::nn::detail {
 
-const float* PackedRecurrentWeightFor(const Matrix& w_hh, std::uint64_t version, Index steps,
-                                      PackedRecurrentWeight cache) {
-  const KernelTable& kernels = Kernels();
-  // Each step reads all of W_hh from the L2 cache (256 KB at H = 128); from the packed copy that
-  // is one aligned stream. Packing costs about one step, so even refilled on every call (weights
-  // changing between calls) it pays from three steps on.
-  if (kernels.pack_nt == nullptr || steps < 3) return nullptr;
-  const Index n = w_hh.rows(), k = w_hh.cols();
-  const Index floats = kernels.packed_floats(n, k) + 16;  // + 16: room to start at a 64-byte boundary
-  if (cache.storage.size() != floats) cache.storage.resize(1, floats);
-  const auto address = reinterpret_cast<std::uintptr_t>(cache.storage.data());
-  const Index offset = static_cast<Index>((64 - address % 64) % 64 / sizeof(float));
-  float* packed = cache.storage.data() + offset;
-  // The version names the contents (Parameter::version), so a copy made from an equal weight
-  // (another actor copied from this one) serves too; a moved buffer (a copied workspace) may
-  // start at another offset, and another kernel table may read another layout.
-  if (cache.version != version || cache.kernels != &kernels || cache.offset != offset) {
-    kernels.pack_nt(n, k, w_hh.data(), w_hh.outerStride(), packed);
-    cache.version = version;
-    cache.kernels = &kernels;
-    cache.offset = offset;
-  }
-  return packed;
-}
-
 void LstmForward(const Matrix& x, Index steps, const Matrix& w_ih, const Matrix& w_hh,
                  const Matrix& b_ih, const Matrix& b_hh, LstmBuffers* buf, Matrix* h_last,
-                 const float* packed_w_hh) {
+                 const float* packed_w_ih, const float* packed_w_hh) {
   const KernelTable& kernels = Kernels();
   const Index hidden = w_hh.cols();
   const Index g4 = 4 * hidden;
@@ -47,7 +20,12 @@ void LstmForward(const Matrix& x, Index steps, const Matrix& w_ih, const Matrix&
   Matrix& gates = buf->gates;
   gates.resize(x.rows(), g4);
   // Input projection and both biases for every step in one GEMM.
-  Gemm(GemmOp::kNT, x, w_ih, &gates, false);
+  if (packed_w_ih) {
+    COOPNAV_ASSERT(batch == 1 && x.rows() <= 16);
+    kernels.gemm_rows_packed_t(x.rows(), g4, x.cols(), x.data(), x.outerStride(), packed_w_ih, gates.data(), g4);
+  } else {
+    Gemm(GemmOp::kNT, x, w_ih, &gates, false);
+  }
   buf->scratch.resize(batch, g4);
   // The summed biases go through a buffer row: a row expression would be evaluated into a
   // heap temporary.
@@ -61,9 +39,9 @@ void LstmForward(const Matrix& x, Index steps, const Matrix& w_ih, const Matrix&
 
   COOPNAV_ASSERT(packed_w_hh == nullptr || batch == 1);
   for (Index t = 0; t < steps; ++t) {
-    if (t > 0 && packed_w_hh) {
-      kernels.gemm_1xnt_packed(g4, hidden, buf->h_prev.data() + t * hidden, packed_w_hh, buf->scratch.data());
-    } else if (t > 0) {
+    // On the packed W_hh the product and the gate code run in one pass (below).
+    const bool packed_step = t > 0 && packed_w_hh;
+    if (t > 0 && !packed_step) {
       const ConstStridedMap h_t(buf->h_prev.data() + t * hidden, batch, hidden,
                                 Eigen::OuterStride<>(steps * hidden));
       Gemm(GemmOp::kNT, h_t, w_hh, &buf->scratch, false);
@@ -80,7 +58,11 @@ void LstmForward(const Matrix& x, Index steps, const Matrix& w_ih, const Matrix&
     step.tanh_cells = buf->tanh_cells.data();
     step.h_next = last ? h_last->data() : buf->h_prev.data() + (t + 1) * hidden;
     step.h_next_stride = last ? hidden : steps * hidden;
-    kernels.lstm_step_forward(step);
+    if (packed_step) {
+      kernels.lstm_step_forward_packed(step, buf->h_prev.data() + t * hidden, packed_w_hh);
+    } else {
+      kernels.lstm_step_forward(step);
+    }
   }
 }
 

@@ -3,6 +3,7 @@
 #include "coopnav/nn/modules.hpp"
 
 #include <cmath>
+#include <cstdint>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/nn/ops.hpp"
@@ -114,6 +115,32 @@ void Mlp::CollectParameters(const std::string& prefix, std::vector<NamedParamete
 
 // ---- Lstm --------------------------------------------------------------------------------------
 
+namespace {
+
+// The copy `kept` holds of `weight` (`floats` floats at a 64-byte boundary), refilled by `pack`
+// first unless it was made from this version of the weight for these kernels at this offset.
+// The version names the contents (Parameter::version), so a copy made from an equal weight
+// (another actor copied from this one) serves too; a copied workspace's buffer may start at
+// another offset, and another kernel table may read another layout.
+template <typename Pack>
+const float* KeptCopy(const Parameter& weight, Index floats, Pack&& pack, KeptWeightCopy* kept) {
+  const Index size = floats + 16;  // + 16: room to start at a 64-byte boundary
+  if (kept->storage.size() != size) kept->storage.resize(1, size);
+  const auto address = reinterpret_cast<std::uintptr_t>(kept->storage.data());
+  const Index offset = static_cast<Index>((64 - address % 64) % 64 / sizeof(float));
+  float* copy = kept->storage.data() + offset;
+  const void* kernels = &detail::Kernels();
+  if (kept->version != weight.version || kept->kernels != kernels || kept->offset != offset) {
+    pack(copy);
+    kept->version = weight.version;
+    kept->kernels = kernels;
+    kept->offset = offset;
+  }
+  return copy;
+}
+
+}  // namespace
+
 Lstm::Lstm(Index in_features, Index hidden, Rng& rng)
     : weight_ih_(4 * hidden, in_features, {4 * hidden, in_features}),
       weight_hh_(4 * hidden, hidden, {4 * hidden, hidden}),
@@ -137,13 +164,33 @@ const Matrix& Lstm::Infer(const Matrix& x, Index steps, LstmWorkspace* ws) const
                                           << "-step sequences of " << weight_ih_.value.cols() << " features");
   static_assert(sizeof(ws->buffers) / sizeof(ws->buffers[0]) == detail::kLstmBufferCount, "LstmWorkspace size");
   detail::LstmBuffers buffers = detail::LstmBuffersOf(ws->buffers);
-  const float* packed =
-      x.rows() == steps ? detail::PackedRecurrentWeightFor(
-                              weight_hh_.value, weight_hh_.version, steps,
-                              {ws->packed_w_hh, ws->packed_version, ws->packed_kernels, ws->packed_offset})
-                        : nullptr;
+  // Batch 1 (acting) on kernels that have them: W_ih and W_hh in the layouts their products read
+  // best, kept between calls. Each step reads all of W_hh from the L2 cache (256 KB at H = 128),
+  // from the packed copy as one aligned stream; packing costs about one step, so even refilled
+  // on every call (the weights changing between calls) it pays from three steps on.
+  const detail::KernelTable& kernels = detail::Kernels();
+  const bool batch_one = x.rows() == steps && steps >= 3;
+  const float* packed_w_ih = nullptr;
+  const float* packed_w_hh = nullptr;
+  if (batch_one && kernels.pack_t && steps <= 16) {  // <= 16 rows: the product gemm_rows_packed_t replaces
+    packed_w_ih = KeptCopy(weight_ih_, kernels.packed_t_floats(weight_ih_.value.rows(), weight_ih_.value.cols()),
+                           [&](float* out) {
+                             kernels.pack_t(weight_ih_.value.rows(), weight_ih_.value.cols(), weight_ih_.value.data(),
+                                            weight_ih_.value.outerStride(), out);
+                           },
+                           &ws->packed_w_ih);
+  }
+  if (batch_one && kernels.pack_nt) {
+    const Index n = weight_hh_.value.rows(), k = weight_hh_.value.cols();
+    packed_w_hh = KeptCopy(weight_hh_, kernels.packed_floats(n, k),
+                           [&](float* out) {
+                             kernels.pack_nt(n, k, weight_hh_.value.data(), weight_hh_.value.outerStride(),
+                                             detail::LstmPackedGatePanels(k), out);
+                           },
+                           &ws->packed_w_hh);
+  }
   detail::LstmForward(x, steps, weight_ih_.value, weight_hh_.value, bias_ih_.value, bias_hh_.value, &buffers,
-                      &ws->h_last, packed);
+                      &ws->h_last, packed_w_ih, packed_w_hh);
   return ws->h_last;
 }
 

@@ -105,17 +105,23 @@ class Mlp : public Module {
   std::vector<Linear> layers_;
 };
 
+// Internal: a weight copied into the layout a kernel reads, 64-byte aligned, kept between calls;
+// valid while the weight's Parameter::version, the kernel table and the start offset inside
+// `storage` are the ones recorded here.
+struct KeptWeightCopy {
+  Matrix storage;
+  std::uint64_t version = 0;  // 0: nothing kept
+  const void* kernels = nullptr;
+  Index offset = 0;  // floats from storage.data() to the aligned copy
+};
+
 // Scratch for Lstm::Infer.
 struct LstmWorkspace {
   Matrix buffers[8];  // internal: the fused kernel's buffers
   Matrix h_last;  // (batch x H) the result
-  // Internal: at batch 1 on kernels that have one (AVX-512), W_hh in the order the recurrence
-  // reads it, 64-byte aligned, kept between calls; valid while the weight's Parameter::version,
-  // the kernels and the start offset inside `packed_w_hh` are those recorded here.
-  Matrix packed_w_hh;
-  std::uint64_t packed_version = 0;  // 0: nothing packed
-  const void* packed_kernels = nullptr;
-  Index packed_offset = 0;  // floats from packed_w_hh.data() to the 64-byte aligned copy
+  // Internal: at batch 1 on kernels that have them (AVX-512), W_ih and W_hh in the layouts the
+  // input projection and the recurrence read.
+  KeptWeightCopy packed_w_ih, packed_w_hh;
 };
 
 // One-layer torch.nn.LSTM(in, hidden, batch_first=True) with zero initial state, returning the
