@@ -125,7 +125,10 @@ namespace {
 template <typename Pack>
 const float* KeptCopy(const Parameter& weight, Index floats, Pack&& pack, KeptWeightCopy* kept) {
   const Index size = floats + 16;  // + 16: room to start at a 64-byte boundary
-  if (kept->storage.size() != size) kept->storage.resize(1, size);
+  if (kept->storage.size() != size) {
+    kept->storage.resize(1, size);
+    kept->version = 0;  // a new buffer holds nothing yet
+  }
   const auto address = reinterpret_cast<std::uintptr_t>(kept->storage.data());
   const Index offset = static_cast<Index>((64 - address % 64) % 64 / sizeof(float));
   float* copy = kept->storage.data() + offset;
