@@ -11,7 +11,8 @@
 namespace coopnav::nn::detail {
 
 void LstmForward(const Matrix& x, Index steps, const Matrix& w_ih, const Matrix& w_hh,
-                 const Matrix& b_ih, const Matrix& b_hh, LstmBuffers* buf, Matrix* h_last) {
+                 const Matrix& b_ih, const Matrix& b_hh, LstmBuffers* buf, Matrix* h_last,
+                 const float* packed_w_ih, const float* packed_w_hh) {
   const KernelTable& kernels = Kernels();
   const Index hidden = w_hh.cols();
   const Index g4 = 4 * hidden;
@@ -19,7 +20,12 @@ void LstmForward(const Matrix& x, Index steps, const Matrix& w_ih, const Matrix&
   Matrix& gates = buf->gates;
   gates.resize(x.rows(), g4);
   // Input projection and both biases for every step in one GEMM.
-  Gemm(GemmOp::kNT, x, w_ih, &gates, false);
+  if (packed_w_ih) {
+    COOPNAV_ASSERT(batch == 1 && x.rows() <= 16);
+    kernels.gemm_rows_packed_t(x.rows(), g4, x.cols(), x.data(), x.outerStride(), packed_w_ih, gates.data(), g4);
+  } else {
+    Gemm(GemmOp::kNT, x, w_ih, &gates, false);
+  }
   buf->scratch.resize(batch, g4);
   // The summed biases go through a buffer row: a row expression would be evaluated into a
   // heap temporary.
@@ -31,8 +37,11 @@ void LstmForward(const Matrix& x, Index steps, const Matrix& w_ih, const Matrix&
   h_last->resize(batch, hidden);
   for (Index b = 0; b < batch; ++b) buf->h_prev.row(b * steps).setZero();
 
+  COOPNAV_ASSERT(packed_w_hh == nullptr || batch == 1);
   for (Index t = 0; t < steps; ++t) {
-    if (t > 0) {
+    // On the packed W_hh the product and the gate code run in one pass (below).
+    const bool packed_step = t > 0 && packed_w_hh;
+    if (t > 0 && !packed_step) {
       const ConstStridedMap h_t(buf->h_prev.data() + t * hidden, batch, hidden,
                                 Eigen::OuterStride<>(steps * hidden));
       Gemm(GemmOp::kNT, h_t, w_hh, &buf->scratch, false);
@@ -49,7 +58,11 @@ void LstmForward(const Matrix& x, Index steps, const Matrix& w_ih, const Matrix&
     step.tanh_cells = buf->tanh_cells.data();
     step.h_next = last ? h_last->data() : buf->h_prev.data() + (t + 1) * hidden;
     step.h_next_stride = last ? hidden : steps * hidden;
-    kernels.lstm_step_forward(step);
+    if (packed_step) {
+      kernels.lstm_step_forward_packed(step, buf->h_prev.data() + t * hidden, packed_w_hh);
+    } else {
+      kernels.lstm_step_forward(step);
+    }
   }
 }
 

@@ -105,10 +105,23 @@ class Mlp : public Module {
   std::vector<Linear> layers_;
 };
 
+// Internal: a weight copied into the layout a kernel reads, 64-byte aligned, kept between calls;
+// valid while the weight's Parameter::version, the kernel table and the start offset inside
+// `storage` are the ones recorded here.
+struct KeptWeightCopy {
+  Matrix storage;
+  std::uint64_t version = 0;  // 0: nothing kept
+  const void* kernels = nullptr;
+  Index offset = 0;  // floats from storage.data() to the aligned copy
+};
+
 // Scratch for Lstm::Infer.
 struct LstmWorkspace {
   Matrix buffers[8];  // internal: the fused kernel's buffers
   Matrix h_last;  // (batch x H) the result
+  // Internal: at batch 1 on kernels that have them (AVX-512), W_ih and W_hh in the layouts the
+  // input projection and the recurrence read.
+  KeptWeightCopy packed_w_ih, packed_w_hh;
 };
 
 // One-layer torch.nn.LSTM(in, hidden, batch_first=True) with zero initial state, returning the
@@ -124,12 +137,24 @@ class Lstm : public Module {
   void CollectParameters(const std::string& prefix, std::vector<NamedParameter>* out) override;
 
   Index hidden() const { return weight_hh_.value.cols(); }
-  Parameter& weight_ih() { return weight_ih_; }
-  Parameter& weight_hh() { return weight_hh_; }
-  Parameter& bias_ih() { return bias_ih_; }
-  Parameter& bias_hh() { return bias_hh_; }
+  // Mutable access counts as a change (Parameter::MarkChanged), so a write through the returned
+  // reference before the next Infer is seen by Infer's kept copy of W_hh. A reference held
+  // across an Infer call must be followed by MarkChanged after writing.
+  Parameter& weight_ih() { return Changed(&weight_ih_); }
+  Parameter& weight_hh() { return Changed(&weight_hh_); }
+  Parameter& bias_ih() { return Changed(&bias_ih_); }
+  Parameter& bias_hh() { return Changed(&bias_hh_); }
+  const Parameter& weight_ih() const { return weight_ih_; }
+  const Parameter& weight_hh() const { return weight_hh_; }
+  const Parameter& bias_ih() const { return bias_ih_; }
+  const Parameter& bias_hh() const { return bias_hh_; }
 
  private:
+  static Parameter& Changed(Parameter* p) {
+    p->MarkChanged();
+    return *p;
+  }
+
   Parameter weight_ih_;  // (4H x in)
   Parameter weight_hh_;  // (4H x H)
   Parameter bias_ih_;    // (1 x 4H)
