@@ -80,6 +80,6 @@ TEST_CASE("Validate checks a config built in code against the same field list as
   p.epochs = 0;
   CHECK_THROWS_WITH(p.Validate(), Contains("MappoConfig: /epochs: expected an integer in [1, 10000], got 0"));
   p = coopnav::MappoConfig{};
-  p.clip_ratio = 1.0f;  // within the list's [0, 10], outside the open interval the rule states
+  p.clip_ratio = 1.0f;  // within the list's closed [0, 1], outside the open interval the rule states
   CHECK_THROWS_WITH(p.Validate(), Contains("/clip_ratio: expected in (0, 1)"));
 }

@@ -12,9 +12,7 @@
 // a->Rule(...) calls, run by the reader after the whole object was read.
 #pragma once
 
-#include <cmath>
 #include <cstdint>
-#include <sstream>
 #include <functional>
 #include <string>
 #include <utility>
@@ -137,67 +135,41 @@ class JsonWriteArchive {
   Json json_ = Json::object();
 };
 
-// Checks a struct built in code against its field list, in the reader's words: every number
-// finite and within its bounds (a float against the bounds as floats), every list's own rules;
-// sections recursively. Cross-field rules are not run (they need the JSON; each struct's
-// Validate() states its own). Throws naming `where` and the field's pointer, e.g.
+// Checks a struct built in code against its field list with the reader's own checks
+// (JsonView::NumberIn / IntegerIn, so the same words): every number finite and within its
+// bounds, a float against the bounds as floats. For flat lists of numbers and switches (the
+// learners' configs); cross-field rules are the struct's Validate()'s. Throws naming `where` and
+// the field's pointer, e.g.
 //   MasacConfig: /window: expected an integer in [1, 1024], got 0
 class FieldCheckArchive {
  public:
   explicit FieldCheckArchive(std::string where) : where_(std::move(where)) {}
 
-  void Visit(const char* name, double* v, double lo, double hi, const char* /*doc*/) { Number(name, *v, lo, hi); }
+  void Visit(const char* name, double* v, double lo, double hi, const char* /*doc*/) { View(name, *v).NumberIn(lo, hi); }
   void Visit(const char* name, float* v, double lo, double hi, const char* /*doc*/) {
-    Number(name, *v, static_cast<float>(lo), static_cast<float>(hi));
+    View(name, *v).NumberIn(static_cast<float>(lo), static_cast<float>(hi));
   }
-  void Visit(const char* name, int* v, std::int64_t lo, std::int64_t hi, const char* /*doc*/) { Integer(name, *v, lo, hi); }
-  void Visit(const char* name, std::uint64_t* v, std::int64_t lo, std::int64_t hi, const char* /*doc*/) {
-    if (*v > static_cast<std::uint64_t>(hi)) Fail(name, "integer out of range: " + std::to_string(*v));
-    Integer(name, static_cast<std::int64_t>(*v), lo, hi);
+  template <typename I>
+  void Visit(const char* name, I* v, std::int64_t lo, std::int64_t hi, const char* /*doc*/) {
+    View(name, *v).IntegerIn(lo, hi);
   }
   void Visit(const char* /*name*/, bool* /*v*/, const char* /*doc*/) {}
   template <typename E>
   void VisitEnum(const char* /*name*/, E* /*v*/, const EnumNames<E>& /*names*/, const char* /*doc*/) {}
-  void VisitList(const char* name, std::vector<std::string>* v, const char* /*doc*/, const char* if_empty = nullptr,
-                 StringCheck check = nullptr) {
-    if (if_empty != nullptr && v->empty()) Fail(name, if_empty);
-    if (check == nullptr) return;
-    for (std::size_t i = 0; i < v->size(); ++i) {
-      try {
-        check((*v)[i]);
-      } catch (const Error& e) {
-        Fail((std::string(name) + "/" + std::to_string(i)).c_str(), e.what());
-      }
-    }
-  }
-  template <typename T>
-  void VisitSection(const char* name, T* section, const char* /*doc*/) {
-    FieldCheckArchive a(where_ + "/" + name);
-    Serialize(&a, section);
-  }
   void Ignore(const char* /*name*/, const char* /*doc*/) {}
   template <typename F>
   void Rule(F&& /*rule*/) {}
 
  private:
-  [[noreturn]] void Fail(const char* name, const std::string& what) const {
-    COOPNAV_THROW(where_ << ": /" << name << ": " << what);
-  }
+  // The value as the reader would see it, at its pointer.
   template <typename T>
-  void Number(const char* name, T v, T lo, T hi) const {
-    if (!std::isfinite(v)) Fail(name, "expected a finite number, got " + std::to_string(v));
-    if (v < lo || v > hi) {
-      std::ostringstream s;
-      s << "expected a number in [" << lo << ", " << hi << "], got " << v;
-      Fail(name, s.str());
-    }
-  }
-  void Integer(const char* name, std::int64_t v, std::int64_t lo, std::int64_t hi) const {
-    if (v < lo || v > hi)
-      Fail(name, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + std::to_string(v));
+  JsonView View(const char* name, T v) {
+    value_ = v;
+    return JsonView(value_, where_, std::string("/") + name);
   }
 
   std::string where_;
+  Json value_;
 };
 
 // CheckFields(config, where): FieldCheckArchive over `config`'s field list.

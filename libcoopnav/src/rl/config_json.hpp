@@ -1,6 +1,6 @@
 // The field lists of the learners' configs (core/json_archive.hpp), for loaders that embed them
-// ("rl": {...}). Each struct's Validate() runs after reading, for the rules between fields; for a
-// config built in code it also checks every field against these bounds (detail::CheckFields).
+// ("rl": {...}). The rules between fields (CheckRules) run after reading; a config built in code
+// gets both, its fields against these bounds and the rules, from its Validate().
 #pragma once
 
 #include "coopnav/rl/config.hpp"
@@ -10,6 +10,10 @@
 namespace coopnav::detail {
 
 inline constexpr double kBigHyperparameter = 1e6;
+
+// The rules between a learner config's fields and the open bounds a list cannot state (config.cpp).
+void CheckRules(const MasacConfig& c, const std::string& source);
+void CheckRules(const MappoConfig& c, const std::string& source);
 
 template <typename Archive>
 void Serialize(Archive* a, MasacConfig* c) {
@@ -50,7 +54,7 @@ void Serialize(Archive* a, MasacConfig* c) {
   a->Visit("beta_max", &c->beta_max, 0, kBig, "BC weight ceiling");
   a->Visit("bc_lambda", &c->bc_lambda, 0, kBig, "weight of the individual BC term");
   a->Visit("threads", &c->threads, 1, 256, "actor-update threads");
-  a->Rule([c](const JsonView& view) { c->Validate(view.Where()); });
+  a->Rule([c](const JsonView& view) { CheckRules(*c, view.Where()); });
 }
 
 template <typename Archive>
@@ -70,7 +74,7 @@ void Serialize(Archive* a, MappoConfig* c) {
   a->Visit("chunk_length", &c->chunk_length, 1, 100000, "recurrent only: steps per chunk");
   a->Visit("gamma", &c->gamma, 0, 1, "discount");
   a->Visit("gae_lambda", &c->gae_lambda, 0, 1, "GAE lambda");
-  a->Visit("clip_ratio", &c->clip_ratio, 0, 10, "c of the clipped surrogate, in (0, 1)");
+  a->Visit("clip_ratio", &c->clip_ratio, 0, 1, "c of the clipped surrogate, in (0, 1)");
   a->Visit("value_clip", &c->value_clip, -kBig, kBig, "c_v of value clipping; <= 0: off");
   a->Visit("entropy_coef", &c->entropy_coef, -kBig, kBig, "entropy bonus weight");
   a->Visit("value_coef", &c->value_coef, 0, kBig, "weight of the value loss");
@@ -80,7 +84,7 @@ void Serialize(Archive* a, MappoConfig* c) {
   a->Visit("actor_lr", &c->actor_lr, 0, 1, "actor learning rate (> 0)");
   a->Visit("critic_lr", &c->critic_lr, 0, 1, "critic learning rate (> 0)");
   a->Visit("max_grad_norm", &c->max_grad_norm, -kBig, kBig, "global L2 norm per network; <= 0: off");
-  a->Rule([c](const JsonView& view) { c->Validate(view.Where()); });
+  a->Rule([c](const JsonView& view) { CheckRules(*c, view.Where()); });
 }
 
 }  // namespace coopnav::detail
