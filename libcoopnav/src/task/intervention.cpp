@@ -293,7 +293,14 @@ void TeamIntervention::Reset(const WorldState& s) {
     motion_[i].setZero();
     approaching_[i] = 0;
     dead_end_[i] = 0;
-    escapes_[i] = EscapeChoice{};  // no choice yet this episode (each is made afresh when an override starts)
+    // No escape chosen yet this episode (each choice is made afresh when an override starts);
+    // the buffers keep their capacity, so the first choice of an episode allocates nothing.
+    EscapeChoice& e = escapes_[i];
+    e.candidates.clear();
+    e.openings.clear();
+    e.best = 0;
+    e.dead_end = false;
+    e.num_blocked = 0;
     if (s.arrived[i]) monitors_[i].Stop();
   }
   override_steps_ = 0;

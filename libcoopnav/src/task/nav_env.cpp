@@ -241,8 +241,7 @@ void NavEnv::CommandOrOverride(int i, const Eigen::MatrixX3d& actions) {
   command_.row(i) = actions.row(i).cwiseMax(-1.0).cwiseMin(1.0);
   Eigen::Vector3d override_action;
   const bool overridden = intervention_.Override(i, state_, memory_[i], &override_action);
-  result_.info.intervention_active[i] = overridden ? 1 : 0;
-  result_.info.dead_end[i] = intervention_.dead_end(i) ? 1 : 0;
+  result_.info.intervention_active[i] = overridden ? 1 : 0;  // info.dead_end: RecordAgent, after the diagnosis
   if (overridden) command_.row(i) = override_action.transpose();
 }
 

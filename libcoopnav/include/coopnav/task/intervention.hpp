@@ -313,10 +313,11 @@ class TeamIntervention {
   TeamIntervention& operator=(TeamIntervention&&) noexcept;
 
   // Sizes every per-agent buffer for `num_agents` agents over the horizontal bounds (a new
-  // scenario); the escape candidates are kept from then on across episodes.
+  // scenario).
   void Resize(int num_agents, const Eigen::Vector2d& bounds_min, const Eigen::Vector2d& bounds_max);
   // An episode's start: every monitor, motion and approach reset (stopped for an agent that
-  // starts arrived), each map cleared and given the first scan, the override count zeroed.
+  // starts arrived), each escape choice emptied, each map cleared and given the first scan, the
+  // override count zeroed.
   void Reset(const WorldState& state);
   // Agent i before the simulator step: true when its override runs (it has not arrived and its
   // monitor is active), with the override's action in `action`: the goal's bearing while it
