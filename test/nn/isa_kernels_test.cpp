@@ -106,6 +106,33 @@ const std::vector<GemmCase> kGemmCases = {{1, 1, 1},     {3, 5, 7},      {1, 512
 
 const char* OpName(GemmOp op) { return op == GemmOp::kNN ? "NN" : op == GemmOp::kNT ? "NT" : "TN"; }
 
+// The kernel tables of this CPU: the portable one, and the AVX-512 one where it runs.
+std::vector<const KernelTable*> TablesHere() {
+  std::vector<const KernelTable*> tables = {&detail::PortableKernels()};
+  if (detail::Avx512Available()) tables.push_back(detail::Avx512Kernels());
+  return tables;
+}
+
+// Runs the library on `table` for the guard's life (also when a REQUIRE leaves the test early).
+class KernelsForTest {
+ public:
+  explicit KernelsForTest(const KernelTable* table) : previous_(detail::SetKernelsForTesting(table)) {}
+  ~KernelsForTest() { detail::SetKernelsForTesting(previous_); }
+  KernelsForTest(const KernelsForTest&) = delete;
+  KernelsForTest& operator=(const KernelsForTest&) = delete;
+
+ private:
+  const KernelTable* previous_;
+};
+
+// `floats` floats at a 64-byte boundary inside *buffer (the alignment the packed kernels read).
+float* Aligned64(std::vector<float>* buffer, Index floats) {
+  buffer->assign(static_cast<std::size_t>(floats) + 16, 0.0f);
+  float* p = buffer->data();
+  while (reinterpret_cast<std::uintptr_t>(p) % 64 != 0) ++p;
+  return p;
+}
+
 }  // namespace
 
 TEST_CASE("The portable GEMM kernel is exactly Eigen's blocked product", "[nn][isa]") {
@@ -289,7 +316,7 @@ TEST_CASE("A MoE actor step and its inference agree on the portable and AVX-512 
     std::vector<Matrix> grads;
   };
   auto run = [&](const KernelTable& table) {
-    const KernelTable* previous = detail::SetKernelsForTesting(&table);
+    const KernelsForTest use(&table);
     Result out;
     actor.ZeroGrad();
     Tape tape;
@@ -302,7 +329,6 @@ TEST_CASE("A MoE actor step and its inference agree on the portable and AVX-512 
     ActorWorkspace ws;
     actor.Infer(window, omega, &ws);
     out.infer_mu = ws.mu;
-    detail::SetKernelsForTesting(previous);
     return out;
   };
   const Result a = run(detail::PortableKernels());
@@ -330,9 +356,8 @@ TEST_CASE("The packed batch-1 recurrence gives the bits of the AVX-512 GEMM it r
     CAPTURE(g.n, g.k);
     const GemmOperands o = MakeOperands(rng, GemmOp::kNT, g);
     const Matrix expected = RunGemm(v4, GemmOp::kNT, g, o, false);
-    std::vector<float> packed(static_cast<std::size_t>(v4.packed_floats(g.n, g.k)) + 16);
-    float* p = packed.data();
-    while (reinterpret_cast<std::uintptr_t>(p) % 64 != 0) ++p;
+    std::vector<float> packed;
+    float* p = Aligned64(&packed, v4.packed_floats(g.n, g.k));
     v4.pack_nt(g.n, g.k, o.b.data(), o.b.outerStride(), 0, p);
     Matrix got = o.c0;
     v4.gemm_1xnt_packed(g.n, g.k, o.a.data(), p, got.data());
@@ -353,9 +378,8 @@ TEST_CASE("The batch-1 input projection on transposed panels gives the bits of t
     CAPTURE(g.m, g.n, g.k);
     const GemmOperands o = MakeOperands(rng, GemmOp::kNT, g);
     const Matrix expected = RunGemm(v4, GemmOp::kNT, g, o, false);
-    std::vector<float> packed(static_cast<std::size_t>(v4.packed_t_floats(g.n, g.k)) + 16);
-    float* p = packed.data();
-    while (reinterpret_cast<std::uintptr_t>(p) % 64 != 0) ++p;
+    std::vector<float> packed;
+    float* p = Aligned64(&packed, v4.packed_t_floats(g.n, g.k));
     v4.pack_t(g.n, g.k, o.b.data(), o.b.outerStride(), p);
     // The layout itself: panel j / 16, row kk, lane j % 16 holds B(j, kk).
     bool layout = true;
@@ -375,10 +399,8 @@ TEST_CASE("The batch-1 input projection on transposed panels gives the bits of t
 // fused product-and-gate step, or the plain packed product when H is not a multiple of 16); the
 // tape's LstmLastHidden runs on the unpacked weights. The same numbers, bit for bit.
 TEST_CASE("Batch-1 LSTM inference on the packed weights equals the tape's LSTM bit for bit", "[nn][isa][lstm]") {
-  for (const KernelTable* table :
-       {&detail::PortableKernels(), detail::Avx512Available() ? detail::Avx512Kernels() : nullptr}) {
-    if (!table) continue;
-    const KernelTable* previous = detail::SetKernelsForTesting(table);
+  for (const KernelTable* table : TablesHere()) {
+    const KernelsForTest use(table);
     Rng rng(35);
     for (const Index hidden : {24, 32, 128}) {
       for (const Index steps : {3, 6, 16, 17}) {
@@ -396,7 +418,6 @@ TEST_CASE("Batch-1 LSTM inference on the packed weights equals the tape's LSTM b
         CHECK(std::memcmp(got.data(), h.value().data(), sizeof(float) * static_cast<std::size_t>(hidden)) == 0);
       }
     }
-    detail::SetKernelsForTesting(previous);
   }
 }
 
@@ -451,11 +472,9 @@ TEST_CASE("Every writer of a Parameter gives it a version no other contents had;
 // load, an assignment, another actor on the same workspace, a copied workspace), and never serve
 // the copy of an earlier call. Each case compares a reused workspace with a fresh one, bit for bit.
 TEST_CASE("Batch-1 inference's kept copy of W_hh follows every writer of the weights", "[nn][isa][actor]") {
-  for (const KernelTable* table :
-       {&detail::PortableKernels(), detail::Avx512Available() ? detail::Avx512Kernels() : nullptr}) {
-    if (!table) continue;
+  for (const KernelTable* table : TablesHere()) {
     CAPTURE(table->isa);
-    const KernelTable* previous = detail::SetKernelsForTesting(table);
+    const KernelsForTest use(table);
     Rng rng(32);
     MoeActorConfig config;
     config.obs_dim = 9;
@@ -529,6 +548,5 @@ TEST_CASE("Batch-1 inference's kept copy of W_hh follows every writer of the wei
       actor.Infer(window, omega, &copied);
       CHECK(std::memcmp(copied.mu.data(), fresh_mu(actor).data(), sizeof(float) * copied.mu.size()) == 0);
     }
-    detail::SetKernelsForTesting(previous);
   }
 }

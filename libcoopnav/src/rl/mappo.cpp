@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/nn/ops.hpp"
@@ -731,7 +730,5 @@ std::uint64_t MappoLearner::Hash() const {
   }
   return h;
 }
-
-// ---- Policy adapter -----------------------------------------------------------------------------
 
 }  // namespace coopnav
