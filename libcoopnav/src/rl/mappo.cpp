@@ -40,14 +40,6 @@ void GatherWindows(const RlMatrix& rows_of, const RlMatrix& next_rows_of, const 
 // Windows per recurrent inference call: bounds the LSTM workspace (4 H x windows * K floats per buffer).
 constexpr Eigen::Index kInferBlock = 512;
 
-std::uint64_t Fnv1a(const void* data, std::size_t n, std::uint64_t h) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (std::size_t k = 0; k < n; ++k) {
-    h ^= p[k];
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
 
 }  // namespace
 
@@ -722,13 +714,6 @@ void MappoLearner::Load(const std::string& path) {
   LoadStateTensors(c.tensors, path);
 }
 
-std::uint64_t MappoLearner::Hash() const {
-  std::uint64_t h = 1469598103934665603ULL;
-  for (const auto& [name, tensor] : StateTensors()) {
-    h = Fnv1a(name.data(), name.size(), h);
-    h = Fnv1a(tensor.data.data(), tensor.data.size() * sizeof(float), h);
-  }
-  return h;
-}
+std::uint64_t MappoLearner::Hash() const { return detail::HashTensors(StateTensors()); }
 
 }  // namespace coopnav

@@ -15,6 +15,28 @@
 
 namespace coopnav::detail {
 
+// FNV-1a 64 over `n` bytes, continuing from `h` (checksums of checkpoint files, learner hashes).
+inline constexpr std::uint64_t kFnv1aBasis = 1469598103934665603ULL;
+inline std::uint64_t Fnv1a(const void* data, std::size_t n, std::uint64_t h = kFnv1aBasis) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (std::size_t k = 0; k < n; ++k) {
+    h ^= p[k];
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+// FNV-1a over every tensor of a learner's state, in name order: each name's bytes, then its
+// floats' bytes (MasacLearner's and MappoLearner's hashes for determinism checks).
+inline std::uint64_t HashTensors(const nn::TensorMap& tensors) {
+  std::uint64_t h = kFnv1aBasis;
+  for (const auto& [name, tensor] : tensors) {
+    h = Fnv1a(name.data(), name.size(), h);
+    h = Fnv1a(tensor.data.data(), tensor.data.size() * sizeof(float), h);
+  }
+  return h;
+}
+
 inline nn::Tensor PackU64(const std::vector<std::uint64_t>& words) {
   nn::Tensor t;
   t.shape = {static_cast<std::int64_t>(4 * words.size())};

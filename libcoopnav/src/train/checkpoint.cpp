@@ -7,6 +7,7 @@
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
+#include "rl/tensor_io.hpp"
 
 namespace coopnav::detail {
 namespace fs = std::filesystem;
@@ -35,13 +36,7 @@ void RunDirectory::TrimLogs(const std::string& csv_header, const std::string& ch
   if (fs::exists(events())) KeepEventsUpTo(events(), checkpoint_name, episode, updates);
 }
 
-std::uint64_t Fnv1a(const std::string& bytes, std::uint64_t h) {
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
+std::uint64_t Fnv1a(const std::string& bytes, std::uint64_t h) { return Fnv1a(bytes.data(), bytes.size(), h); }
 
 std::string Hex(std::uint64_t x) {
   std::ostringstream s;

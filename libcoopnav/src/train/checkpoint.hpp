@@ -18,6 +18,7 @@
 #include "coopnav/nn/safetensors.hpp"
 #include "coopnav/train/progress.hpp"
 #include "core/json.hpp"
+#include "rl/tensor_io.hpp"
 
 namespace coopnav::detail {
 
@@ -58,7 +59,7 @@ std::string EpisodesCsvRow(const TrainEpisodeLog& log);
 // The "end" event of events.jsonl: the summary's counters, and its curriculum when it has one.
 Json EndEventJson(const TrainRunSummary& summary);
 
-std::uint64_t Fnv1a(const std::string& bytes, std::uint64_t h = 1469598103934665603ULL);
+std::uint64_t Fnv1a(const std::string& bytes, std::uint64_t h = kFnv1aBasis);
 std::string Hex(std::uint64_t x);
 
 // An RNG state as 4 hex words, and back (throws naming the JSON pointer).

@@ -3,6 +3,7 @@
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/obs/layout.hpp"
+#include "rl/tensor_io.hpp"
 #include "train/learners.hpp"
 
 namespace coopnav::detail {
@@ -153,15 +154,7 @@ void MasacAdapter::EndEpisode(const NavEnv& env, const EpisodeRecord& rec) {
   demos.OnEpisodeEnd(trajectory_, info);
 }
 
-std::uint64_t MasacAdapter::ParameterHash() const {
-  const nn::TensorMap t = learner.StateTensors();
-  std::uint64_t h = 1469598103934665603ULL;
-  for (const auto& [name, tensor] : t) {
-    h = Fnv1a(name, h);
-    h = Fnv1a(std::string(reinterpret_cast<const char*>(tensor.data.data()), tensor.data.size() * sizeof(float)), h);
-  }
-  return h;
-}
+std::uint64_t MasacAdapter::ParameterHash() const { return HashTensors(learner.StateTensors()); }
 
 void MasacAdapter::AppendParamTrace() const {
   const std::string path = loop_->run().param_trace();
