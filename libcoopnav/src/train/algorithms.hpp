@@ -1,7 +1,8 @@
 // The one registry from a training config's "algorithm" name to its implementation: how it
 // trains (TrainFromConfig), which lists of its config name training scenarios
-// (CheckConfigScenarios) and how its trained team is loaded for evaluation (EvalTeam). The
-// algorithm names are compared here and nowhere else in train/.
+// (CheckConfigScenarios) and how its trained team is loaded for evaluation (EvalTeam). What to
+// run is chosen by name here only; elsewhere a config's reader or a checkpoint checks that the
+// name is its own, and each trainer names its summary.
 #pragma once
 
 #include <atomic>

@@ -3,7 +3,7 @@
 // MappoAdapter in mappo_adapter.cpp.
 #pragma once
 
-#include <memory>
+#include <functional>
 #include <string>
 #include <vector>
 

@@ -28,15 +28,14 @@ TrainLoop::TrainLoop(const SimConfig& sim, const TaskConfig& task, int max_episo
   observer_.loop = this;
 }
 
-bool TrainLoop::Run(int budget, const std::atomic<bool>* stop, bool stop_first, const std::function<bool()>& finished,
-                    const std::function<EpisodePick()>& pick) {
+bool TrainLoop::Run(int budget, const std::atomic<bool>* stop, const std::function<bool()>& finished,
+                    const std::function<EpisodePick()>& pick, const std::vector<Step>& steps) {
   while (counters.episode < budget && !finished()) {
-    if (stop_first && stop && stop->load()) return false;
     const EpisodePick p = pick();
     if (!FlyEpisode(p.scenario, p.tag, /*training=*/true, stop)) return true;
     ++counters.episode;
     learner_->UpdateWhenDue(/*episode_end=*/true);
-    for (const Step& step : steps_) step(recorder_.episode());
+    for (const Step& step : steps) step(recorder_.episode());
   }
   return false;
 }

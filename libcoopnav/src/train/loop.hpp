@@ -82,14 +82,14 @@ class TrainLoop {
             bool eval_intervention, std::string run_dir, int log_window);
 
   void set_learner(TrainLearner* learner) { learner_ = learner; }
-  void set_steps(std::vector<Step> steps) { steps_ = std::move(steps); }
 
-  // Flies training episodes until `budget` are counted, `finished()` or a stop: the core step.
-  // `pick` chooses each episode (drawing from episode_rng). `stop_first`: a stop set between
-  // episodes ends the loop before the next pick (MASAC); otherwise the next episode starts and
-  // the stop cuts it off at its first step (MAPPO). Returns whether an episode was cut off.
-  bool Run(int budget, const std::atomic<bool>* stop, bool stop_first, const std::function<bool()>& finished,
-           const std::function<EpisodePick()>& pick);
+  // Flies training episodes until `budget` are counted or `finished()`: the core step, with the
+  // side jobs `steps` after each counted episode. `pick` chooses each episode (drawing from
+  // episode_rng); a stop cuts the episode flying off at its next step (a `finished` that reads
+  // the stop ends the loop before the next pick instead, as MASAC's does). Returns whether an
+  // episode was cut off.
+  bool Run(int budget, const std::atomic<bool>* stop, const std::function<bool()>& finished,
+           const std::function<EpisodePick()>& pick, const std::vector<Step>& steps);
   // One episode of train-env scenario `scenario` (variant and seed from episode_rng) through
   // the episode runner; false when a stop cut it off.
   bool FlyEpisode(int scenario, int tag, bool training, const std::atomic<bool>* stop);
@@ -135,7 +135,6 @@ class TrainLoop {
   RunDirectory run_;
   int log_window_;
   TrainLearner* learner_ = nullptr;
-  std::vector<Step> steps_;
   EpisodeRecorder recorder_;
   // Times NavEnv::Step for TrainTiming::env and hands every step on to the learner.
   struct StepTimer : EpisodeObserver {

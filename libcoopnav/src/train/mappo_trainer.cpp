@@ -5,7 +5,6 @@
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
 #include "coopnav/env/scenario.hpp"
-#include "coopnav/obs/layout.hpp"
 #include "coopnav/task/nav_env.hpp"
 #include "coopnav/task/rollout.hpp"
 #include "coopnav/train/config.hpp"
@@ -16,7 +15,6 @@
 namespace coopnav {
 namespace fs = std::filesystem;
 using detail::Json;
-using detail::JsonView;
 
 namespace {
 
@@ -96,22 +94,26 @@ TrainRunSummary MappoTrainer::Run(int max_episodes, const std::atomic<bool>* sto
   Impl& m = *impl_;
   const int budget = max_episodes > 0 ? max_episodes : config_.episodes;
   // The side jobs after every training episode, in this order. The stage is the scenario flown.
-  m.loop.set_steps({[&](const RolloutEpisode& episode) {
-                      const TrainEpisodeLog l = m.loop.LogEpisode(episode, episode.record.scenario);
-                      if (on_episode) on_episode(l);
-                    },
-                    [&](const RolloutEpisode&) {
-                      if (counters().episode % config_.eval.interval == 0) EvaluateScenarios();
-                    },
-                    [&](const RolloutEpisode&) {
-                      if (counters().episode % config_.train.checkpoint_interval == 0) SaveCheckpoint();
-                    }});
-  const bool interrupted = m.loop.Run(budget, stop, /*stop_first=*/false, [] { return false; }, [&] {
-    const int k = static_cast<int>(m.loop.episode_rng.UniformInt(m.scenario_index.size()));
-    const int scenario = m.scenario_index[static_cast<std::size_t>(k)];
-    return detail::EpisodePick{scenario, scenario};
-  });
-  m.loop.set_steps({});
+  const std::vector<detail::TrainLoop::Step> steps = {
+      [&](const RolloutEpisode& episode) {
+        const TrainEpisodeLog l = m.loop.LogEpisode(episode, episode.record.scenario);
+        if (on_episode) on_episode(l);
+      },
+      [&](const RolloutEpisode&) {
+        if (counters().episode % config_.eval.interval == 0) EvaluateScenarios();
+      },
+      [&](const RolloutEpisode&) {
+        if (counters().episode % config_.train.checkpoint_interval == 0) SaveCheckpoint();
+      }};
+  // A stop cuts the next episode off at its first step (the episode's draw is made first).
+  const bool interrupted = m.loop.Run(
+      budget, stop, [] { return false; },
+      [&] {
+        const int k = static_cast<int>(m.loop.episode_rng.UniformInt(m.scenario_index.size()));
+        const int scenario = m.scenario_index[static_cast<std::size_t>(k)];
+        return detail::EpisodePick{scenario, scenario};
+      },
+      steps);
   // Before the final evaluation, which advances the acting stream: a resumed run continues from
   // the state an uninterrupted one had here. Not twice for the same state (a budget that is a
   // multiple of train.checkpoint_interval, or a resumed run with nothing left to do).

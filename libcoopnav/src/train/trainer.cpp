@@ -120,7 +120,6 @@ const TrainCounters& Trainer::counters() const { return impl_->loop.counters; }
 const TrainTiming& Trainer::timing() const { return impl_->loop.timing; }
 std::uint64_t Trainer::ParameterHash() const { return impl_->adapter.ParameterHash(); }
 
-void Trainer::LogEvent(const std::string& json_line) { detail::RunDirectory(run_dir_).AppendEvent(json_line); }
 
 detail::EpisodePick Trainer::PickEpisode() {
   Impl& m = *impl_;
@@ -162,9 +161,9 @@ void Trainer::Prefill(const std::vector<int>& stages, const std::atomic<bool>* s
       if (stop && stop->load()) return;
       impl_->loop.FlyEpisode(s, s, /*training=*/false, stop);
     }
-    LogEvent(Json({{"event", "prefill"}, {"episode", counters().episode}, {"stage", config_.curriculum.stages[s]},
+    impl_->loop.LogEvent(Json({{"event", "prefill"}, {"episode", counters().episode}, {"stage", config_.curriculum.stages[s]},
                    {"episodes", config_.curriculum.prefill_episodes}, {"replay_size", impl_->adapter.replay.size()}})
-                 .dump());
+                 );
   }
 }
 
@@ -199,7 +198,7 @@ void Trainer::HandleEvaluation(const std::atomic<bool>* stop) {
     ApplyLearningRateSchedule();
     j["lr_scale"] = learner().learning_rate_scale();
   }
-  LogEvent(j.dump());
+  impl_->loop.LogEvent(j);
   if (e.passed && !curriculum_.finished()) Prefill(e.prefill, stop);
 }
 
@@ -208,25 +207,27 @@ TrainRunSummary Trainer::Run(int max_episodes, const std::atomic<bool>* stop,
   Impl& m = *impl_;
   const int budget = max_episodes > 0 ? max_episodes : config_.episodes;
   // The side jobs after every training episode, in this order.
-  m.loop.set_steps({[&](const RolloutEpisode& episode) {
-                      const TrainEpisodeLog l = m.loop.LogEpisode(episode, config_.curriculum.stages[curriculum_.current_stage()]);
-                      if (on_episode) on_episode(l);
-                    },
-                    [&](const RolloutEpisode&) {
-                      if (counters().episode % config_.curriculum.eval_interval == 0) HandleEvaluation(stop);
-                    },
-                    [&](const RolloutEpisode&) {
-                      if (counters().episode % config_.train.checkpoint_interval == 0) SaveCheckpoint();
-                    }});
-  const bool cut_off =
-      m.loop.Run(budget, stop, /*stop_first=*/true, [&] { return curriculum_.finished(); }, [&] { return PickEpisode(); });
-  m.loop.set_steps({});
+  const std::vector<detail::TrainLoop::Step> steps = {
+      [&](const RolloutEpisode& episode) {
+        const TrainEpisodeLog l = m.loop.LogEpisode(episode, config_.curriculum.stages[curriculum_.current_stage()]);
+        if (on_episode) on_episode(l);
+      },
+      [&](const RolloutEpisode&) {
+        if (counters().episode % config_.curriculum.eval_interval == 0) HandleEvaluation(stop);
+      },
+      [&](const RolloutEpisode&) {
+        if (counters().episode % config_.train.checkpoint_interval == 0) SaveCheckpoint();
+      }};
+  // A stop between episodes ends the run before the next pick.
+  const bool cut_off = m.loop.Run(
+      budget, stop, [&] { return curriculum_.finished() || (stop && stop->load()); }, [&] { return PickEpisode(); },
+      steps);
   // A stop that cut an episode off or came before the budget (or the curriculum) ran out; one
   // raised as the last episode ended does not undo a finished run.
   const bool interrupted =
       cut_off || (stop && stop->load() && counters().episode < budget && !curriculum_.finished());
   SaveCheckpoint();
-  m.adapter.Save(detail::RunDirectory(run_dir_).policy());
+  m.adapter.Save(impl_->loop.run().policy());
   // Zero-shot evaluation on held-out scenarios (e.g. maze_mix), after training.
   if (!interrupted)
     m.loop.FinalEvaluations(&m.evaluating, config_.train.final_eval, config_.curriculum.eval_episodes,
@@ -259,12 +260,12 @@ void Trainer::Resume() {
   impl_->loop.TrimLogs(dir);
   const detail::RunDirectory run(run_dir_);
   if (fs::exists(run.param_trace())) detail::KeepLogRowsUpTo(run.param_trace(), kParamTraceHeader, counters().updates);
-  LogEvent(Json({{"event", "resume"}, {"episode", counters().episode}, {"checkpoint", dir}}).dump());
+  impl_->loop.LogEvent(Json({{"event", "resume"}, {"episode", counters().episode}, {"checkpoint", dir}}));
   // Startup evaluation (Algorithm 1): mastered stages are re-checked and prefilled.
   const CurriculumEvent e = curriculum_.StartupEvaluation([this](int s) { return EvaluateStage(s); });
-  LogEvent(Json({{"event", "startup_evaluation"}, {"episode", counters().episode}, {"results", StageResultsJson(config_.curriculum.stages, e)},
+  impl_->loop.LogEvent(Json({{"event", "startup_evaluation"}, {"episode", counters().episode}, {"results", StageResultsJson(config_.curriculum.stages, e)},
                  {"reinstated", StageNamesJson(config_.curriculum.stages, e.reinstated)}})
-               .dump());
+               );
   Prefill(e.prefill, nullptr);
 }
 

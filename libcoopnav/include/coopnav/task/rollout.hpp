@@ -82,7 +82,7 @@ class EpisodeRecorder {
 void SummarizeReport(RolloutReport* report);
 
 // What watches the steps of an episode besides its record: a trainer's learner, which stores each
-// transition and updates when due (train/learner.hpp).
+// transition and updates when due (src/train/learners.hpp).
 class EpisodeObserver {
  public:
   virtual ~EpisodeObserver() = default;

@@ -13,7 +13,8 @@
 //   {"algorithm": "mappo", "seed": 1, "episodes": 2000, "scenarios": ["maze_01"],
 //    "sim": {...}, "obs": {...}, "reward": {...}, "intervention": {...}, "rl": {MappoConfig},
 //    "eval": {"interval", "episodes", "intervention", "deterministic"},
-//    "train": {"log_window", "max_episode_steps", "max_nonfinite_updates", "final_eval"}}
+//    "train": {"log_window", "max_episode_steps", "max_nonfinite_updates", "final_eval",
+//              "checkpoint_interval"}}  (LoopConfig, train/config.hpp)
 // Run directory: config.json (resolved), episodes.csv (one row per training episode),
 // events.jsonl (evaluations, updates with non-finite losses, checkpoints, resume, final
 // evaluations, end), policy.safetensors (the MappoLearner state, rewritten at every evaluation
@@ -49,9 +50,6 @@ struct MappoEvalConfig {
   bool deterministic = true;  // tanh(mu)
 };
 
-// MAPPO's "train" section: the loop settings both algorithms have (train/config.hpp).
-using MappoLoopConfig = LoopConfig;
-
 // TaskConfig with the intervention switched off, MAPPO's default.
 TaskConfig MappoDefaultTaskConfig();
 
@@ -63,7 +61,7 @@ struct MappoTrainConfig {
   TaskConfig task = MappoDefaultTaskConfig();
   MappoConfig rl;
   MappoEvalConfig eval;
-  MappoLoopConfig train;
+  LoopConfig train;  // the loop settings both algorithms have
 };
 
 MappoTrainConfig ParseMappoTrainConfig(const std::string& json_text, const std::string& source);

@@ -29,7 +29,6 @@
 namespace coopnav {
 
 class MasacLearner;
-class NavEnv;
 namespace detail {
 struct EpisodePick;
 }
@@ -86,7 +85,6 @@ class Trainer {
   StageEvaluation EvaluateStage(int stage);
   void Prefill(const std::vector<int>& stages, const std::atomic<bool>* stop);
   void HandleEvaluation(const std::atomic<bool>* stop);
-  void LogEvent(const std::string& json_line);
   void ApplyLearningRateSchedule();  // curriculum.lr_decay after passes_ passed evaluations
 
   TrainConfig config_;
