@@ -284,6 +284,7 @@ MappoLearner::MappoLearner(const MappoConfig& config, int num_agents, Rng& rng)
     a->adam = std::make_unique<nn::Adam>(params, actor_adam);
     actors_.push_back(std::move(a));
   }
+  act_lstm_ws_.resize(actors_.size());
   Rng critic_init = rng.Fork(2);
   const nn::Index ch = config_.critic_hidden;
   const nn::Index state_dim = static_cast<nn::Index>(num_agents) * kObsDim;
@@ -360,7 +361,7 @@ void MappoLearner::Sample(bool deterministic, RlMatrix* actions, RlMatrix* raw, 
     } else {
       agent_input_ = views_.row(i);
     }
-    const nn::Matrix& mu = config_.recurrent ? a.mlp.Infer(a.lstm.Infer(agent_input_, kw, &act_lstm_ws_), &act_ws_)
+    const nn::Matrix& mu = config_.recurrent ? a.mlp.Infer(a.lstm.Infer(agent_input_, kw, &act_lstm_ws_[static_cast<std::size_t>(actor_of(i))]), &act_ws_)
                                              : a.mlp.Infer(agent_input_, &act_ws_);
     double lp = 0.0;
     for (int j = 0; j < kActionDim; ++j) {

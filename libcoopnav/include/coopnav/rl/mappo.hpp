@@ -287,7 +287,9 @@ class MappoLearner {
   // Scratch of Act.
   RlMatrix obs_, views_, window_views_, agent_input_;
   nn::MlpWorkspace act_ws_;
-  nn::LstmWorkspace act_lstm_ws_;
+  // One per actor: batch-1 inference keeps packed copies of its LSTM's weights there, which
+  // actors taking turns on one workspace would repack at every call.
+  std::vector<nn::LstmWorkspace> act_lstm_ws_;
   nn::GradientHook gradient_hook_;
 };
 
