@@ -211,6 +211,35 @@ TEST_CASE("Recurrent MAPPO acts from a fresh LSTM pass over each window (double-
   CHECK_THROWS_WITH(learner.Act(obs, false, &actions), Contains("rl.window is 4"));
 }
 
+TEST_CASE("Recurrent MAPPO without a shared actor acts each agent with its own LSTM, step after step",
+          "[rl][mappo][recurrent]") {
+  constexpr int kWindow = 4, kAgents = 2;
+  coopnav::MappoConfig cfg = SmallRecurrent(kWindow);
+  cfg.shared_actor = false;
+  coopnav::Rng rng(32), data(6);
+  coopnav::MappoLearner learner(cfg, kAgents, rng);
+  REQUIRE(learner.num_actors() == kAgents);
+  RlMatrix actions;
+  for (int step = 0; step < 3; ++step) {  // the actors' kept weight copies serve the later steps
+    coopnav::MultiAgentObs obs;
+    obs.current.resize(kAgents, coopnav::kObsDim);
+    for (int i = 0; i < kAgents; ++i) {
+      coopnav::ObsMatrix h(kWindow, coopnav::kObsDim);
+      for (int j = 0; j < h.size(); ++j) h.data()[j] = static_cast<float>(data.Uniform(-1, 1));
+      obs.history.push_back(h);
+      obs.current.row(i) = h.row(kWindow - 1);
+    }
+    learner.Act(obs, /*deterministic=*/true, &actions);
+    for (int i = 0; i < kAgents; ++i) {
+      CAPTURE(step, i);
+      RlMatrix views;
+      coopnav::MappoViews(RlMatrix(obs.history[static_cast<std::size_t>(i)]), &views);
+      const std::vector<double> mu = MlpReference(learner.actor(i), LstmReference(learner.actor_lstm(i), views));
+      for (int j = 0; j < 3; ++j) CHECK(actions(i, j) == Approx(std::tanh(mu[static_cast<std::size_t>(j)])).margin(1e-5));
+    }
+  }
+}
+
 TEST_CASE("A recurrent update reads the windows the team acted on; checkpoints round-trip", "[rl][mappo][recurrent]") {
   // A real rollout acted by the recurrent learner; one epoch, one minibatch: the update's first
   // forward pass must give back the acting log-probabilities (approx_kl ~ 0, nothing clipped),
