@@ -86,6 +86,19 @@ std::vector<double> MlpReference(const coopnav::nn::Mlp& mlp, std::vector<double
   return x;
 }
 
+// A team observation of `agents` random K-windows (values in [-1, 1]), current = each last row.
+coopnav::MultiAgentObs RandomWindows(int agents, int window, coopnav::Rng& data) {
+  coopnav::MultiAgentObs obs;
+  obs.current.resize(agents, coopnav::kObsDim);
+  for (int i = 0; i < agents; ++i) {
+    coopnav::ObsMatrix h(window, coopnav::kObsDim);
+    for (int j = 0; j < h.size(); ++j) h.data()[j] = static_cast<float>(data.Uniform(-1, 1));
+    obs.history.push_back(h);
+    obs.current.row(i) = h.row(window - 1);
+  }
+  return obs;
+}
+
 }  // namespace
 
 TEST_CASE("MappoChunks: runs of at most L steps that never cross an episode end", "[rl][mappo][recurrent]") {
@@ -166,14 +179,7 @@ TEST_CASE("Recurrent MAPPO acts from a fresh LSTM pass over each window (double-
   const coopnav::MappoConfig cfg = SmallRecurrent(kWindow);
   coopnav::Rng rng(31), data(5);
   coopnav::MappoLearner learner(cfg, kAgents, rng);
-  coopnav::MultiAgentObs obs;
-  obs.current.resize(kAgents, coopnav::kObsDim);
-  for (int i = 0; i < kAgents; ++i) {
-    coopnav::ObsMatrix h(kWindow, coopnav::kObsDim);
-    for (int j = 0; j < h.size(); ++j) h.data()[j] = static_cast<float>(data.Uniform(-1, 1));
-    obs.history.push_back(h);
-    obs.current.row(i) = h.row(kWindow - 1);
-  }
+  coopnav::MultiAgentObs obs = RandomWindows(kAgents, kWindow, data);
   RlMatrix actions, raw, log_prob;
   learner.Act(obs, /*deterministic=*/false, &actions, &raw, &log_prob);
   const float log_sigma = cfg.initial_log_std;
@@ -221,14 +227,7 @@ TEST_CASE("Recurrent MAPPO without a shared actor acts each agent with its own L
   REQUIRE(learner.num_actors() == kAgents);
   RlMatrix actions;
   for (int step = 0; step < 3; ++step) {  // the actors' kept weight copies serve the later steps
-    coopnav::MultiAgentObs obs;
-    obs.current.resize(kAgents, coopnav::kObsDim);
-    for (int i = 0; i < kAgents; ++i) {
-      coopnav::ObsMatrix h(kWindow, coopnav::kObsDim);
-      for (int j = 0; j < h.size(); ++j) h.data()[j] = static_cast<float>(data.Uniform(-1, 1));
-      obs.history.push_back(h);
-      obs.current.row(i) = h.row(kWindow - 1);
-    }
+    const coopnav::MultiAgentObs obs = RandomWindows(kAgents, kWindow, data);
     learner.Act(obs, /*deterministic=*/true, &actions);
     for (int i = 0; i < kAgents; ++i) {
       CAPTURE(step, i);
