@@ -49,3 +49,22 @@ if(COOPNAV_BUILD_APPS)
     add_test(NAME isa:avx512_only_in_kernels COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/isa_dispatch_check.sh $<TARGET_FILE:coopnav-train> $<TARGET_FILE:coopnav-bench>)
   endif()
 endif()
+
+# Golden runs (test/golden_runs.sh, docs/golden-runs.md): three short fixed training runs (quick,
+# mappo, a filtered curriculum) compared with the fingerprints in test/data/golden/, on the
+# portable kernels and, where the build has them, the AVX-512 ones (skipped on a CPU without
+# AVX-512, and in a build other than the one the fingerprints name). One test per run and kernel
+# set, so that ctest runs them beside the others (about 10-20 s each).
+if(COOPNAV_BUILD_APPS)
+  set(golden_kernels portable)
+  if(COOPNAV_AVX512_KERNELS)
+    list(APPEND golden_kernels avx512)
+  endif()
+  foreach(kernels IN LISTS golden_kernels)
+    foreach(run quick mappo curriculum)
+      add_test(NAME golden:${run}_${kernels} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden_runs.sh --run ${run}
+               --kernels ${kernels} ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR})
+      set_tests_properties(golden:${run}_${kernels} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+    endforeach()
+  endforeach()
+endif()
