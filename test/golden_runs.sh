@@ -37,7 +37,7 @@ while [ $# -gt 0 ]; do
     --update) update=1 ;;
     --run) runs+=("$2"); shift ;;
     --kernels) kernels+=("$2"); shift ;;
-    -h|--help) sed -n '2,29p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    -h|--help) sed -n '2,27p' "${BASH_SOURCE[0]}"; exit 0 ;;
     -*) echo "golden_runs: unknown option $1 (see --help)" >&2; exit 2 ;;
     *) positional+=("$1") ;;
   esac
