@@ -145,9 +145,9 @@ for k in "${kernels[@]}"; do
         same=0
         ref="$golden/expected/$k/$r/$f"
         if [ -f "$ref" ] && [ $f = episodes.csv ]; then
-          echo "  $(first_difference "$ref" "$out.stripped/$f")"
+          echo "  $(first_difference "$ref" "$out.stripped/$f" || true)"
         elif [ -f "$ref" ]; then
-          diff "$ref" "$out.stripped/$f" | head -4 | sed 's/^/  /'
+          diff "$ref" "$out.stripped/$f" | head -4 | sed 's/^/  /' || true  # diff exits 1
         fi
         status=1
       fi
