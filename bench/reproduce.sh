@@ -178,7 +178,7 @@ for name in names:
         row("  seconds", sec, float(last["seconds"]) if done else None, timing=True, beyond=short)
     if d.get("stop"):
         ep, sec, steps = d["stop"]
-        row("finished the curriculum", "no", "yes" if done else "no")
+        row("finished the curriculum", "no", "yes" if done else ("no" if n >= ep else None), beyond=n < ep)
         row("  stopped at episode", ep, n if n >= ep or done else None, beyond=n < ep)
         row("  env steps there", steps, int(by_episode[ep]["env_steps"]) if ep in by_episode else None, beyond=n < ep)
         row("  seconds there", sec, float(by_episode[ep]["seconds"]) if ep in by_episode else None, timing=True, beyond=n < ep)
