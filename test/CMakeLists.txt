@@ -64,7 +64,8 @@ if(COOPNAV_BUILD_APPS)
     foreach(run quick mappo curriculum)
       add_test(NAME golden:${run}_${kernels} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden_runs.sh --run ${run}
                --kernels ${kernels} ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR})
-      set_tests_properties(golden:${run}_${kernels} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+      # COST: without timings from an earlier run, ctest starts them first instead of last.
+      set_tests_properties(golden:${run}_${kernels} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 COST 30)
     endforeach()
   endforeach()
 endif()
