@@ -5,6 +5,7 @@
 //   coopnav-inspect rollout SCENARIO --policy greedy|random [--intervention on|off] ...
 //   coopnav-inspect generate --type basic|local_optima|dynamic|test --seed N [--size X,Y]
 //                            [--agents N] [--pairs N] [-o FILE.json]
+//   coopnav-inspect migrate-config FILE... [--check]   flat "intervention" sections -> nested
 #include <CLI/CLI.hpp>
 #include <cctype>
 #include <iostream>
@@ -15,6 +16,7 @@
 #include "coopnav/env/generator.hpp"
 #include "coopnav/env/render.hpp"
 #include "coopnav/env/world.hpp"
+#include "coopnav/intervention/config.hpp"
 #include "coopnav/obs/omega.hpp"
 #include "rollout_cli.hpp"
 
@@ -115,6 +117,26 @@ int Generate(const GenerateArgs& args) {
   return 0;
 }
 
+// Rewrites each file's flat "intervention" sections in the nested form (atomically, in place);
+// with `check`, writes nothing and fails naming the files that still hold a flat section.
+int MigrateConfigs(const std::vector<std::string>& paths, bool check) {
+  int stale = 0;
+  for (const std::string& path : paths) {
+    const std::string text = coopnav::ReadFile(path);
+    const std::string migrated = coopnav::MigrateInterventionConfigText(text, path);
+    const bool changed = nlohmann::json::parse(text) != nlohmann::json::parse(migrated);
+    if (!changed) continue;
+    if (check) {
+      std::cerr << path << ": flat intervention keys (coopnav-inspect migrate-config " << path << ")\n";
+      ++stale;
+      continue;
+    }
+    coopnav::WriteFileAtomic(path, migrated);
+    std::cout << "migrated " << path << "\n";
+  }
+  return stale == 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -147,6 +169,13 @@ int main(int argc, char** argv) {
   generate->add_option("--pairs", gen.pairs, "base start-goal pairs, 1..16");
   generate->add_option("-o,--output", gen.out, "output JSON file (default: stdout)");
 
+  std::vector<std::string> migrate_paths;
+  bool migrate_check = false;
+  auto* migrate = app.add_subcommand(
+      "migrate-config", "rewrite flat \"intervention\" sections of config files in the nested form, in place");
+  migrate->add_option("files", migrate_paths, "JSON config files")->required();
+  migrate->add_flag("--check", migrate_check, "write nothing; exit 1 if a file still holds a flat section");
+
   coopnav_apps::AddRolloutCommand(app);
 
   CLI11_PARSE(app, argc, argv);
@@ -162,6 +191,7 @@ int main(int argc, char** argv) {
     }
     if (*lidar) return Lidar(lidar_name, lidar_pos, lidar_json);
     if (*generate) return Generate(gen);
+    if (*migrate) return MigrateConfigs(migrate_paths, migrate_check);
   } catch (const std::exception& e) {
     std::cerr << "coopnav-inspect: " << e.what() << "\n";
     return 1;

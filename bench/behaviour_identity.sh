@@ -9,10 +9,17 @@
 #     (param_trace.csv hashes every learner tensor after each update); for each run episodes.csv and
 #     events.jsonl without their wall-clock fields, policy.safetensors, every checkpoint file and the
 #     coopnav-eval --run JSON of the final team;
+#   - every training config of data/configs (top level, variants/, trials/) for 3 episodes, seed 1,
+#     and the shipped team on maze_05 under each evaluation patch of data/configs/eval/;
 #   - with --full, the issue-18 baselines as well: quick.json seed 1 run to its pass (its curriculum
 #     ends the run), 100 episodes of trial J and 50 of mappo.json.
 # Usage:
 #   bench/behaviour_identity.sh [--full] REFERENCE_APPS_DIR NEW_APPS_DIR [WORK_DIR]
+# REF_SRC: the source tree whose data/ (configs, shipped team) the reference reads, when a change
+# rewrote the config files (default: this tree; the reference's apps must have been built from
+# it, since they find the shipped team in their own source tree). A run's config.json is compared
+# as JSON after the new build's `coopnav-inspect migrate-config` turned the reference's flat
+# intervention keys into the nested form (nulls dropped: an absent optional section is off).
 # REF_ENV / NEW_ENV: extra environment for one side, e.g. NEW_ENV=COOPNAV_ISA=x86-64-v3 compares a
 # build's forced-portable path with an older build (docs/performance.md, "ISA dispatch").
 # KEEP_REF=1 keeps a complete earlier recording of the reference in WORK_DIR/ref instead of
@@ -32,12 +39,13 @@ work="${3:-$(mktemp -d)}"
 mkdir -p "$work"
 work="$(cd "$work" && pwd)"
 src="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-configs="$src/data/configs"
+ref_src="$(cd "${REF_SRC:-$src}" && pwd)"
 mazes="maze_01 maze_02 maze_03 maze_04 maze_05 maze_06 maze_07 maze_mix"
 
-# record SIDE APPS ENV...: every output of one build under $work/SIDE.
+# record SIDE APPS SOURCE ENV...: every output of one build under $work/SIDE, with SOURCE's data/.
 record() {
-  local side=$1 apps=$2; shift 2
+  local side=$1 apps=$2 tree=$3; shift 3
+  local configs="$tree/data/configs"
   local out="$work/$side"
   rm -rf "$out"; mkdir -p "$out"
   local run=(env "$@")
@@ -59,7 +67,19 @@ record() {
   "${train[@]}" --config "$configs/mappo.json" --seed 1 --episodes 6 --out "$out/mappo-resumed"
   "${train[@]}" --out "$out/mappo-resumed" --resume --episodes 12
   for threads in 1 2; do
-    "${train[@]}" --config "$src/test/data/configs/smoke_trace_t$threads.json" --episodes 3 --out "$out/smoke-t$threads"
+    "${train[@]}" --config "$tree/test/data/configs/smoke_trace_t$threads.json" --episodes 3 --out "$out/smoke-t$threads"
+  done
+  local c name patch
+  for c in "$configs"/*.json "$configs"/variants/*.json "$configs"/trials/*.json; do
+    name="${c#"$configs"/}"; name="${name%.json}"; name="${name//\//-}"
+    case "$name" in task|masac) continue ;; esac  # a task and an rl section, not training configs
+    "${train[@]}" --config "$c" --seed 1 --episodes 3 --out "$out/config-$name" > /dev/null
+  done
+  for c in "$configs"/eval/*.json; do
+    name="$(basename "$c" .json)"
+    case "$name" in noise_*) patch=--sim ;; *) patch=--task ;; esac  # simulator patches, task patches
+    "${run[@]}" "$apps/coopnav-eval" --policy builtin --scenario maze_05 --episodes 3 --seed 4 "$patch" "$c" \
+      --json "$out/eval-$name.json" > /dev/null
   done
   if [ $full = 1 ]; then
     "${train[@]}" --config "$configs/quick.json" --seed 1 --out "$out/quick-to-pass"
@@ -83,10 +103,10 @@ if [ "${KEEP_REF:-0}" = 1 ] && [ "$(cat "$work/ref/recording-complete" 2>/dev/nu
   echo "keeping the reference recording in $work/ref"
   true &
 else
-  record ref "$ref" "${ref_env[@]}" > "$work/ref.log" 2>&1 &
+  record ref "$ref" "$ref_src" "${ref_env[@]}" > "$work/ref.log" 2>&1 &
 fi
 ref_pid=$!
-record new "$new" "${new_env[@]}" > "$work/new.log" 2>&1 &
+record new "$new" "$src" "${new_env[@]}" > "$work/new.log" 2>&1 &
 new_pid=$!
 ok=1
 wait $ref_pid || { echo "reference build failed: $work/ref.log" >&2; ok=0; }
@@ -108,6 +128,20 @@ episodes() {  # episodes.csv without its seconds column
   awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) if ($i == "seconds") s = i }
            { line = ""; for (i = 1; i <= NF; ++i) if (i != s) line = line (line == "" ? "" : ",") $i; print line }' "$1"
 }
+# A config.json as canonical JSON: the reference's copy migrated by the new build first.
+config_json() {  # config_json FILE [migrate]
+  local tmp
+  tmp="$(mktemp)"
+  cp "$1" "$tmp"
+  if [ "${2:-}" = migrate ]; then "$new/coopnav-inspect" migrate-config "$tmp" > /dev/null; fi
+  python3 -c 'import json, sys
+def clean(v):
+    if isinstance(v, dict): return {k: clean(x) for k, x in v.items() if x is not None}
+    if isinstance(v, list): return [clean(x) for x in v]
+    return v
+print(json.dumps(clean(json.load(open(sys.argv[1]))), sort_keys=True, indent=1))' "$tmp"
+  rm -f "$tmp"
+}
 cd "$work/ref"
 for f in $(find . -type f | sort); do
   label="${f#./}"
@@ -117,6 +151,7 @@ for f in $(find . -type f | sort); do
     */events.jsonl) same "$label" <(events "$f") <(events "$work/new/$f") ;;
     */episodes.csv) same "$label" <(episodes "$f") <(episodes "$work/new/$f") ;;
     */state.json) same "$label" <(events "$f") <(events "$work/new/$f") ;;
+    */config.json) same "$label" <(config_json "$f" migrate) <(config_json "$work/new/$f") ;;
     *) same "$label" "$f" "$work/new/$f" ;;
   esac
 done

@@ -6,7 +6,7 @@
 #include "coopnav/env/lidar.hpp"
 #include "coopnav/env/world.hpp"
 #include "coopnav/task/safety_filter.hpp"
-#include "coopnav/task/sensed_map.hpp"
+#include "coopnav/intervention/planned_escape.hpp"
 
 namespace coopnav::bench {
 namespace {
@@ -122,13 +122,13 @@ nlohmann::json RunEnvBench(const BenchOptions& options) {
     safety.push_back({{"scenario", name}, {"team_steps_per_s", off}, {"team_steps_per_s_shadow", shadow},
                       {"team_steps_per_s_applied", applied}, {"shadow_ratio", shadow / off}});
   }
-  // The planned escape's map (task/sensed_map, intervention.plan_cell 0.25): binning one scan's
-  // returns (every agent-step with the option on) and one plan (every plan_every overridden
-  // steps), from random poses in maze_05 towards its first goal.
-  InterventionConfig plan;
-  plan.plan_cell = 0.25;
+  // The planned escape's map (intervention/sensed_map, the default planner's 0.25 m cell):
+  // binning one scan's returns (every agent-step with the planner on) and one plan (every
+  // `every` overridden steps), from random poses in maze_05 towards its first goal.
+  const PlannerConfig plan;
   const Scenario& maze = model.scenario();
-  SensedMap map(maze.bounds_min.head<2>(), maze.bounds_max.head<2>(), plan);
+  SensedMap map(maze.bounds_min.head<2>(), maze.bounds_max.head<2>(), plan.cell);
+  MapPlanner planner(map, plan);
   const int poses = 64;
   std::vector<Eigen::Vector2d> at(poses);
   std::vector<std::vector<float>> scans(poses, std::vector<float>(config.lidar.num_rays));
@@ -141,17 +141,18 @@ nlohmann::json RunEnvBench(const BenchOptions& options) {
   const int integrates = options.quick ? 2000 : 20000, plans = options.quick ? 50 : 500;
   for (int r = 0; r < options.repeats; ++r) {
     map.Reset();
+    planner.Reset();
     integrate_rates.push_back(integrates / TimeSeconds([&] {
       for (int k = 0; k < integrates; ++k)
         map.Integrate(at[k % poses], scans[k % poses].data(), config.lidar.num_rays, config.lidar.range);
     }));
     plan_rates.push_back(plans / TimeSeconds([&] {
       for (int k = 0; k < plans; ++k)
-        map.PlanBearing(at[k % poses], goal, scans[k % poses].data(), config.lidar.num_rays, config.lidar.range,
+        planner.PlanBearing(&map, at[k % poses], goal, scans[k % poses].data(), config.lidar.num_rays, config.lidar.range,
                         /*replan=*/true);
     }));
   }
-  const nlohmann::json sensed_map = {{"scenario", "maze_05"}, {"plan_cell", plan.plan_cell},
+  const nlohmann::json sensed_map = {{"scenario", "maze_05"}, {"plan_cell", plan.cell},
                                      {"scans_integrated_per_s", Median(integrate_rates)},
                                      {"plans_per_s", Median(plan_rates)}};
   return {{"env",

@@ -8,7 +8,7 @@
 // corridor towards the goal (the intervention's line-of-sight test compares it with the goal
 // distance, capped at the LiDAR range).
 // A summary per agent (overridden steps, longest override, arrival step) goes to stderr.
-// docs/notebook.md ("Full curriculum", item 14) quotes it for maze_02.
+// notebook/notebook.md ("Full curriculum", item 14) quotes it for maze_02.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "coopnav/task/intervention.hpp"
+#include "coopnav/obs/scan_geometry.hpp"
 #include "coopnav/task/nav_env.hpp"
 #include "coopnav/train/learned_policy.hpp"
 #include "coopnav/train/trainer.hpp"
@@ -73,7 +73,7 @@ int main(int argc, char** argv) {
                   << r.info.executed_actions(i, 0) << "," << r.info.executed_actions(i, 1) << ",";
         const Eigen::Vector3d to_goal = env.state().goal[i] - p;
         const double clearance = coopnav::DirectionalClearance(env.state().lidar_ranges.row(i).data(), config.sim.lidar.num_rays,
-                                                               std::atan2(to_goal.y(), to_goal.x()), config.task.intervention);
+                                                               std::atan2(to_goal.y(), to_goal.x()), config.task.intervention.corridor);
         std::cout << to_goal.norm() << "," << clearance << "\n";
       }
       if (candidates_of >= 0 && candidates_of < n && r.info.intervention_active[candidates_of]) {

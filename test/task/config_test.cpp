@@ -47,17 +47,17 @@ TEST_CASE("Task config sections parse strictly", "[task][config]") {
   CHECK_THROWS_WITH(ParseTaskConfig(R"({"reward": {"beta": 2}})", "x.json"), Catch::Contains("/reward/beta"));
   CHECK_THROWS_AS(ParseTaskConfig(R"({"rewards": {}})", "x.json"), Error);
   CHECK_THROWS_AS(ParseRewardConfig(R"({"tau_1": 0.5, "tau_2": 0.8})", "r.json"), Error);
-  CHECK(ParseInterventionConfig(R"({"duration": 20})", "i.json").duration == 20);
-  // The planned escape's map: off, or cells of at least 5 cm (a finer grid is a typo, and huge).
-  CHECK(ParseInterventionConfig(R"({"plan_cell": 0.25})", "i.json").plan_cell == 0.25);
-  CHECK_THROWS_WITH(ParseInterventionConfig(R"({"plan_cell": 0.001})", "i.json"),
-                    Catch::Contains("i.json") && Catch::Contains("plan_cell") && Catch::Contains("0.001"));
-  CHECK_THROWS_WITH(ParseInterventionConfig(R"({"plan_every": 0})", "i.json"), Catch::Contains("plan_every"));
-  CHECK_THROWS_WITH(ParseInterventionConfig(R"({"plan_cell": 0.25, "plan_margin": 100})", "i.json"),
-                    Catch::Contains("/plan_margin") && Catch::Contains("at most 64 plan_cell"));
-  CHECK_THROWS_WITH(ParseInterventionConfig(R"({"plan_cell": 0.25, "plan_margin": 0.2})", "i.json"),
-                    Catch::Contains("/plan_margin") && Catch::Contains("plan_clearance"));
-  CHECK(ParseInterventionConfig(R"({"plan_margin": 0.2})", "i.json").plan_margin == 0.2);  // checked only when on
+  CHECK(ParseInterventionConfig(R"({"schedule": {"duration": 20}})", "i.json").schedule.duration == 20);
+  // The planned escape's map: absent (off), or cells of at least 5 cm (a finer grid is a typo, and huge).
+  CHECK(ParseInterventionConfig(R"({"planner": {"cell": 0.25}})", "i.json").planner->cell == 0.25);
+  CHECK_FALSE(ParseInterventionConfig(R"({})", "i.json").planner.has_value());
+  CHECK_THROWS_WITH(ParseInterventionConfig(R"({"planner": {"cell": 0.001}})", "i.json"),
+                    Catch::Contains("i.json") && Catch::Contains("/planner/cell") && Catch::Contains("0.001"));
+  CHECK_THROWS_WITH(ParseInterventionConfig(R"({"planner": {"every": 0}})", "i.json"), Catch::Contains("/planner/every"));
+  CHECK_THROWS_WITH(ParseInterventionConfig(R"({"planner": {"margin": 100}})", "i.json"),
+                    Catch::Contains("/planner/margin") && Catch::Contains("at most 64 cell"));
+  CHECK_THROWS_WITH(ParseInterventionConfig(R"({"planner": {"margin": 0.2}})", "i.json"),
+                    Catch::Contains("/planner/margin") && Catch::Contains("clearance"));
 }
 
 TEST_CASE("data/configs/eval/scripted_shipped.json holds the shipped team's intervention and safety sections", "[task][config]") {
@@ -67,4 +67,6 @@ TEST_CASE("data/configs/eval/scripted_shipped.json holds the shipped team's inte
   CHECK(scripted.size() == 2);
   CHECK(scripted["intervention"] == shipped["intervention"]);
   CHECK(scripted["safety"] == shipped["safety"]);
+  const TaskConfig resolved = ParseTaskConfig(scripted.dump(), "scripted_shipped.json");
+  CHECK(TaskConfigToJson(resolved) == TaskConfigToJson(TaskConfig{resolved.obs, resolved.reward, ShippedIntervention(), resolved.safety}));
 }

@@ -156,7 +156,7 @@ TEST_CASE("NavEnv: the intervention overrides a stuck greedy agent and reports i
 TEST_CASE("NavEnv: an override ends only with the goal in line of sight (or at max_override)", "[task][nav_env]") {
   TaskConfig task;
   const InterventionConfig& ic = task.intervention;
-  REQUIRE(ic.hold_until_goal_visible);
+  REQUIRE(ic.schedule.hold_until_goal_visible);
   NavEnv env(SimConfig{}, task);
   const int sc = env.ScenarioIndex("maze_06");
   GreedyPolicy greedy(env.model(sc).scenario().diagonal());
@@ -175,21 +175,21 @@ TEST_CASE("NavEnv: an override ends only with the goal in line of sight (or at m
     for (int i = 0; i < n; ++i) {
       run[i] = r.info.intervention_active[i] ? run[i] + 1 : 0;
       longest = std::max(longest, run[i]);
-      const bool active = env.monitor(i).active();
+      const bool active = env.intervention(i).active;
       if (was_active[i] && !active && !s.arrived[i]) {
         ++ends;
         const Eigen::Vector3d to_goal = s.goal[i] - s.position[i];
         INFO("agent " << i << " step " << s.step);
-        CHECK((GoalInSight(s.lidar_ranges.row(i).data(), env.sim_config().lidar.num_rays,
-                           env.sim_config().lidar.range, to_goal.head<2>(), ic) ||
-               env.monitor(i).overridden_steps() >= ic.max_override));
+        CHECK((InLineOfSight(s.lidar_ranges.row(i).data(), env.sim_config().lidar.num_rays,
+                             env.sim_config().lidar.range, to_goal.head<2>(), ic.corridor, ic.schedule.sight_beyond_range) ||
+               env.intervention(i).overridden_steps >= ic.schedule.max_override));
       }
       was_active[i] = active;
     }
   }
   CHECK(ends > 0);
-  CHECK(longest > ic.duration);  // held past the first graded duration
-  CHECK(longest <= ic.max_override);
+  CHECK(longest > ic.schedule.duration);  // held past the first graded duration
+  CHECK(longest <= ic.schedule.max_override);
   // The point of the hold: greedy + intervention gets both UAVs out of the maze_06 pockets.
   CHECK(env.state().AllArrived());
 }
@@ -332,10 +332,10 @@ TEST_CASE("RunRollouts over a pool spreads episodes over its members; a pool of 
   CHECK(env.ScenarioPool("maze_03") == std::vector<int>{b});
 }
 
-TEST_CASE("NavEnv: approach_clearance flies a visible goal's bearing until the policy's goal sector reads clear", "[task][nav_env]") {
+TEST_CASE("NavEnv: the approach flies a visible goal's bearing until the policy's goal sector reads clear", "[task][nav_env]") {
   TaskConfig task;
-  task.intervention.sight_beyond_range = true;
-  task.intervention.approach_clearance = 4.0;
+  task.intervention.schedule.sight_beyond_range = true;
+  task.intervention.schedule.approach = ApproachConfig{4.0};
   const InterventionConfig& ic = task.intervention;
   NavEnv env(SimConfig{}, task);
   const SimConfig& sim = env.sim_config();
@@ -361,20 +361,21 @@ TEST_CASE("NavEnv: approach_clearance flies a visible goal's bearing until the p
           // The override's command is the goal's bearing at 0.8 of full speed.
           ++approaching_steps;
           const double bearing = std::atan2(to_goal[i].y(), to_goal[i].x());
-          CHECK(r.info.proposed_actions(i, 0) == Approx(ic.speed * std::cos(bearing)).margin(1e-9));
-          CHECK(r.info.proposed_actions(i, 1) == Approx(ic.speed * std::sin(bearing)).margin(1e-9));
+          CHECK(r.info.proposed_actions(i, 0) == Approx(ic.action.speed * std::cos(bearing)).margin(1e-9));
+          CHECK(r.info.proposed_actions(i, 1) == Approx(ic.action.speed * std::sin(bearing)).margin(1e-9));
         }
         const Eigen::Vector3d g = s.goal[i] - s.position[i];
-        const bool in_sight = GoalInSight(s.lidar_ranges.row(i).data(), sim.lidar.num_rays, sim.lidar.range, g.head<2>(), ic);
+        const bool in_sight = InLineOfSight(s.lidar_ranges.row(i).data(), sim.lidar.num_rays, sim.lidar.range, g.head<2>(),
+                                            ic.corridor, ic.schedule.sight_beyond_range);
         const double reading = s.lidar_sectors(i, SectorOfDirection(g.x(), g.y())) * sim.lidar.range;
-        const bool clear = reading >= std::min(ic.approach_clearance, g.head<2>().norm());
-        const bool active = env.monitor(i).active();
+        const bool clear = reading >= std::min(ic.schedule.approach->clearance, g.head<2>().norm());
+        const bool active = env.intervention(i).active;
         if (was_active[i] && !active && !s.arrived[i]) {
           // Released with the goal in sight and its sector clear (or held to max_override).
           ++releases;
-          CHECK(((in_sight && clear) || env.monitor(i).overridden_steps() >= ic.max_override));
+          CHECK(((in_sight && clear) || env.intervention(i).overridden_steps >= ic.schedule.max_override));
         }
-        approach[i] = active && !r.info.local_optima_triggered[i] && env.monitor(i).overridden_steps() >= ic.min_override &&
+        approach[i] = active && !r.info.local_optima_triggered[i] && env.intervention(i).overridden_steps >= ic.schedule.min_override &&
                       in_sight && !clear;
         was_active[i] = active;
       }
@@ -423,14 +424,14 @@ TEST_CASE("obs.passage_half_width puts passage readings at indices 6-21; omega k
   CHECK(differing > 0);
 }
 
-TEST_CASE("NavEnv: graded_release keeps an override that follows one without progress past min_override", "[task][nav_env]") {
+TEST_CASE("NavEnv: schedule.graded_release keeps an override that follows one without progress past min_override", "[task][nav_env]") {
   // A policy that flees its goal: every override turns it round, every release lets it flee
   // again, so no trigger follows progress and the escalation level climbs.
   auto runs_of = [](bool graded) {
     TaskConfig task;
-    task.intervention.stall = true;
-    task.intervention.sight_beyond_range = true;
-    task.intervention.graded_release = graded;
+    task.intervention.diagnosis.stall = true;
+    task.intervention.schedule.sight_beyond_range = true;
+    task.intervention.schedule.graded_release = graded;
     NavEnv env(SimConfig{}, task);
     env.Reset(3, env.ScenarioIndex("maze_01"), 0);
     std::vector<int> runs;
@@ -445,11 +446,11 @@ TEST_CASE("NavEnv: graded_release keeps an override that follows one without pro
       const StepResult& r = env.Step(actions);
       if (r.info.intervention_active[0]) {
         ++run;
-        level = env.monitor(0).level();
+        level = env.intervention(0).level;
       } else if (run > 0) {
         // With graded_release an override of level L lasts at least min_override + (L - 1) x
         // duration steps (the release waits; the graded duration itself is longer still).
-        if (graded) CHECK(run >= ic.min_override + (level - 1) * ic.duration);
+        if (graded) CHECK(run >= ic.schedule.min_override + (level - 1) * ic.schedule.duration);
         runs.push_back(run);
         run = 0;
       }
@@ -466,7 +467,7 @@ TEST_CASE("NavEnv: graded_release keeps an override that follows one without pro
   auto longer_than = [](const std::vector<int>& runs, int steps) {
     return std::count_if(runs.begin(), runs.end(), [&](int r) { return r > steps; });
   };
-  CHECK(longer_than(off, ic.min_override + 1) <= 1);
-  CHECK(longer_than(on, ic.min_override + ic.duration - 1) >= 3);
-  CHECK(on.front() <= ic.min_override + 1);  // the first override (level 1) is not lengthened
+  CHECK(longer_than(off, ic.schedule.min_override + 1) <= 1);
+  CHECK(longer_than(on, ic.schedule.min_override + ic.schedule.duration - 1) >= 3);
+  CHECK(on.front() <= ic.schedule.min_override + 1);  // the first override (level 1) is not lengthened
 }

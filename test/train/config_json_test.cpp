@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <type_traits>
@@ -75,6 +76,15 @@ class FieldListArchive {
     FieldListArchive sub(prefix_ + "/" + name, out_);
     coopnav::detail::Serialize(&sub, section);
   }
+  // An optional section is walked switched on (the walked struct gets it), so its fields are covered.
+  template <typename T>
+  void VisitOptional(const char* name, std::optional<T>* section, const char* /*doc*/) {
+    if (!section->has_value()) section->emplace();
+    FieldListArchive sub(prefix_ + "/" + name, out_);
+    coopnav::detail::Serialize(&sub, &**section);
+  }
+  template <typename T>
+  void VisitPreset(const char*, T*, const std::vector<std::pair<std::string, T>>&, const char*) {}
   void Ignore(const char*, const char*) {}
   template <typename F>
   void Rule(F&&) {}

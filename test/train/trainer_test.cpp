@@ -247,22 +247,23 @@ TEST_CASE("Training configs parse strictly and the shipped ones load", "[train][
   const TrainConfig variety = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/variety.json");
   CHECK(variety.curriculum.variety_share > 0.0);
   CHECK(variety.task.safety.enabled);
-  CHECK(LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/stall.json").task.intervention.stall);
-  CHECK_FALSE(LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/safety.json").task.intervention.stall);
+  CHECK(LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/stall.json").task.intervention.diagnosis.stall);
+  CHECK_FALSE(LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/safety.json").task.intervention.diagnosis.stall);
   const TrainConfig escape = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/escape.json");
-  CHECK((escape.task.intervention.stall && escape.task.intervention.openings && escape.task.intervention.sight_beyond_range &&
+  CHECK((escape.task.intervention.diagnosis.stall && escape.task.intervention.escape.score.openings && escape.task.intervention.schedule.sight_beyond_range &&
          escape.task.safety.enabled));
   const TrainConfig doors = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/doors.json");
-  CHECK((doors.task.intervention.stall && doors.task.intervention.openings && doors.task.intervention.sight_beyond_range &&
+  CHECK((doors.task.intervention.diagnosis.stall && doors.task.intervention.escape.score.openings && doors.task.intervention.schedule.sight_beyond_range &&
          doors.task.safety.enabled));
-  CHECK(doors.task.intervention.opening_half_width == 0.35);
-  CHECK(doors.task.intervention.approach_clearance == 4.0);
+  CHECK(doors.task.intervention.escape.score.openings->half_width == 0.35);
+  CHECK(doors.task.intervention.schedule.approach->clearance == 4.0);
   const TrainConfig plan = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/plan.json");
-  CHECK((plan.task.intervention.plan_cell == 0.25 && plan.task.intervention.graded_release && plan.task.intervention.approach_clearance == 4.0 &&
-         plan.task.intervention.stall && plan.task.safety.enabled));
+  CHECK((plan.task.intervention.planner->cell == 0.25 && plan.task.intervention.schedule.graded_release &&
+         plan.task.intervention.schedule.approach->clearance == 4.0 && plan.task.intervention.diagnosis.stall &&
+         plan.task.safety.enabled));
   const TrainConfig passage = LoadTrainConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/passage.json");
   CHECK(passage.task.obs.passage_half_width == 0.35);
-  CHECK((passage.task.intervention.stall && passage.task.safety.enabled && !passage.task.intervention.openings));
+  CHECK((passage.task.intervention.diagnosis.stall && passage.task.safety.enabled && !passage.task.intervention.escape.score.openings));
   REQUIRE_THROWS_WITH(ParseTrainConfig(R"({"rl":{"window":8}})", "t.json"), Catch::Contains("must equal obs.history"));
   const TrainConfig round = ParseTrainConfig(TrainConfigToJson(TrainConfig{}), "round.json");
   CHECK(round.rl.hidden == 128);

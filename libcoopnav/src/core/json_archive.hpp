@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -22,6 +23,9 @@
 #include "core/json.hpp"
 
 namespace coopnav::detail {
+
+// A generous upper bound for coefficients and weights: catches typos like 1e30.
+inline constexpr double kBigCoefficient = 1e6;
 
 // The JSON strings of an enum field, in the order the messages list them.
 template <typename E>
@@ -75,6 +79,31 @@ class JsonReadArchive {
   void VisitSection(const char* name, T* section, const char* /*doc*/) {
     if (reader_.Has(name)) Read(view_[name], section);
   }
+  // An optional section: absent = off. Present, it is read over the section it has (or over
+  // the section's defaults when it had none); null switches it off (as a merge patch removes it).
+  template <typename T>
+  void VisitOptional(const char* name, std::optional<T>* section, const char* /*doc*/) {
+    if (!reader_.Has(name)) return;
+    const JsonView v = view_[name];
+    if (v.json().is_null()) {
+      section->reset();
+      return;
+    }
+    if (!section->has_value()) section->emplace();
+    Read(v, &**section);
+  }
+  // A named preset: when the key is present, *out becomes the named value before the keys
+  // visited after it are read over it. Visit it first.
+  template <typename T>
+  void VisitPreset(const char* name, T* out, const std::vector<std::pair<std::string, T>>& presets,
+                   const char* /*doc*/) {
+    if (!reader_.Has(name)) return;
+    std::vector<std::string> options;
+    for (const auto& p : presets) options.push_back(p.first);
+    const std::string chosen = view_[name].StringOneOf(options);
+    for (const auto& p : presets)
+      if (p.first == chosen) *out = p.second;
+  }
   // A key that is accepted and not read (free text such as "description").
   void Ignore(const char* name, const char* /*doc*/) { reader_.Has(name); }
   // A rule over several fields, checked after the object's keys (it receives the object's view).
@@ -119,6 +148,15 @@ class JsonWriteArchive {
   }
   template <typename T>
   void VisitSection(const char* name, T* section, const char* /*doc*/) { json_[name] = Write(*section); }
+  // An absent optional section is not written (absent = off when read back).
+  template <typename T>
+  void VisitOptional(const char* name, std::optional<T>* section, const char* /*doc*/) {
+    if (section->has_value()) json_[name] = Write(**section);
+  }
+  // The resolved config is written, never the preset's name.
+  template <typename T>
+  void VisitPreset(const char* /*name*/, T* /*out*/, const std::vector<std::pair<std::string, T>>& /*presets*/,
+                   const char* /*doc*/) {}
   void Ignore(const char* /*name*/, const char* /*doc*/) {}
   template <typename F>
   void Rule(F&& /*rule*/) {}

@@ -1,5 +1,5 @@
 // 8-connected A* over a row-major grid of square cells, shared by the ground-truth occupancy
-// grid (env/planning) and a UAV's own sensed map (task/sensed_map). Private to the library.
+// grid (env/planning) and a UAV's own sensed map (intervention/planned_escape). Private to the library.
 #pragma once
 
 #include <algorithm>

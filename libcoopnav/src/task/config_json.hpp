@@ -6,10 +6,9 @@
 
 #include "coopnav/task/config.hpp"
 #include "core/json_archive.hpp"
+#include "intervention/config_json.hpp"
 
 namespace coopnav::detail {
-
-inline constexpr double kBigCoefficient = 1e6;  // generous upper bound for coefficients: catches typos like 1e30
 
 template <typename Archive>
 void Serialize(Archive* a, MemoryConfig* c) {
@@ -67,80 +66,6 @@ void Serialize(Archive* a, RewardConfig* c) {
 }
 
 template <typename Archive>
-void Serialize(Archive* a, InterventionConfig* c) {
-  constexpr double kBig = kBigCoefficient;
-  a->Visit("enabled", &c->enabled, "the override of S8; off = diagnose and penalise only");
-  a->Visit("hover_span", &c->hover_span, 0, 100, "m, C_hover: span below this");
-  a->Visit("block_distance", &c->block_distance, 0, 1000, "m, C_block: goal closer than this");
-  a->Visit("min_progress", &c->min_progress, -10, 10, "m/step, C_block and C_wander: mean progress below this");
-  a->Visit("block_reading", &c->block_reading, 0, 1, "C_block: mean normalised reading towards the goal below this");
-  a->Visit("wander_distance", &c->wander_distance, 0, 1000, "m, C_wander: goal farther than this");
-  a->Visit("wander_span", &c->wander_span, 0, 1000, "m, C_wander: span above this");
-  a->Visit("goal_margin", &c->goal_margin, 0, 100, "m, trigger only when d > r_goal + goal_margin");
-  a->Visit("duration", &c->duration, 1, 10000, "steps the override lasts");
-  a->Visit("cooldown", &c->cooldown, 0, 10000, "steps after an override before the next trigger");
-  a->Visit("num_candidates", &c->num_candidates, 1, 360, "horizontal escape directions");
-  a->Visit("probe_near", &c->probe_near, 0, 100, "m, first novelty probe along a direction");
-  a->Visit("probe_far", &c->probe_far, 0, 100, "m, last novelty probe");
-  a->Visit("probe_step", &c->probe_step, 0.01, 100, "m, spacing of the probes");
-  a->Visit("probe_radius", &c->probe_radius, 0, 100, "m, disk a probe reads; 0 = the centre cell only");
-  a->Visit("half_width", &c->half_width, 0, 100, "m, corridor a direction's clearance is measured in");
-  a->Visit("contact_half_width", &c->contact_half_width, 0, 100, "m, corridor for hits near the UAV; 0 = off");
-  a->Visit("w_novelty", &c->w_novelty, 0, kBig, "w_nu of the escape score");
-  a->Visit("w_clearance", &c->w_clearance, 0, kBig, "w_cl of the escape score");
-  a->Visit("w_penalty", &c->w_penalty, 0, kBig, "w_r of the escape score");
-  a->Visit("dead_end_clearance", &c->dead_end_clearance, 0, 100, "m, a candidate with less clearance is blocked");
-  a->Visit("dead_end_count", &c->dead_end_count, 0, 360, "blocked candidates that make a dead end");
-  a->Visit("dead_w_novelty", &c->dead_w_novelty, 0, kBig, "w_nu of the dead-end mode");
-  a->Visit("dead_w_clearance", &c->dead_w_clearance, 0, kBig, "w_cl of the dead-end mode");
-  a->Visit("dead_w_penalty", &c->dead_w_penalty, 0, kBig, "w_r of the dead-end mode");
-  a->Visit("replan_clearance", &c->replan_clearance, 0, 100, "m, re-score when the chosen way closes");
-  a->Visit("clearance_horizon", &c->clearance_horizon, 0.01, 1000, "m, clearance beyond this counts as clear");
-  a->Visit("max_level", &c->max_level, 1, 1000, "levels of the graded duration");
-  a->Visit("escalation_progress", &c->escalation_progress, 0, 1000, "m, goal progress that resets the level");
-  a->Visit("release_on_goal_visible", &c->release_on_goal_visible, "end the override once the goal is in sight");
-  a->Visit("min_override", &c->min_override, 0, 10000, "steps before a release");
-  a->Visit("hold_until_goal_visible", &c->hold_until_goal_visible, "hold the override while the goal is hidden");
-  a->Visit("max_override", &c->max_override, 1, 100000, "steps, longest override with the hold");
-  a->Visit("rescore_each_step", &c->rescore_each_step, "re-score the candidates at every overridden step");
-  a->Visit("switch_margin", &c->switch_margin, 0, kBig, "score margin to switch direction (hysteresis)");
-  a->Visit("speed", &c->speed, 0, 1, "override speed, fraction of full horizontal speed");
-  a->Visit("altitude_gain", &c->altitude_gain, 0, 100, "vertical action per metre of altitude error");
-  a->Visit("motion_decay", &c->motion_decay, 0, 1, "decay of the recent mean motion");
-  a->Visit("goal_regress", &c->goal_regress, 0, kBig, "weight of moving away from the goal in pen");
-  a->Visit("stall", &c->stall, "C_stall (ours): low progress at any distance and span");
-  a->Visit("sight_beyond_range", &c->sight_beyond_range, "a ray without a return is free to the full range");
-  a->Visit("openings", &c->openings, "score one candidate per opening of the scan");
-  a->Visit("opening_depth", &c->opening_depth, 0.01, 1000, "m, depth of an opening");
-  a->Visit("opening_half_width", &c->opening_half_width, 0, 100, "m, body corridor of openings; 0 = half_width");
-  a->Visit("approach_clearance", &c->approach_clearance, 0, 1000, "m, sector reading a release needs; 0 = off");
-  a->Visit("plan_cell", &c->plan_cell, 0, 100, "m, edge of a sensed-map cell; 0 = no planned escape");
-  a->Visit("plan_clearance", &c->plan_clearance, 0, 100, "m, nearer a return a cell costs 20 m extra");
-  a->Visit("plan_margin", &c->plan_margin, 0, 100, "m, nearer a return a cell costs up to twice its length");
-  a->Visit("plan_lookahead", &c->plan_lookahead, 0, 100, "m, how far along the path the override aims");
-  a->Visit("plan_every", &c->plan_every, 1, 100000, "steps between replans");
-  a->Visit("plan_skip_teammates", &c->plan_skip_teammates, "returns near teammates stay off the sensed map");
-  a->Visit("graded_release", &c->graded_release, "a release waits for the level's graded duration");
-  a->Rule([c](const JsonView& view) {
-    if (c->probe_far < c->probe_near)
-      view["probe_far"].Fail("expected probe_far >= probe_near, got " + std::to_string(c->probe_far));
-    if (c->dead_end_count > c->num_candidates)
-      view["dead_end_count"].Fail("expected dead_end_count <= num_candidates, got " + std::to_string(c->dead_end_count));
-    if (c->plan_cell > 0.0 && c->plan_cell < 0.05)
-      view["plan_cell"].Fail("expected 0 (off) or at least 0.05 m, got " + std::to_string(c->plan_cell));
-    if (c->plan_cell > 0.0) {
-      // The cost field brushes a disc of plan_margin around every occupied cell at each plan.
-      if (c->plan_margin > 64.0 * c->plan_cell)
-        view["plan_margin"].Fail("expected at most 64 plan_cell (" + std::to_string(64.0 * c->plan_cell) + " m), got " +
-                                 std::to_string(c->plan_margin));
-      if (c->plan_margin < c->plan_clearance)
-        view["plan_margin"].Fail("expected plan_margin >= plan_clearance (" + std::to_string(c->plan_clearance) +
-                                 " m), got " + std::to_string(c->plan_margin));
-    }
-  });
-}
-
-template <typename Archive>
 void Serialize(Archive* a, SafetyConfig* c) {
   a->Visit("enabled", &c->enabled, "the safety filter; off = the paper's system");
   a->Visit("gamma", &c->gamma, 1e-6, 1, "CBF rate: the share of the clearance a step may use");
@@ -164,7 +89,7 @@ template <typename Archive>
 void Serialize(Archive* a, TaskConfig* c) {
   a->VisitSection("obs", &c->obs, "the observation");
   a->VisitSection("reward", &c->reward, "the rewards (S7)");
-  a->VisitSection("intervention", &c->intervention, "the local-optima monitor and escape (S8)");
+  a->VisitSection("intervention", &c->intervention, "the local-optima diagnosis and override (S8; docs/intervention.md)");
   a->VisitSection("safety", &c->safety, "the safety filter");
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "coopnav/core/error.hpp"
+#include "coopnav/obs/scan_geometry.hpp"
 
 namespace coopnav {
 namespace {
@@ -204,7 +205,7 @@ void NavEnv::BuildObservations() {
       in.prev_lidar = &prev_passage;
     }
     in.prev_action = state_.action[i];
-    in.memory = memory_[i].Features(intervention_.monitor(i).active());
+    in.memory = memory_[i].Features(intervention_.trace(i).active);
     result_.obs.current.row(i) = BuildObservation(in, scales, task_.obs.theta).transpose();
   }
 }
@@ -265,7 +266,7 @@ void NavEnv::FilterCommands(const WorldModel& m) {
 void NavEnv::SimulateStep(const WorldModel& m) {
   prev_sectors_ = state_.lidar_sectors;
   m.Step(command_, &state_);
-  intervention_.IntegrateScans(state_);
+  intervention_.Observe(state_);
   if (task_.obs.passage_half_width > 0.0) {
     prev_passages_.swap(passages_);
     ComputePassages();
@@ -287,8 +288,9 @@ void NavEnv::RecordAgent(int i, bool triggered) {
   const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];
   const double d = to_goal.norm();
   info.local_optima_triggered[i] = triggered ? 1 : 0;
-  info.local_optima[i] = intervention_.monitor(i).flags();
-  info.dead_end[i] = intervention_.dead_end(i) ? 1 : 0;
+  const InterventionTrace& trace = intervention_.trace(i);
+  info.local_optima[i] = trace.flags;
+  info.dead_end[i] = trace.heading.dead_end ? 1 : 0;
   info.collisions[i] = state_.collided[i];
   info.arrived[i] = state_.arrived[i];
   info.executed_actions.row(i) = state_.action[i].transpose();

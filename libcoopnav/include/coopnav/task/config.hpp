@@ -8,7 +8,7 @@
 #include <string>
 
 #include "coopnav/obs/observation.hpp"
-#include "coopnav/task/intervention.hpp"
+#include "coopnav/intervention/config.hpp"
 #include "coopnav/task/reward.hpp"
 #include "coopnav/task/safety_filter.hpp"
 

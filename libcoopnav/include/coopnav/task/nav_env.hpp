@@ -28,7 +28,7 @@
 #include "coopnav/env/world.hpp"
 #include "coopnav/obs/observation.hpp"
 #include "coopnav/task/config.hpp"
-#include "coopnav/task/sensed_map.hpp"
+#include "coopnav/intervention/team_intervention.hpp"
 
 namespace coopnav {
 
@@ -96,9 +96,10 @@ class NavEnv {
   // LiDAR sectors of the previous step, the other half of the frame delta (S6).
   const RowMatrixXf& previous_sectors() const { return prev_sectors_; }
   const VisitMemory& memory(int agent) const { return memory_[agent]; }
-  // The agent's own map of its returns (intervention.plan_cell > 0; nullptr when off).
+  // The agent's own map of its returns (with intervention.planner; nullptr without).
   const SensedMap* sensed_map(int agent) const { return intervention_.sensed_map(agent); }
-  const LocalOptimaMonitor& monitor(int agent) const { return intervention_.monitor(agent); }
+  // The agent's intervention after the last step: diagnosis, schedule, heading.
+  const InterventionTrace& intervention(int agent) const { return intervention_.trace(agent); }
   const SimConfig& sim_config() const { return sim_; }
   const TaskConfig& task_config() const { return task_; }
   // Agent-steps with the override since the last Reset (the rate: AgentStepRate, task/metrics.hpp).

@@ -2,13 +2,14 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include "coopnav/core/rng.hpp"
 #include "coopnav/task/config.hpp"
 #include "coopnav/task/nav_env.hpp"
 #include "coopnav/task/policy.hpp"
-#include "coopnav/task/sensed_map.hpp"
+#include "coopnav/intervention/planned_escape.hpp"
 
 using namespace coopnav;
 
@@ -43,18 +44,38 @@ std::vector<float> Scan(const Eigen::Vector2d& p, const std::vector<Segment>& se
   return ranges;
 }
 
-InterventionConfig PlanConfig() {
-  InterventionConfig c;
-  c.plan_cell = 0.25;
-  return c;
-}
+PlannerConfig PlanConfig() { return PlannerConfig{}; }  // the 0.25 m cell of the shipped planner
 
-SensedMap MapOf(const InterventionConfig& c) { return SensedMap({-10.0, -10.0}, {10.0, 10.0}, c); }
+// A sensed map and the planner on it, as the planned escape keeps them per agent.
+struct PlannedMap {
+  PlannedMap(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, const PlannerConfig& c)
+      : map(lo, hi, c.cell), planner(map, c) {}
+  void Integrate(const Eigen::Vector2d& p, const float* ranges, int n, double range,
+                 const std::vector<Eigen::Vector2d>& skip = {}, double skip_radius = 0.0) {
+    map.Integrate(p, ranges, n, range, skip, skip_radius);
+  }
+  std::optional<double> PlanBearing(const Eigen::Vector2d& p, const Eigen::Vector2d& goal, const float* ranges, int n,
+                                    double range, bool replan = false) {
+    return planner.PlanBearing(&map, p, goal, ranges, n, range, replan);
+  }
+  void Reset() {
+    map.Reset();
+    planner.Reset();
+  }
+  bool Occupied(const Eigen::Vector2d& p) const { return map.Occupied(p); }
+  int num_occupied() const { return map.num_occupied(); }
+  const std::vector<Eigen::Vector2d>& path() const { return planner.path(); }
+
+  SensedMap map;
+  MapPlanner planner;
+};
+
+PlannedMap MapOf(const PlannerConfig& c) { return PlannedMap({-10.0, -10.0}, {10.0, 10.0}, c); }
 
 }  // namespace
 
-TEST_CASE("SensedMap: a scan's returns mark their cells, rays without a return mark none", "[task][sensed_map]") {
-  SensedMap map = MapOf(PlanConfig());
+TEST_CASE("SensedMap: a scan's returns mark their cells, rays without a return mark none", "[intervention][sensed_map]") {
+  PlannedMap map = MapOf(PlanConfig());
   const Eigen::Vector2d p(0.0, 0.0);
   // A wall 4 m long 3 m east: its 16 cells (and a neighbour where a return falls on a cell edge).
   map.Integrate(p, Scan(p, {{{3.0, -2.0}, {3.0, 2.0}}}).data(), kRays, kRange);
@@ -70,10 +91,10 @@ TEST_CASE("SensedMap: a scan's returns mark their cells, rays without a return m
   CHECK_FALSE((map.Occupied({2.9, 0.1}) || map.Occupied({3.1, 0.1})));
 }
 
-TEST_CASE("SensedMap: a wall seen at a grazing angle has no gaps; the plan goes round its open end", "[task][sensed_map]") {
+TEST_CASE("SensedMap: a wall seen at a grazing angle has no gaps; the plan goes round its open end", "[intervention][sensed_map]") {
   // maze_02's first wall (x = 6.9..7.1 from y = 0.1 to 13) seen from 1 m beside it: its far end
   // returns lie up to a metre apart. Goal beyond the wall, nearer its closed south end.
-  SensedMap map({0.0, 0.0}, {20.0, 20.0}, PlanConfig());
+  PlannedMap map({0.0, 0.0}, {20.0, 20.0}, PlanConfig());
   const Eigen::Vector2d p(8.125, 10.0), goal(2.0, 3.0);
   // The wall's face and end, and the arena's south boundary 0.1 m beyond the wall's end.
   const std::vector<float> ranges =
@@ -98,11 +119,11 @@ TEST_CASE("SensedMap: a wall seen at a grazing angle has no gaps; the plan goes 
 }
 
 TEST_CASE("SensedMap: the planned escape flies round the end of a wall across the way, open ground straight",
-          "[task][sensed_map]") {
+          "[intervention][sensed_map]") {
   const Eigen::Vector2d p(0.0, 0.0), goal(6.0, 0.0);
   const std::vector<float> open = Scan(p, {});
   SECTION("open ground: the goal's bearing") {
-    SensedMap map = MapOf(PlanConfig());
+    PlannedMap map = MapOf(PlanConfig());
     map.Integrate(p, open.data(), kRays, kRange);
     const auto bearing = map.PlanBearing(p, goal, open.data(), kRays, kRange);
     REQUIRE(bearing.has_value());
@@ -114,7 +135,7 @@ TEST_CASE("SensedMap: the planned escape flies round the end of a wall across th
       // From y = -6 side to y = 1.5 side: the way round is past (3, 1.5 side).
       const std::vector<Segment> wall = {{{3.0, -6.0 * side}, {3.0, 1.5 * side}}};
       const std::vector<float> ranges = Scan(p, wall);
-      SensedMap map = MapOf(PlanConfig());
+      PlannedMap map = MapOf(PlanConfig());
       map.Integrate(p, ranges.data(), kRays, kRange);
       const auto bearing = map.PlanBearing(p, goal, ranges.data(), kRays, kRange);
       REQUIRE(bearing.has_value());
@@ -135,7 +156,7 @@ TEST_CASE("SensedMap: the planned escape flies round the end of a wall across th
   }
 }
 
-TEST_CASE("SensedMap: a UAV its returns enclose has no path; the way through a door is found", "[task][sensed_map]") {
+TEST_CASE("SensedMap: a UAV its returns enclose has no path; the way through a door is found", "[intervention][sensed_map]") {
   const Eigen::Vector2d p(0.0, 0.0), goal(6.0, 0.0);
   SECTION("enclosed") {
     std::vector<Segment> ring;
@@ -144,7 +165,7 @@ TEST_CASE("SensedMap: a UAV its returns enclose has no path; the way through a d
       ring.push_back({{2.0 * std::cos(a), 2.0 * std::sin(a)}, {2.0 * std::cos(b), 2.0 * std::sin(b)}});
     }
     const std::vector<float> ranges = Scan(p, ring);
-    SensedMap map = MapOf(PlanConfig());
+    PlannedMap map = MapOf(PlanConfig());
     map.Integrate(p, ranges.data(), kRays, kRange);
     CHECK_FALSE(map.PlanBearing(p, goal, ranges.data(), kRays, kRange).has_value());
     CHECK(map.path().empty());
@@ -153,7 +174,7 @@ TEST_CASE("SensedMap: a UAV its returns enclose has no path; the way through a d
     // Wall x = 3 from y = -10 to 10 with a door from y = 1.0 to 2.2.
     const std::vector<Segment> wall = {{{3.0, -10.0}, {3.0, 1.0}}, {{3.0, 2.2}, {3.0, 10.0}}};
     const std::vector<float> ranges = Scan(p, wall);
-    SensedMap map = MapOf(PlanConfig());
+    PlannedMap map = MapOf(PlanConfig());
     map.Integrate(p, ranges.data(), kRays, kRange);
     const auto bearing = map.PlanBearing(p, goal, ranges.data(), kRays, kRange);
     REQUIRE(bearing.has_value());
@@ -170,9 +191,9 @@ TEST_CASE("SensedMap: a UAV its returns enclose has no path; the way through a d
   }
 }
 
-TEST_CASE("SensedMap forgets a return the current scan sees through, keeps the ones it sees", "[task][sensed_map]") {
+TEST_CASE("SensedMap forgets a return the current scan sees through, keeps the ones it sees", "[intervention][sensed_map]") {
   const Eigen::Vector2d p(0.0, 0.0), goal(6.0, 0.0);
-  SensedMap map = MapOf(PlanConfig());
+  PlannedMap map = MapOf(PlanConfig());
   // A box face 3 m east (a moving obstacle), and a wall 5 m north.
   const Segment box{{3.1, -0.5}, {3.1, 0.5}}, wall{{-4.0, 5.1}, {4.0, 5.1}};
   const std::vector<float> first = Scan(p, {box, wall});
@@ -200,12 +221,12 @@ TEST_CASE("SensedMap forgets a return the current scan sees through, keeps the o
   CHECK_FALSE(map.Occupied({3.1, 0.1}));
 }
 
-TEST_CASE("SensedMap follows its path between replans and replans every plan_every steps", "[task][sensed_map]") {
-  InterventionConfig c = PlanConfig();
-  c.plan_every = 3;
+TEST_CASE("SensedMap follows its path between replans and replans every `every` steps", "[intervention][sensed_map]") {
+  PlannerConfig c = PlanConfig();
+  c.every = 3;
   const Eigen::Vector2d p(0.0, 0.0), goal(6.0, 0.0);
   const std::vector<float> open = Scan(p, {});
-  SensedMap map = MapOf(c);
+  PlannedMap map = MapOf(c);
   map.Integrate(p, open.data(), kRays, kRange);
   REQUIRE(map.PlanBearing(p, goal, open.data(), kRays, kRange));
   const std::vector<Eigen::Vector2d> planned = map.path();
@@ -222,14 +243,14 @@ TEST_CASE("SensedMap follows its path between replans and replans every plan_eve
   CHECK(*bearing > std::atan2(1.5, 3.0));
 }
 
-TEST_CASE("NavEnv: plan_cell builds each agent's map from its scans; the planned escape gets greedy through maze_02 sooner", "[task][sensed_map]") {
+TEST_CASE("NavEnv: a planner builds each agent's map from its scans; the planned escape gets greedy through maze_02 sooner", "[intervention][sensed_map]") {
   TaskConfig task;
-  task.intervention.stall = true;
-  task.intervention.sight_beyond_range = true;
-  task.intervention.max_override = 400;
+  task.intervention.diagnosis.stall = true;
+  task.intervention.schedule.sight_beyond_range = true;
+  task.intervention.schedule.max_override = 400;
   SimConfig sim;
   NavEnv off(sim, task);
-  task.intervention.plan_cell = 0.25;
+  task.intervention.planner = PlannerConfig{};
   NavEnv on(sim, task);
   const int maze_off = off.ScenarioIndex("maze_02"), maze_on = on.ScenarioIndex("maze_02");
   REQUIRE(off.sensed_map(0) == nullptr);
@@ -280,7 +301,7 @@ TEST_CASE("NavEnv: plan_cell builds each agent's map from its scans; the planned
 }
 
 TEST_CASE("SensedMap leaves out the returns on a skipped disc (a teammate) and joins no surface across it",
-          "[task][sensed_map]") {
+          "[intervention][sensed_map]") {
   // A wall 3 m east, a teammate (radius 0.3 m) 1.5 m east in front of it.
   const Eigen::Vector2d p(0.0, 0.0), mate(1.5, 0.0);
   std::vector<float> ranges = Scan(p, {{{3.0, -2.0}, {3.0, 2.0}}});
@@ -298,7 +319,7 @@ TEST_CASE("SensedMap leaves out the returns on a skipped disc (a teammate) and j
     }
   }
   REQUIRE(on_mate > 10);
-  SensedMap with = MapOf(PlanConfig()), without = MapOf(PlanConfig());
+  PlannedMap with = MapOf(PlanConfig()), without = MapOf(PlanConfig());
   without.Integrate(p, ranges.data(), kRays, kRange);
   with.Integrate(p, ranges.data(), kRays, kRange, {mate}, 0.4);
   CHECK(without.Occupied({1.2, 0.0}));  // the teammate's near face, mapped as a wall
@@ -310,22 +331,22 @@ TEST_CASE("SensedMap leaves out the returns on a skipped disc (a teammate) and j
   CHECK(with.num_occupied() < without.num_occupied());
 }
 
-TEST_CASE("NavEnv: plan_skip_teammates ends the symmetric livelock of two UAVs that map each other as walls",
-          "[task][sensed_map]") {
+TEST_CASE("NavEnv: planner.skip_teammates ends the symmetric livelock of two UAVs that map each other as walls",
+          "[intervention][sensed_map]") {
   // Scripted greedy + the shipped team's override and filter options on maze_03 without noise:
   // pair p2 is mirror-symmetric and its two UAVs meet head-on; with each mapped as a wall on the
   // other's map they plan back, then forward, for the rest of the episode (docs/task.md).
   TaskConfig task = LoadTaskConfig(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/eval/scripted_shipped.json");
-  REQUIRE(task.intervention.plan_cell > 0.0);
+  REQUIRE(task.intervention.planner.has_value());
   REQUIRE(task.safety.enabled);
   const SimConfig sim;  // no start jitter or noise: every variant is one deterministic flight
   // At the SPEC's override speed. At full speed (the shipped 1.0) two of pair p2's four variants
   // still time out with the teammates left out: the two UAVs then plan straight at each other and
   // the safety filter's agent constraint stops both, mirror-symmetrically (docs/task.md).
-  task.intervention.speed = 0.8;
-  task.intervention.plan_skip_teammates = false;
+  task.intervention.action.speed = 0.8;
+  task.intervention.planner->skip_teammates = false;
   NavEnv mapped(sim, task);
-  task.intervention.plan_skip_teammates = true;
+  task.intervention.planner->skip_teammates = true;
   NavEnv skipped(sim, task);
   const int maze = skipped.ScenarioIndex("maze_03");
   REQUIRE(mapped.ScenarioIndex("maze_03") == maze);

@@ -1,52 +1,37 @@
-#include "coopnav/task/sensed_map.hpp"
+#include "coopnav/intervention/sensed_map.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 #include "coopnav/core/error.hpp"
-#include "env/grid_search.hpp"
 
 namespace coopnav {
 namespace {
 
-// Extra cost (m) of entering a cell nearer a return than plan_clearance: finite, so a UAV that
-// finds itself in such a cell (beside a wall) can leave it, and a one-cell gap in a far wall's
-// returns is taken only when the way round is 20 m longer (the next scans close such gaps).
-constexpr double kWallCost = 20.0;
 constexpr double kTwoPi = 2.0 * M_PI;
 // Neighbouring returns closer together than this times their range are one surface (Integrate).
 constexpr double kConnectRatio = 0.15;
 
 }  // namespace
 
-SensedMap::SensedMap(const Eigen::Vector2d& bounds_min, const Eigen::Vector2d& bounds_max,
-                     const InterventionConfig& config)
-    : config_(config), origin_(bounds_min), cell_(config.plan_cell) {
-  COOPNAV_THROW_UNLESS(cell_ > 0.0, "SensedMap: plan_cell must be > 0, got " << cell_);
+SensedMap::SensedMap(const Eigen::Vector2d& bounds_min, const Eigen::Vector2d& bounds_max, double cell)
+    : origin_(bounds_min), cell_(cell) {
+  COOPNAV_THROW_UNLESS(cell_ > 0.0, "SensedMap: the cell must be > 0 m, got " << cell_);
   const Eigen::Vector2d extent = bounds_max - bounds_min;
   nx_ = std::max(1, static_cast<int>(std::ceil(extent.x() / cell_)));
   ny_ = std::max(1, static_cast<int>(std::ceil(extent.y() / cell_)));
   COOPNAV_THROW_UNLESS(static_cast<double>(nx_) * ny_ <= 1 << 24,
-                       "SensedMap: " << nx_ << " x " << ny_ << " cells of plan_cell " << cell_
-                                     << " m; use a larger cell for this arena");
+                       "SensedMap: " << nx_ << " x " << ny_ << " cells of " << cell_
+                                     << " m; use a larger planner cell for this arena");
   const std::size_t n = static_cast<std::size_t>(nx_) * ny_;
   occupied_cell_.assign(n, 0);
   hit_scan_.assign(n, 0);
-  distance_.assign(n, 0.0f);
-  const int reach = static_cast<int>(std::ceil(config_.plan_margin / cell_));
-  for (int dy = -reach; dy <= reach; ++dy)
-    for (int dx = -reach; dx <= reach; ++dx)
-      if (std::hypot(dx, dy) * cell_ < config_.plan_margin)
-        stencil_.push_back({dx, dy, static_cast<float>(std::hypot(dx, dy) * cell_)});
 }
 
 void SensedMap::Reset() {
   for (const int c : occupied_) occupied_cell_[c] = 0;
   occupied_.clear();
-  path_.clear();
   scan_ = 0;
-  steps_since_plan_ = 0;
 }
 
 int SensedMap::IndexOf(const Eigen::Vector2d& p) const {
@@ -93,9 +78,8 @@ void SensedMap::Integrate(const Eigen::Vector2d& position, const float* ranges, 
   // Returns of neighbouring rays that lie closer together than kConnectRatio times their range
   // are one surface: the cells between them are marked too. A wall seen at a grazing angle is
   // otherwise a row of returns up to a metre apart (0.72 degrees between rays), and the cells
-  // between them, never seen, count as free: the planner routed through maze_02's first wall.
-  // A depth step (a box before a wall) is farther apart than that, and a door between two
-  // neighbouring rays is invisible anyway; a later scan that sees through it clears it.
+  // between them, never seen, would count as free. A depth step (a box before a wall) is
+  // farther apart than that; a later scan that sees through a joined gap clears it.
   bool previous = false;
   Eigen::Vector2d last = Eigen::Vector2d::Zero();
   for (int k = 0; k <= num_rays; ++k) {
@@ -130,8 +114,8 @@ void SensedMap::ClearSeenThrough(const Eigen::Vector2d& position, const float* r
   // A cell is seen through when the ray nearest its centre (which passes within
   // dist * pi / num_rays of it, well inside the cell) reads two cells' length beyond it (one is
   // not enough: a ray grazing a wall at a few degrees passes a wall cell's centre 0.02 m in front
-  // of the face and meets the face 0.2-0.3 m farther on). Cells
-  // with a return in this scan stay: a ray grazing a wall can pass a wall cell's centre.
+  // of the face and meets the face 0.2-0.3 m farther on). Cells with a return in this scan stay:
+  // a ray grazing a wall can pass a wall cell's centre.
   std::size_t kept = 0;
   for (const int c : occupied_) {
     bool keep = true;
@@ -151,75 +135,6 @@ void SensedMap::ClearSeenThrough(const Eigen::Vector2d& position, const float* r
       occupied_cell_[c] = 0;
   }
   occupied_.resize(kept);
-}
-
-void SensedMap::BuildCostField() {
-  const float margin = static_cast<float>(config_.plan_margin);
-  std::fill(distance_.begin(), distance_.end(), margin);
-  for (const int c : occupied_) {
-    const int cx = c % nx_, cy = c / nx_;
-    for (const StencilCell& o : stencil_) {
-      const int x = cx + o.dx, y = cy + o.dy;
-      if (x < 0 || y < 0 || x >= nx_ || y >= ny_) continue;
-      float& d = distance_[static_cast<std::size_t>(y) * nx_ + x];
-      d = std::min(d, o.distance);
-    }
-  }
-}
-
-bool SensedMap::LineClear(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const {
-  const double length = (b - a).norm();
-  const int steps = std::max(1, static_cast<int>(std::ceil(length / (0.5 * cell_))));
-  for (int k = 1; k <= steps; ++k) {
-    const int c = IndexOf(a + (b - a) * (static_cast<double>(k) / steps));
-    if (c < 0 || distance_[c] < config_.plan_clearance) return false;
-  }
-  return true;
-}
-
-bool SensedMap::Plan(const Eigen::Vector2d& position, const Eigen::Vector2d& goal) {
-  path_.clear();
-  steps_since_plan_ = 0;
-  const int start = IndexOf(position), target = IndexOf(goal);
-  if (start < 0 || target < 0) return false;
-  BuildCostField();
-  const double inf = std::numeric_limits<double>::infinity();
-  const double clearance = config_.plan_clearance, margin = config_.plan_margin;
-  detail::GridAStar(
-      nx_, ny_, cell_, start, target,
-      [&](int index, double step) {
-        if (index == target) return 0.0;
-        if (occupied_cell_[index]) return inf;
-        const double d = distance_[index];
-        if (d < clearance) return kWallCost;
-        return margin > clearance ? step * (margin - d) / (margin - clearance) : 0.0;
-      },
-      &search_, &cells_);
-  for (const int c : cells_) path_.push_back(CenterOf(c));
-  return !path_.empty();
-}
-
-std::optional<double> SensedMap::PlanBearing(const Eigen::Vector2d& position, const Eigen::Vector2d& goal,
-                                             const float* ranges, int num_rays, double lidar_range, bool replan) {
-  if (replan || path_.empty() || ++steps_since_plan_ >= config_.plan_every) {
-    ClearSeenThrough(position, ranges, num_rays, lidar_range);
-    if (!Plan(position, goal)) return std::nullopt;
-  }
-  // The path point nearest the UAV, then the farthest one within the lookahead in straight sight.
-  std::size_t nearest = 0;
-  double best = std::numeric_limits<double>::infinity();
-  for (std::size_t k = 0; k < path_.size(); ++k) {
-    const double d = (path_[k] - position).squaredNorm();
-    if (d < best) best = d, nearest = k;
-  }
-  std::size_t aim = std::min(nearest + 1, path_.size() - 1);
-  for (std::size_t k = aim + 1; k < path_.size(); ++k) {
-    if ((path_[k] - position).norm() > config_.plan_lookahead) break;
-    if (LineClear(position, path_[k])) aim = k;
-  }
-  const Eigen::Vector2d to = (aim + 1 == path_.size() ? goal : path_[aim]) - position;
-  if (to.squaredNorm() < 1e-12) return std::atan2(goal.y() - position.y(), goal.x() - position.x());
-  return std::atan2(to.y(), to.x());
 }
 
 }  // namespace coopnav
