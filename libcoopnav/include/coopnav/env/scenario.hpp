@@ -75,8 +75,8 @@ struct Scenario {
   std::vector<PairVariant> Variants() const;
 };
 
-// Limits enforced before any large allocation (issue 8). The extent limit holds for every
-// coordinate and length of the file (issue 21).
+// Limits enforced before any large allocation. The extent limit holds for every coordinate and
+// length of the file (docs/scenario-format.md).
 struct ScenarioLimits {
   int max_agents = 64;
   int max_obstacles = 4096;

@@ -1,4 +1,4 @@
-// Experiment plans (issue #7): which variants to train, with which seeds and budget, on which
+// Experiment plans (docs/experiments.md): which variants to train, with which seeds and budget, on which
 // training scenarios, and where to evaluate them. One JSON file (data/experiments/*.json):
 //   {"description": "...",
 //    "seeds": [1, 2, 3],

@@ -82,7 +82,7 @@ struct MappoConfig {
   // Value normalisation (the reference implementation's ValueNorm, rl/value_norm.hpp): the
   // critic regresses (R - mean) / std of the running return statistics, its outputs are
   // de-normalised for GAE, and value_clip is then in normalised units. Off: the critic regresses
-  // the scaled returns directly (every run before the switch existed).
+  // the scaled returns directly (docs/mappo.md, "The algorithm").
   bool value_norm = false;
   bool normalize_advantages = true;
 
