@@ -60,6 +60,40 @@ TEST_CASE("Task config sections parse strictly", "[task][config]") {
   CHECK(ParseInterventionConfig(R"({"plan_margin": 0.2})", "i.json").plan_margin == 0.2);  // checked only when on
 }
 
+TEST_CASE("ParseEnvConfig reads the sim section beside the task sections, strictly", "[task][config]") {
+  const EnvConfig c = ParseEnvConfig(R"({"sim": {"max_steps": 120, "uav": {"radius": 0.25}}, "reward": {"w_d": 2.5},
+                                         "safety": {"enabled": true}})", "env.json");
+  CHECK(c.sim.max_steps == 120);
+  CHECK(c.sim.uav.radius == 0.25);
+  CHECK(c.sim.dt == SimConfig{}.dt);
+  CHECK(c.task.reward.w_d == 2.5);
+  CHECK(c.task.safety.enabled);
+  CHECK(TaskConfigToJson(c.task) == TaskConfigToJson(ParseTaskConfig(R"({"reward": {"w_d": 2.5}, "safety": {"enabled": true}})", "t")));
+  CHECK(SimConfigToJson(c.sim) == SimConfigToJson(ParseSimConfig(R"({"max_steps": 120, "uav": {"radius": 0.25}})", "s")));
+  // Defaults, and every field written back: the text reads to the same config.
+  const EnvConfig defaults = ParseEnvConfig("{}", "env.json");
+  CHECK(EnvConfigToJson(defaults) == EnvConfigToJson(EnvConfig{}));
+  CHECK(EnvConfigToJson(ParseEnvConfig(EnvConfigToJson(c), "again")) == EnvConfigToJson(c));
+  const detail::Json written = detail::Json::parse(EnvConfigToJson(c));
+  for (const char* key : {"sim", "obs", "reward", "intervention", "safety"}) CHECK(written.contains(key));
+  CHECK(written.size() == 5);
+  // The sections' own checks, with the source and the JSON pointer.
+  CHECK_THROWS_WITH(ParseEnvConfig(R"({"reward": {"w_d": "lots"}})", "config"), Catch::Contains("config: /reward/w_d"));
+  CHECK_THROWS_WITH(ParseEnvConfig(R"({"sim": {"bogus": 1}})", "config"), Catch::Contains("/sim/bogus"));
+  CHECK_THROWS_WITH(ParseEnvConfig(R"({"sim": {"dt": 7}})", "config"), Catch::Contains("/sim/dt"));
+  CHECK_THROWS_WITH(ParseEnvConfig(R"({"curriculum": {}})", "config"),
+                    Catch::Contains("/curriculum") && Catch::Contains("unknown key"));
+  CHECK_THROWS_WITH(ParseEnvConfig("[1]", "config"), Catch::Contains("config"));
+  // LoadEnvConfig names the file.
+  const std::string path = std::string(COOPNAV_BINARY_DIR) + "/env_config_test.json";
+  WriteFileAtomic(path, R"({"sim": {"start_jitter": 0.5}, "obs": {"history": 4}})");
+  const EnvConfig loaded = LoadEnvConfig(path);
+  CHECK(loaded.sim.start_jitter == 0.5);
+  CHECK(loaded.task.obs.history == 4);
+  WriteFileAtomic(path, R"({"obs": {"history": 0}})");
+  CHECK_THROWS_WITH(LoadEnvConfig(path), Catch::Contains("env_config_test.json") && Catch::Contains("/obs/history"));
+}
+
 TEST_CASE("data/configs/eval/scripted_shipped.json holds the shipped team's intervention and safety sections", "[task][config]") {
   // The scripted bar of docs/results.md flies with exactly the shipped team's execution options.
   const auto scripted = detail::Json::parse(ReadFile(std::string(COOPNAV_SOURCE_DIR) + "/data/configs/eval/scripted_shipped.json"));

@@ -1,9 +1,20 @@
 #include "coopnav/task/config.hpp"
 
 #include "coopnav/core/io.hpp"
+#include "env/config_json.hpp"
 #include "task/config_json.hpp"
 
 namespace coopnav {
+namespace detail {
+
+// EnvConfig's field list: the simulator's section beside the task sections, all at the top level.
+template <typename Archive>
+void Serialize(Archive* a, EnvConfig* c) {
+  a->VisitSection("sim", &c->sim, "the simulator");
+  Serialize(a, &c->task);
+}
+
+}  // namespace detail
 
 TaskConfig ParseTaskConfig(const std::string& text, const std::string& source) {
   return detail::ParseConfig<TaskConfig>(text, source);
@@ -27,5 +38,11 @@ SafetyConfig ParseSafetyConfig(const std::string& text, const std::string& sourc
 }
 
 std::string TaskConfigToJson(const TaskConfig& config) { return detail::ConfigJson(config).dump(2) + "\n"; }
+
+EnvConfig ParseEnvConfig(const std::string& text, const std::string& source) {
+  return detail::ParseConfig<EnvConfig>(text, source);
+}
+EnvConfig LoadEnvConfig(const std::string& path) { return ParseEnvConfig(ReadFile(path), path); }
+std::string EnvConfigToJson(const EnvConfig& config) { return detail::ConfigJson(config).dump(2) + "\n"; }
 
 }  // namespace coopnav

@@ -2,11 +2,13 @@
 // from a JSON object with strict validation (ranges checked, unknown keys rejected, messages
 // naming file and JSON pointer), so a training config can embed them as sections
 //   { "obs": {...}, "reward": {...}, "intervention": {...}, "safety": {...} }
-// data/configs/task.json holds every default.
+// data/configs/task.json holds every default. EnvConfig adds the simulator's "sim" section: what
+// one NavEnv runs with, as one object.
 #pragma once
 
 #include <string>
 
+#include "coopnav/env/config.hpp"
 #include "coopnav/obs/observation.hpp"
 #include "coopnav/task/intervention.hpp"
 #include "coopnav/task/reward.hpp"
@@ -36,5 +38,22 @@ SafetyConfig ParseSafetyConfig(const std::string& json_text, const std::string& 
 
 // The resolved config as JSON text (every field), written next to a run's outputs.
 std::string TaskConfigToJson(const TaskConfig& config);
+
+// What one NavEnv runs with (NavEnv(sim, task)): the simulator section and the task sections, as
+// one JSON object whose keys are a subset of {"sim", "obs", "reward", "intervention", "safety"}
+// (the sections of a training config of the same names), e.g.
+//   {"sim": {"max_steps": 120}, "reward": {"w_d": 2.0}}
+struct EnvConfig {
+  SimConfig sim;
+  TaskConfig task;
+};
+
+// Reads such an object over the defaults with the sections' own field lists: missing sections and
+// fields keep their defaults; unknown keys, wrong types and out-of-range values throw naming
+// `source` and the JSON pointer (`config: /reward/w_d: ...`).
+EnvConfig ParseEnvConfig(const std::string& json_text, const std::string& source);
+EnvConfig LoadEnvConfig(const std::string& path);
+// Every field as JSON text: "sim" and the four task sections.
+std::string EnvConfigToJson(const EnvConfig& config);
 
 }  // namespace coopnav
