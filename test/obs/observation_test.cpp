@@ -1,5 +1,8 @@
 #include <catch2/catch.hpp>
 
+#include <iterator>
+#include <string>
+
 #include "coopnav/core/error.hpp"
 #include "coopnav/obs/observation.hpp"
 
@@ -82,6 +85,29 @@ TEST_CASE("Index constants name the S6 ranges", "[obs][observation]") {
   CHECK(kObsMemoryBegin == 25);
   CHECK(kObsOmegaBegin == 29);
   CHECK(kObsDim == 33);
+}
+
+TEST_CASE("kObsBlocks lists the S6 blocks with ObsFieldName's names and the documented ranges", "[obs][observation]") {
+  // The table at the top of obs/layout.hpp (docs/task.md), written out.
+  struct Expected {
+    const char* name;
+    int begin, size;
+    float low, high;
+  };
+  const Expected expected[] = {{"goal", 0, 3, -1, 1},        {"velocity", 3, 3, -1, 1}, {"lidar", 6, 8, 0, 1},
+                               {"lidar_delta", 14, 8, -1, 1}, {"prev_action", 22, 3, -1, 1}, {"memory", 25, 4, 0, 1},
+                               {"omega", 29, 4, 0, 1}};
+  REQUIRE(kObsBlocks.size() == std::size(expected));
+  for (std::size_t b = 0; b < kObsBlocks.size(); ++b) {
+    INFO("block " << b);
+    CHECK(std::string(kObsBlocks[b].name) == expected[b].name);
+    CHECK(kObsBlocks[b].begin == expected[b].begin);
+    CHECK(kObsBlocks[b].size == expected[b].size);
+    CHECK(kObsBlocks[b].low == expected[b].low);
+    CHECK(kObsBlocks[b].high == expected[b].high);
+    for (int i = kObsBlocks[b].begin; i < kObsBlocks[b].begin + kObsBlocks[b].size; ++i)
+      CHECK(std::string(ObsFieldName(i)) == kObsBlocks[b].name);
+  }
 }
 
 TEST_CASE("ObservationWindow pads with the first observation at reset", "[obs][observation]") {

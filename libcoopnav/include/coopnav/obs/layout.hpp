@@ -35,6 +35,37 @@ inline constexpr int kObsOmegaSize = 4;
 inline constexpr int kObsDim = kObsOmegaBegin + kObsOmegaSize;  // 33
 static_assert(kObsDim == 33, "S6: d_obs = 33");
 
+// The blocks above in index order, with the range every entry of a block lies in (the table at
+// the top): what a binding reads for the observation space instead of retyping it.
+struct ObsBlock {
+  const char* name;  // as ObsFieldName names the block's indices
+  int begin;         // first index
+  int size;          // entries
+  float low;         // every entry lies in [low, high]
+  float high;
+};
+inline constexpr int kNumObsBlocks = 7;
+inline constexpr std::array<ObsBlock, kNumObsBlocks> kObsBlocks = {{
+    {"goal", kObsGoalBegin, kObsGoalSize, -1.0f, 1.0f},
+    {"velocity", kObsVelocityBegin, kObsVelocitySize, -1.0f, 1.0f},
+    {"lidar", kObsLidarBegin, kObsLidarSize, 0.0f, 1.0f},
+    {"lidar_delta", kObsLidarDeltaBegin, kObsLidarDeltaSize, -1.0f, 1.0f},
+    {"prev_action", kObsPrevActionBegin, kObsPrevActionSize, -1.0f, 1.0f},
+    {"memory", kObsMemoryBegin, kObsMemorySize, 0.0f, 1.0f},
+    {"omega", kObsOmegaBegin, kObsOmegaSize, 0.0f, 1.0f},
+}};
+
+// True when the blocks cover [0, kObsDim) in order, each after the one before.
+constexpr bool ObsBlocksTileTheObservation() {
+  int next = 0;
+  for (const ObsBlock& b : kObsBlocks) {
+    if (b.begin != next || b.size <= 0 || !(b.low < b.high)) return false;
+    next += b.size;
+  }
+  return next == kObsDim;
+}
+static_assert(ObsBlocksTileTheObservation(), "kObsBlocks must list every observation index once, in order");
+
 // Offsets inside the memory block (indices 25-28).
 inline constexpr int kMemNovelty = 0;     // 1/sqrt(n+1) of the current cell
 inline constexpr int kMemUniqueRatio = 1; // rho over the last W steps
