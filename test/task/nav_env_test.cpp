@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "coopnav/core/error.hpp"
@@ -192,6 +193,62 @@ TEST_CASE("NavEnv: an override ends only with the goal in line of sight (or at m
   CHECK(longest <= ic.max_override);
   // The point of the hold: greedy + intervention gets both UAVs out of the maze_06 pockets.
   CHECK(env.state().AllArrived());
+}
+
+TEST_CASE("StepInfoFields reads every StepInfo member but local_optima, under its info name", "[task][nav_env]") {
+  const std::vector<StepInfoField>& fields = StepInfoFields();
+  std::vector<std::string> names;
+  for (const StepInfoField& f : fields) names.emplace_back(f.name);
+  CHECK(names == std::vector<std::string>{"reward_terms", "team_terms", "collisions", "arrived", "intervention",
+                                          "local_optima_triggered", "dead_end", "executed_actions", "proposed_actions",
+                                          "safety_corrected", "safety_feasible", "safety_correction"});
+  // A stuck greedy team with the intervention and the safety filter on, so overrides and
+  // corrections show; each field's values against the member, written out.
+  TaskConfig task;
+  task.safety.enabled = true;
+  NavEnv env(SimConfig{}, task);
+  const int sc = env.ScenarioIndex("maze_05");
+  GreedyPolicy greedy(env.GoalZScale(sc));
+  Rng rng(1);
+  const MultiAgentObs* obs = &env.Reset(4, sc, 0);
+  Eigen::MatrixX3d actions;
+  const int n = env.num_agents();
+  int checked = 0;
+  for (int step = 0; step < 200 && !env.done(); ++step) {
+    greedy.Act(*obs, rng, &actions);
+    const StepResult& r = env.Step(actions);
+    obs = &r.obs;
+    const StepInfo& info = r.info;
+    for (const StepInfoField& f : fields) {
+      const std::string name = f.name;
+      INFO("step " << step << " field " << name);
+      const int entries = f.per_agent ? n : 1;
+      for (int i = 0; i < entries; ++i)
+        for (int k = 0; k < std::max(1, f.width); ++k) {
+          double expected = 0.0;
+          if (name == "reward_terms") expected = info.reward_terms[i][k];
+          else if (name == "team_terms") expected = info.team_terms[k];
+          else if (name == "collisions") expected = info.collisions[i][k];
+          else if (name == "arrived") expected = info.arrived[i];
+          else if (name == "intervention") expected = info.intervention_active[i];
+          else if (name == "local_optima_triggered") expected = info.local_optima_triggered[i];
+          else if (name == "dead_end") expected = info.dead_end[i];
+          else if (name == "executed_actions") expected = info.executed_actions(i, k);
+          else if (name == "proposed_actions") expected = info.proposed_actions(i, k);
+          else if (name == "safety_corrected") expected = info.safety[i].corrected;
+          else if (name == "safety_feasible") expected = info.safety[i].feasible;
+          else if (name == "safety_correction") expected = info.safety[i].correction;
+          REQUIRE(f.value(info, i, k) == expected);
+          if (f.flag) REQUIRE((expected == 0.0 || expected == 1.0));
+          ++checked;
+        }
+    }
+  }
+  CHECK(checked > 1000);
+  CHECK(fields[0].width == kNumRewardTerms);
+  CHECK_FALSE(fields[1].per_agent);
+  CHECK(fields[1].width == kNumTeamRewardTerms);
+  CHECK(fields[2].width == kNumCollisionTypes);
 }
 
 TEST_CASE("RunRollouts reports the S12 metrics and their JSON keys", "[task][nav_env]") {

@@ -2,10 +2,40 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "coopnav/core/error.hpp"
 
 namespace coopnav {
+
+const std::vector<StepInfoField>& StepInfoFields() {
+  static_assert(std::tuple_size<RewardBreakdown>::value == kNumRewardTerms, "reward_terms: one value per RewardTerm");
+  // clang-format off
+  static const std::vector<StepInfoField> fields = {
+      {"reward_terms", true, kNumRewardTerms, false,
+       [](const StepInfo& s, int i, int k) { return s.reward_terms[i][k]; }},
+      {"team_terms", false, kNumTeamRewardTerms, false,
+       [](const StepInfo& s, int, int k) { return s.team_terms[k]; }},
+      {"collisions", true, kNumCollisionTypes, true,
+       [](const StepInfo& s, int i, int k) { return static_cast<double>(s.collisions[i][k]); }},
+      {"arrived", true, 0, true, [](const StepInfo& s, int i, int) { return static_cast<double>(s.arrived[i]); }},
+      {"intervention", true, 0, true,
+       [](const StepInfo& s, int i, int) { return static_cast<double>(s.intervention_active[i]); }},
+      {"local_optima_triggered", true, 0, true,
+       [](const StepInfo& s, int i, int) { return static_cast<double>(s.local_optima_triggered[i]); }},
+      {"dead_end", true, 0, true, [](const StepInfo& s, int i, int) { return static_cast<double>(s.dead_end[i]); }},
+      {"executed_actions", true, 3, false, [](const StepInfo& s, int i, int k) { return s.executed_actions(i, k); }},
+      {"proposed_actions", true, 3, false, [](const StepInfo& s, int i, int k) { return s.proposed_actions(i, k); }},
+      {"safety_corrected", true, 0, true,
+       [](const StepInfo& s, int i, int) { return s.safety[i].corrected ? 1.0 : 0.0; }},
+      {"safety_feasible", true, 0, true,
+       [](const StepInfo& s, int i, int) { return s.safety[i].feasible ? 1.0 : 0.0; }},
+      {"safety_correction", true, 0, false, [](const StepInfo& s, int i, int) { return s.safety[i].correction; }},
+  };
+  // clang-format on
+  return fields;
+}
+
 namespace {
 
 // A NaN/Inf observation or reward is an error naming the scenario, step, agent and field: it

@@ -46,6 +46,21 @@ struct StepInfo {
   std::vector<SafetyOutcome> safety;                          // (N) the filter's work (all default when off)
 };
 
+// StepInfo's fields by name, for code that copies every field out (the Python binding's info
+// arrays): each is `width` values per agent, or for the team, of 0/1 flags or real numbers.
+// Every field but `local_optima`, whose flags (LocalOptimaFlags, task/intervention.hpp) are
+// listed with their own struct.
+struct StepInfoField {
+  const char* name;  // the key of the Python infos ("intervention" is intervention_active)
+  bool per_agent;    // one entry per agent, (N, width); false: one for the team, (width)
+  int width;         // values per entry; 0: a single value (no axis of its own)
+  bool flag;         // 0/1 values, else real numbers
+  // Value k (0 for a single value) of `agent`'s entry (the team's: `agent` unused).
+  double (*value)(const StepInfo& info, int agent, int k);
+};
+// In StepInfo's member order.
+const std::vector<StepInfoField>& StepInfoFields();
+
 struct StepResult {
   MultiAgentObs obs;               // observations after the step
   double team_reward = 0.0;        // r_team, eq. (reward_team)
