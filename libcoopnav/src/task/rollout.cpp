@@ -28,15 +28,16 @@ RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy
   report.safety = env->task_config().safety.enabled;
   // A* lengths for SPL, once per (scenario, variant) flown.
   std::vector<std::vector<std::vector<double>>> shortest(static_cast<std::size_t>(num_scenarios));
-  std::uint64_t seed_stream = seed;
+  std::vector<int> variant_counts;
+  for (int s : scenarios) variant_counts.push_back(static_cast<int>(env->model(s).variants().size()));
+  EpisodeSchedule schedule(seed, std::move(variant_counts));
   EpisodeRecorder recorder;
   for (int e = 0; e < episodes; ++e) {
-    const std::uint64_t episode_seed = SplitMix64(seed_stream);
-    // Members round-robin; within a member, its variants round-robin (a pool of one: variant e mod V).
-    const int k = e % num_scenarios;
+    const EpisodeSchedule::Episode next = schedule.Next();
+    const std::uint64_t episode_seed = next.seed;
+    const int k = next.member, variant = next.variant;
     const int scenario = scenarios[static_cast<std::size_t>(k)];
     const WorldModel& model = env->model(scenario);
-    const int variant = (e / num_scenarios) % static_cast<int>(model.variants().size());
     std::vector<std::vector<double>>& lengths = shortest[static_cast<std::size_t>(k)];
     if (lengths.empty()) lengths = ShortestPathLengths(model, env->sim_config());
     Rng rng(episode_seed ^ 0x9e3779b97f4a7c15ull);  // the policy's own stream, apart from the world's
@@ -47,6 +48,44 @@ RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy
   }
   SummarizeReport(&report);
   return report;
+}
+
+EpisodeSchedule::EpisodeSchedule(std::uint64_t seed, std::vector<int> variant_counts)
+    : stream_(seed), variant_counts_(std::move(variant_counts)) {
+  COOPNAV_THROW_UNLESS(!variant_counts_.empty(), "EpisodeSchedule: expected at least one scenario");
+  for (std::size_t k = 0; k < variant_counts_.size(); ++k)
+    COOPNAV_THROW_UNLESS(variant_counts_[k] >= 1,
+                         "EpisodeSchedule: scenario " << k << " has " << variant_counts_[k] << " pair variants");
+}
+
+EpisodeSchedule::Episode EpisodeSchedule::Next() {
+  const long members = static_cast<long>(variant_counts_.size());
+  Episode out;
+  out.seed = SplitMix64(stream_);
+  // Members round-robin; within a member, its variants round-robin.
+  out.member = static_cast<int>(episode_ % members);
+  out.variant = static_cast<int>((episode_ / members) % variant_counts_[static_cast<std::size_t>(out.member)]);
+  ++episode_;
+  return out;
+}
+
+void EpisodeSchedule::Restart(std::uint64_t seed) {
+  stream_ = seed;
+  episode_ = 0;
+}
+
+void EpisodeSchedule::Seek(long episode) {
+  COOPNAV_THROW_UNLESS(episode >= 0, "EpisodeSchedule::Seek: episode " << episode << " is negative");
+  episode_ = episode;
+}
+
+std::vector<std::uint64_t> EpisodeSeeds(std::uint64_t seed, int count) {
+  COOPNAV_THROW_UNLESS(count >= 0, "EpisodeSeeds: count must be >= 0, got " << count);
+  std::vector<std::uint64_t> out;
+  out.reserve(static_cast<std::size_t>(count));
+  EpisodeSchedule schedule(seed, {1});
+  for (int k = 0; k < count; ++k) out.push_back(schedule.Next().seed);
+  return out;
 }
 
 bool RunEpisode(NavEnv* env, const MultiAgentObs& first, Policy* policy, Rng& rng, std::uint64_t seed,

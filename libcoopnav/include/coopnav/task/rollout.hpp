@@ -37,10 +37,6 @@ struct RolloutReport {
   std::vector<RolloutEpisode> records;
 };
 
-// Runs `episodes` episodes of `policy` in `env`'s scenario `scenario`, episode e on pair
-// variant e mod (number of variants) with seed SplitMix64-derived from `seed` and e.
-// `record_episode` >= 0 keeps that episode's trajectories; a non-null `replay` records every
-// episode step by step for the replay page.
 // The end-of-episode fields of `record` from the finished episode's world state: steps,
 // arrived, arrival_step, terminal_distance, collisions (per agent) and collisions_by_type.
 // Shared by the evaluator and the trainer.
@@ -92,6 +88,40 @@ class EpisodeObserver {
   virtual void AfterStep(const NavEnv& env, const StepResult& step) = 0;
 };
 
+// The order of an evaluation's episodes (the `coopnav-eval --seed SEED` contract): episode e's
+// seed is output e + 1 of the SplitMix64 stream started at SEED, and over a pool of S scenarios
+// (a single scenario: S = 1) it flies member e mod S on that member's pair variant
+// (e / S) mod V_member. RunRollouts flies it; each of the Python environments takes its resets
+// from one (docs/python.md, "Seeding").
+class EpisodeSchedule {
+ public:
+  struct Episode {
+    std::uint64_t seed = 0;  // what NavEnv::Reset takes
+    int member = 0;          // index into the pool
+    int variant = 0;         // index into that member's pair variants
+  };
+  // `variant_counts` (S): each member's number of pair variants, each >= 1.
+  EpisodeSchedule(std::uint64_t seed, std::vector<int> variant_counts);
+  // The next episode; advances the stream and the round robin.
+  Episode Next();
+  // Starts over from `seed` at episode 0.
+  void Restart(std::uint64_t seed);
+  // The round robin goes on as if `episode` episodes had been flown (the seed stream does not
+  // move): Next then flies episode `episode`'s member and variant, e.g. variant v of a single
+  // scenario after Seek(v).
+  void Seek(long episode);
+  // Episodes of the round robin so far (Next adds one).
+  long episode() const { return episode_; }
+
+ private:
+  std::uint64_t stream_;            // SplitMix64 state
+  std::vector<int> variant_counts_;  // (S)
+  long episode_ = 0;
+};
+
+// The first `count` episode seeds of EpisodeSchedule(seed, ...).
+std::vector<std::uint64_t> EpisodeSeeds(std::uint64_t seed, int count);
+
 // The one episode runner of the evaluator, `coopnav-inspect rollout` and both trainers: flies
 // `policy` in `env` from `first` (what NavEnv::Reset with `seed` returned) until the episode ends, filling `recorder`
 // (Begin with `shortest_path` and `trajectories`, a Record per step, Finish). Actions draw from
@@ -102,6 +132,11 @@ bool RunEpisode(NavEnv* env, const MultiAgentObs& first, Policy* policy, Rng& rn
                 std::vector<double> shortest_path, bool trajectories, EpisodeRecorder* recorder, EpisodeObserver* observer = nullptr,
                 ReplayRecorder* replay = nullptr, const std::atomic<bool>* stop = nullptr);
 
+// Runs `episodes` episodes of `policy` in `env`'s scenario `scenario` in the order of
+// EpisodeSchedule(seed, ...): episode e on pair variant e mod (number of variants). The policy
+// acts with an Rng of its own per episode (seeded from the episode seed), apart from the world's.
+// `record_episode` >= 0 keeps that episode's trajectories; a non-null `replay` records every
+// episode step by step for the replay page.
 RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episodes, std::uint64_t seed,
                           int record_episode = -1, ReplayRecorder* replay = nullptr);
 // The same over a pool of scenarios (NavEnv::ScenarioPool): episode e flies member e mod S on
