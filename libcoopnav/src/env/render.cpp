@@ -1,8 +1,10 @@
 #include "coopnav/env/render.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
+#include "coopnav/core/error.hpp"
 #include "coopnav/env/config.hpp"
 #include "coopnav/env/planning.hpp"
 #include "env/geometry2d.hpp"
@@ -111,6 +113,68 @@ std::string RenderScenarioSvg(const Scenario& s, const SvgOptions& o) {
   }
   svg << "</svg>\n";
   return svg.str();
+}
+
+RgbImage RenderTopView(const WorldModel& model, const WorldState& state, double pixels_per_metre) {
+  COOPNAV_THROW_UNLESS(pixels_per_metre > 0 && pixels_per_metre <= 100,
+                       "render: pixels_per_metre must be in (0, 100], got " << pixels_per_metre);
+  const Scenario& s = model.scenario();
+  const SimConfig& sim = model.config();
+  const double x0 = s.bounds_min.x(), y0 = s.bounds_min.y();
+  const int w = std::max(1, static_cast<int>(std::ceil((s.bounds_max.x() - x0) * pixels_per_metre)));
+  const int h = std::max(1, static_cast<int>(std::ceil((s.bounds_max.y() - y0) * pixels_per_metre)));
+  COOPNAV_THROW_UNLESS(static_cast<long>(w) * h <= 16'000'000, "render: image of " << w << " x " << h << " pixels is too large");
+  RgbImage image;
+  image.width = w;
+  image.height = h;
+  image.rgb.resize(static_cast<std::size_t>(w) * h * 3);
+  std::uint8_t* px = image.rgb.data();
+  // The centre of pixel (col, row) in metres.
+  auto centre = [&](int col, int row) {
+    return Eigen::Vector2d(x0 + (col + 0.5) / pixels_per_metre, y0 + (h - 1 - row + 0.5) / pixels_per_metre);
+  };
+  auto paint = [&](int col, int row, std::uint8_t r, std::uint8_t g, std::uint8_t b) {
+    std::uint8_t* p = px + (static_cast<std::size_t>(row) * w + col) * 3;
+    p[0] = r, p[1] = g, p[2] = b;
+  };
+  for (int row = 0; row < h; ++row)
+    for (int col = 0; col < w; ++col) {
+      const bool blocked = StaticDistance2D(s, centre(col, row), sim.uav.takeoff_z) < 0.0;
+      const std::uint8_t v = blocked ? 60 : 245;
+      paint(col, row, v, v, v);
+    }
+  if (!state.started) return image;
+  // Everything else is drawn inside its own bounding box of pixels.
+  auto fill = [&](const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, auto inside, std::uint8_t r, std::uint8_t g,
+                  std::uint8_t b) {
+    const int c0 = std::max(0, static_cast<int>(std::floor((lo.x() - x0) * pixels_per_metre)));
+    const int c1 = std::min(w - 1, static_cast<int>(std::ceil((hi.x() - x0) * pixels_per_metre)));
+    const int r0 = std::max(0, h - 1 - static_cast<int>(std::ceil((hi.y() - y0) * pixels_per_metre)));
+    const int r1 = std::min(h - 1, h - 1 - static_cast<int>(std::floor((lo.y() - y0) * pixels_per_metre)));
+    for (int row = r0; row <= r1; ++row)
+      for (int col = c0; col <= c1; ++col)
+        if (inside(centre(col, row))) paint(col, row, r, g, b);
+  };
+  for (std::size_t m = 0; m < s.moving.size() && m < state.moving_center.size(); ++m) {
+    const Eigen::Vector2d c = state.moving_center[m].head<2>(), half = s.moving[m].size.head<2>() / 2;
+    fill(c - half, c + half, [](const Eigen::Vector2d&) { return true; }, 230, 140, 20);
+  }
+  const double ring = std::max(0.15, 1.5 / pixels_per_metre);
+  for (int i = 0; i < state.num_agents(); ++i) {
+    const Eigen::Vector2d g = state.goal[i].head<2>();
+    const double r_goal = sim.uav.r_goal;
+    fill(g.array() - r_goal, g.array() + r_goal,
+         [&](const Eigen::Vector2d& p) { return std::abs((p - g).norm() - r_goal) < ring; }, 40, 160, 60);
+  }
+  for (int i = 0; i < state.num_agents(); ++i) {
+    const Eigen::Vector2d p = state.position[i].head<2>();
+    const double r = std::max(sim.uav.radius, 1.0 / pixels_per_metre);
+    bool hit = false;
+    for (char c : state.collided[i]) hit = hit || c != 0;
+    fill(p.array() - r, p.array() + r, [&](const Eigen::Vector2d& q) { return (q - p).norm() <= r; },
+         hit ? 220 : 30, hit ? 30 : 90, hit ? 30 : 220);
+  }
+  return image;
 }
 
 }  // namespace coopnav
