@@ -8,6 +8,8 @@
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
+#include "coopnav/core/rng.hpp"
+#include "coopnav/task/nav_env.hpp"
 #include "coopnav/train/config.hpp"
 #include "coopnav/train/run.hpp"
 #include "support/tiny_trainer.hpp"
@@ -86,6 +88,37 @@ std::pair<RolloutReport, RolloutReport> TrainAndEvaluate(const std::string& conf
   const RolloutReport b = (*team)->Evaluate(scenario, 2, 5, (*team)->default_intervention());
   return {a, b};
 }
+
+// TrainedTeam::Load of `run` against the EvalTeam `team` loaded from it (report `a` of 2 episodes
+// on `scenario` from seed 5): the same configs and report, and both of its policies act.
+void CheckTrainedTeam(const std::string& run, const std::string& algorithm, const std::string& scenario,
+                      EvalTeam& team, const RolloutReport& a) {
+  std::unique_ptr<TrainedTeam> trained = TrainedTeam::Load(run);
+  CHECK(trained->algorithm() == algorithm);
+  CHECK(trained->policy(true).name() == algorithm);
+  CHECK(trained->policy(false).name() == algorithm);
+  CHECK(trained->default_intervention() == team.default_intervention());
+  CHECK(SimConfigToJson(trained->sim()) == SimConfigToJson(team.sim()));
+  CHECK(TaskConfigToJson(trained->task()) == TaskConfigToJson(team.task()));
+  CHECK(team.trained()->algorithm() == algorithm);
+  NavEnv env(trained->sim(), trained->task());
+  const MultiAgentObs& obs = env.Reset(1, env.ScenarioIndex(scenario), 0);
+  CHECK(trained->num_agents() == env.num_agents());
+  Rng rng(0);
+  Eigen::MatrixX3d deterministic, again, sampled;
+  trained->policy(true).Act(obs, rng, &deterministic);
+  trained->policy(true).Act(obs, rng, &again);
+  trained->policy(false).Act(obs, rng, &sampled);
+  CHECK(deterministic.rows() == env.num_agents());
+  CHECK(deterministic == again);
+  CHECK(sampled != deterministic);
+  CHECK(sampled.cwiseAbs().maxCoeff() <= 1.0);
+  // EvalTeam::FromTeam of a loaded team flies what EvalTeam::FromRun flies.
+  std::unique_ptr<EvalTeam> from_team = EvalTeam::FromTeam(std::move(trained));
+  CHECK(from_team->name() == algorithm);
+  CHECK(RolloutReportJson(from_team->Evaluate(scenario, 2, 5, from_team->default_intervention())) == RolloutReportJson(a));
+  CHECK(EvalTeam::Scripted("greedy")->trained() == nullptr);
+}
 }  // namespace
 
 TEST_CASE("TrainFromConfig runs a MASAC config and EvalTeam flies the policy it wrote", "[train][run][smoke]") {
@@ -109,6 +142,7 @@ TEST_CASE("TrainFromConfig runs a MASAC config and EvalTeam flies the policy it 
   // A second team loaded from the same run flies them too.
   CHECK(RolloutReportJson(EvalTeam::FromRun(d + "/run")->Evaluate(c.curriculum.stages.front(), 2, 5,
                                                                   c.eval.intervention)) == RolloutReportJson(a));
+  CheckTrainedTeam(d + "/run", "masac", c.curriculum.stages.front(), *team, a);
 }
 
 TEST_CASE("TrainFromConfig runs a MAPPO config and EvalTeam flies the policy it wrote", "[train][run][smoke][mappo]") {
@@ -130,6 +164,7 @@ TEST_CASE("TrainFromConfig runs a MAPPO config and EvalTeam flies the policy it 
   CHECK(a.policy == "mappo");
   CHECK(a.records.size() == 2);
   CHECK(RolloutReportJson(a) == RolloutReportJson(b));
+  CheckTrainedTeam(d + "/run", "mappo", arena, *team, a);
 }
 
 TEST_CASE("EvalTeam::Scripted flies the scripted baselines and refuses unknown names", "[train][run]") {

@@ -16,20 +16,25 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// A learned policy that owns its learner (LearnedPolicy, MappoPolicy), deterministic (tanh(mu)).
+// A trained team of one algorithm: its learner and the two policies over it.
 template <typename Learner, typename LearnerPolicy>
-class OwningPolicy final : public Policy {
+class LearnerTeam final : public TrainedTeam {
  public:
-  OwningPolicy(std::unique_ptr<Learner> learner, std::string name)
-      : learner_(std::move(learner)), policy_(learner_.get(), /*deterministic=*/true, std::move(name)) {}
-  std::string name() const override { return policy_.name(); }
-  void Reset(int num_agents) override { policy_.Reset(num_agents); }
-  void Act(const MultiAgentObs& obs, Rng& rng, Eigen::MatrixX3d* actions) override { policy_.Act(obs, rng, actions); }
-  const Eigen::MatrixXd* gate_weights() const override { return policy_.gate_weights(); }
+  LearnerTeam(const char* algorithm, std::unique_ptr<Learner> learner, const std::string& label, SimConfig sim,
+              TaskConfig task, bool default_intervention)
+      : TrainedTeam(algorithm, std::move(sim), std::move(task), default_intervention),
+        learner_(std::move(learner)),
+        deterministic_(learner_.get(), /*deterministic=*/true, label),
+        sampling_(learner_.get(), /*deterministic=*/false, label) {}
+  Policy& policy(bool deterministic) override {
+    if (deterministic) return deterministic_;
+    return sampling_;
+  }
+  int num_agents() const override { return learner_->num_agents(); }
 
  private:
   std::unique_ptr<Learner> learner_;
-  LearnerPolicy policy_;
+  LearnerPolicy deterministic_, sampling_;
 };
 
 // One run of `TrainerType` from its parsed config, as TrainFromConfig promises.
@@ -61,18 +66,18 @@ TrainRunSummary TrainMappo(const JsonView& view, const std::string& run_dir, con
   return TrainWith<MappoTrainer, MappoTrainConfig>("mappo", view, run_dir, options, stop, on_progress);
 }
 
-TrainedTeam LoadMasac(const std::string& path, const std::string& label) {
+std::unique_ptr<TrainedTeam> LoadMasac(const std::string& path, const std::string& label) {
   TrainConfig config;
   auto learner = LoadTrainedLearner(path, &config);
-  return {std::make_unique<OwningPolicy<MasacLearner, LearnedPolicy>>(std::move(learner), label), config.sim,
-          config.task, config.eval.intervention};
+  return std::make_unique<LearnerTeam<MasacLearner, LearnedPolicy>>("masac", std::move(learner), label, config.sim,
+                                                                     config.task, config.eval.intervention);
 }
 
-TrainedTeam LoadMappo(const std::string& path, const std::string& /*label: always "mappo"*/) {
+std::unique_ptr<TrainedTeam> LoadMappo(const std::string& path, const std::string& /*label: always "mappo"*/) {
   MappoTrainConfig config;
   auto learner = LoadMappoRun(path, &config);
-  return {std::make_unique<OwningPolicy<MappoLearner, MappoPolicy>>(std::move(learner), "mappo"), config.sim,
-          config.task, config.eval.intervention};
+  return std::make_unique<LearnerTeam<MappoLearner, MappoPolicy>>("mappo", std::move(learner), "mappo", config.sim,
+                                                                   config.task, config.eval.intervention);
 }
 
 template <typename Config>

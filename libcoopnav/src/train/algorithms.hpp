@@ -19,15 +19,6 @@
 
 namespace coopnav::detail {
 
-// A trained team loaded for evaluation: its deterministic policy (owning the learner) and the
-// configs it was trained with.
-struct TrainedTeam {
-  std::unique_ptr<Policy> policy;
-  SimConfig sim;
-  TaskConfig task;
-  bool default_intervention = true;  // the run's eval.intervention
-};
-
 struct Algorithm {
   const char* name;  // the config's "algorithm"
   // Where its configs list the training scenarios ({section, key}; section null: top level),
@@ -41,8 +32,9 @@ struct Algorithm {
   // Reads its config from the parsed `view`, applies the options and trains into `run_dir`.
   TrainRunSummary (*train)(const JsonView& view, const std::string& run_dir, const TrainRunOptions& options,
                            const std::atomic<bool>* stop, const std::function<void(const TrainProgress&)>& on_progress);
-  // The team of a run directory or policy file; `label` names a MASAC policy ("masac", "builtin").
-  TrainedTeam (*load)(const std::string& path, const std::string& label);
+  // The team of a run directory or policy file (TrainedTeam::Load); `label` names a MASAC
+  // policy ("masac", "builtin").
+  std::unique_ptr<TrainedTeam> (*load)(const std::string& path, const std::string& label);
 };
 
 // CheckConfigScenarios (coopnav/train/run.hpp) of a parsed config.

@@ -95,14 +95,22 @@ std::string BuiltinPolicyDir() {
 
 EvalTeam::~EvalTeam() = default;
 
+std::unique_ptr<TrainedTeam> TrainedTeam::Load(const std::string& path, const std::string& label) {
+  return detail::AlgorithmOfRun(path).load(path, label);
+}
+
 std::unique_ptr<EvalTeam> EvalTeam::FromRun(const std::string& path, const std::string& name) {
+  return FromTeam(TrainedTeam::Load(path, name));
+}
+
+std::unique_ptr<EvalTeam> EvalTeam::FromTeam(std::unique_ptr<TrainedTeam> trained) {
+  COOPNAV_THROW_UNLESS(trained != nullptr, "EvalTeam::FromTeam: no team");
   std::unique_ptr<EvalTeam> team(new EvalTeam());
-  detail::TrainedTeam t = detail::AlgorithmOfRun(path).load(path, name);
-  team->policy_ = std::move(t.policy);
-  team->name_ = team->policy_->name();
-  team->sim_ = std::move(t.sim);
-  team->task_ = std::move(t.task);
-  team->default_intervention_ = t.default_intervention;
+  team->name_ = trained->policy(/*deterministic=*/true).name();
+  team->sim_ = trained->sim();
+  team->task_ = trained->task();
+  team->default_intervention_ = trained->default_intervention();
+  team->trained_ = std::move(trained);
   return team;
 }
 
@@ -124,8 +132,9 @@ RolloutReport EvalTeam::Evaluate(const std::string& scenario, int episodes, std:
   NavEnv env(sim_, task);
   const std::vector<int> pool = env.ScenarioPool(scenario);
   // A scripted team's policy depends on the scenario (GreedyPolicy's altitude scale).
-  std::unique_ptr<Policy> scripted = policy_ ? nullptr : MakeScriptedPolicy(name_, env.GoalZScale(pool.front()));
-  RolloutReport r = RunRollouts(&env, pool, policy_ ? policy_.get() : scripted.get(), episodes, seed, record_episode, replay);
+  std::unique_ptr<Policy> scripted = trained_ ? nullptr : MakeScriptedPolicy(name_, env.GoalZScale(pool.front()));
+  Policy* policy = trained_ ? &trained_->policy(/*deterministic=*/true) : scripted.get();
+  RolloutReport r = RunRollouts(&env, pool, policy, episodes, seed, record_episode, replay);
   r.scenario = scenario;
   return r;
 }

@@ -3,6 +3,9 @@
 //   TrainFromConfig: dispatches on the config's "algorithm" through the one registry of algorithms
 //     (src/train/algorithms.hpp: the MASAC Trainer with the curriculum, or MappoTrainer), applies
 //     seed/budget overrides, resumes a run directory of either on request.
+//   TrainedTeam: a trained team of either algorithm loaded through the same registry: its actors
+//     behind the Policy interface and the configs it was trained with (coopnav-eval, the Python
+//     package's Policy).
 //   EvalTeam: a policy together with the simulator/task config it was trained with, evaluated by
 //     RunRollouts (task/rollout.hpp) with the S12 metrics.
 #pragma once
@@ -13,6 +16,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "coopnav/env/config.hpp"
@@ -50,12 +54,50 @@ TrainRunSummary TrainFromConfig(const std::string& config_json, const std::strin
 // source tree the library was built from. Throws when neither holds policy.safetensors.
 std::string BuiltinPolicyDir();
 
+// A trained team of either algorithm: its learner's actors behind the Policy interface and the
+// configs it was trained with.
+class TrainedTeam {
+ public:
+  // `path`: a run directory of either trainer, or a learner/policy .safetensors file with
+  // config.json beside it; the algorithm is that config.json's "algorithm" (MASAC without one),
+  // chosen by the registry (src/train/algorithms.hpp). `label` names a MASAC team's policies
+  // ("masac", "builtin"); a MAPPO team's are "mappo".
+  static std::unique_ptr<TrainedTeam> Load(const std::string& path, const std::string& label = "masac");
+  virtual ~TrainedTeam() = default;
+
+  // The actors, both over the team's one learner: deterministic, tanh(mu) (what evaluation
+  // flies), or sampling (MASAC: from each agent's own stream; MAPPO: from the learner's acting
+  // stream; both restored from the file with the weights).
+  virtual Policy& policy(bool deterministic) = 0;
+  virtual int num_agents() const = 0;
+  // "masac" or "mappo".
+  const std::string& algorithm() const { return algorithm_; }
+  const SimConfig& sim() const { return sim_; }
+  // task.obs.history is K, the observations per window the actors read.
+  const TaskConfig& task() const { return task_; }
+  // The run's eval.intervention (on for the full framework, off for MAPPO and the ablations).
+  bool default_intervention() const { return default_intervention_; }
+
+ protected:
+  TrainedTeam(std::string algorithm, SimConfig sim, TaskConfig task, bool default_intervention)
+      : algorithm_(std::move(algorithm)), sim_(std::move(sim)), task_(std::move(task)),
+        default_intervention_(default_intervention) {}
+
+ private:
+  std::string algorithm_;
+  SimConfig sim_;
+  TaskConfig task_;
+  bool default_intervention_;
+};
+
 // A team to evaluate: a learned policy with the configs it was trained with, or a scripted one.
 class EvalTeam {
  public:
   // `path`: a run directory of either trainer, or a learner/policy .safetensors file with
   // config.json beside it. `name` labels MASAC policies ("masac", "builtin").
   static std::unique_ptr<EvalTeam> FromRun(const std::string& path, const std::string& name = "masac");
+  // A loaded team (TrainedTeam::Load), evaluated with its deterministic policy and its configs.
+  static std::unique_ptr<EvalTeam> FromTeam(std::unique_ptr<TrainedTeam> team);
   // "random" | "greedy" with default simulator and task configs.
   static std::unique_ptr<EvalTeam> Scripted(const std::string& policy, SimConfig sim = {}, TaskConfig task = {});
   ~EvalTeam();
@@ -73,6 +115,8 @@ class EvalTeam {
   // the observation must stay the one the policy was trained on.
   void set_task(const TaskConfig& task) { task_ = task; }
   const TaskConfig& task() const { return task_; }
+  // The learned team (null for a scripted one).
+  TrainedTeam* trained() { return trained_.get(); }
 
   // `episodes` episodes on `scenario` (built-in name or path), pair variants round-robin, with
   // the intervention on or off; `record_episode` >= 0 keeps that episode's trajectories.
@@ -89,7 +133,7 @@ class EvalTeam {
   bool default_intervention_ = true;
   SimConfig sim_;
   TaskConfig task_;
-  std::unique_ptr<Policy> policy_;  // a learned team's (owning its learner); null for a scripted team
+  std::unique_ptr<TrainedTeam> trained_;  // null for a scripted team
 };
 
 }  // namespace coopnav
