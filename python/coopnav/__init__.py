@@ -2,8 +2,9 @@
 
 - ParallelEnv: one NavEnv with PettingZoo's Parallel API (dicts keyed by agent name).
 - VecEnv: num_envs NavEnvs stepped together in C++ on numpy arrays (num_envs, agents, ...).
-- Policy: a trained MASAC team (a run directory or "builtin"), acting on (agents, K, 33) windows.
-- evaluate: a team's episodes through ParallelEnv, reported as `coopnav-eval --json` reports them.
+- Policy: a trained MASAC or MAPPO team (a run directory or "builtin"), acting on (agents, K, 33)
+  windows.
+- evaluate: a team's episodes flown by the library's evaluator, the `coopnav-eval --json` report.
 - coopnav.torch_actor (imported on demand, needs torch): the MoE-LSTM actor in PyTorch.
 
 Seeding: one explicit integer. An environment keeps a SplitMix64 stream of episode seeds (the
@@ -16,18 +17,25 @@ import os
 import numpy as np
 
 from . import _coopnav
-from ._coopnav import (COLLISION_TYPES, LOCAL_OPTIMA_FLAGS, OBS_DIM, OMEGA_BEGIN, REWARD_TERMS,
-                       TEAM_REWARD_TERMS, EpisodeRecord, Error, builtin_policy_dir, seed_sequence)
+from ._coopnav import (COLLISION_TYPES, LOCAL_OPTIMA_FLAGS, OBS_BLOCKS, OBS_DIM, OMEGA_BEGIN, REWARD_TERMS,
+                       STEP_INFO_FIELDS, TEAM_REWARD_TERMS, EpisodeRecord, Error, builtin_policy_dir, seed_sequence)
 
 __version__ = _coopnav.__version__
 __all__ = ["ParallelEnv", "VecEnv", "Policy", "Box", "Error", "EpisodeRecord", "evaluate", "seed_sequence",
-           "builtin_policy_dir", "OBS_DIM", "OMEGA_BEGIN", "REWARD_TERMS", "TEAM_REWARD_TERMS", "COLLISION_TYPES",
-           "LOCAL_OPTIMA_FLAGS"]
+           "builtin_policy_dir", "OBS_DIM", "OBS_BLOCKS", "OMEGA_BEGIN", "REWARD_TERMS", "TEAM_REWARD_TERMS",
+           "COLLISION_TYPES", "STEP_INFO_FIELDS", "LOCAL_OPTIMA_FLAGS"]
 
-# Per-index ranges of one observation (docs/task.md, "Observation (S6)").
-_OBS_LOW = np.array([-1.0] * 3 + [-1.0] * 3 + [0.0] * 8 + [-1.0] * 8 + [-1.0] * 3 + [0.0] * 4 + [0.0] * 4,
-                    dtype=np.float32)
-_OBS_HIGH = np.ones(OBS_DIM, dtype=np.float32)
+
+def _obs_bounds():
+    """Per-index ranges of one observation, from the library's blocks (OBS_BLOCKS: name, first
+    index, size, low, high; coopnav/obs/layout.hpp)."""
+    low, high = np.empty(OBS_DIM, dtype=np.float32), np.empty(OBS_DIM, dtype=np.float32)
+    for _, begin, size, lo, hi in OBS_BLOCKS:
+        low[begin:begin + size], high[begin:begin + size] = lo, hi
+    return low, high
+
+
+_OBS_LOW, _OBS_HIGH = _obs_bounds()
 
 
 class Box:
@@ -64,7 +72,7 @@ def _box(low, high, shape):
 def _config_text(config):
     """JSON text of the task and sim sections from None, a dict, JSON text or a file path."""
     if config is None:
-        return ""
+        return "{}"
     if isinstance(config, dict):
         return json.dumps(config)
     if isinstance(config, (str, os.PathLike)):
@@ -326,7 +334,7 @@ class VecEnv:
 
 
 class Policy:
-    """A trained MASAC team: Policy.load(run_dir, checkpoint .safetensors or "builtin")."""
+    """A trained MASAC or MAPPO team: Policy.load(run_dir, checkpoint .safetensors or "builtin")."""
 
     def __init__(self, core):
         self._core = core
@@ -349,6 +357,11 @@ class Policy:
         return self._core.name
 
     @property
+    def algorithm(self):
+        """"masac" or "mappo"."""
+        return self._core.algorithm
+
+    @property
     def path(self):
         return self._core.path
 
@@ -359,13 +372,13 @@ class Policy:
 
     def act(self, history, deterministic=True):
         """history: (agents, K, 33) windows -> (agents, 3) float32 actions in [-1, 1]. Deterministic:
-        tanh(mu) of each agent's (averaged) actor; otherwise sampled from the agents' own streams,
-        restored from the file with the weights."""
+        tanh(mu) of each agent's (averaged) actor; otherwise sampled from the learner's streams
+        (MASAC: each agent's own; MAPPO: its acting stream), restored from the file with the weights."""
         return self._core.act(history, deterministic)
 
     @property
     def gate_weights(self):
-        """The gate weights (agents, experts) of the last act."""
+        """The gate weights (agents, experts) of the last act; None for actors without a gate (MAPPO)."""
         return self._core.gate_weights
 
     def make_env(self, scenario, seed=None, **kwargs):
@@ -374,19 +387,8 @@ class Policy:
 
 
 def evaluate(policy, scenario, episodes=20, seed=0):
-    """`episodes` episodes of `policy` (a Policy) on `scenario` through ParallelEnv, episode e on
-    pair variant e mod V with the episode seeds of seed_sequence(seed, episodes): the protocol of
-    `coopnav-eval --policy ... --seed SEED`. Returns its --json report as a dict (eta, xi, ci, ...)."""
-    env = policy.make_env(scenario, seed=seed, render_mode=None)
-    records = []
-    for e in range(episodes):
-        env.reset(seed=seed if e == 0 else None)
-        while env.agents:
-            actions = policy.act(env.team_history())
-            env.record_gate_weights(policy.gate_weights)
-            env.step({a: actions[env._index[a]] for a in env.agents})
-        records.append(env.episode_record())
-    config = env.config
-    report = _coopnav.evaluation_report(records, os.fspath(scenario), policy.name, config["intervention"]["enabled"],
-                                        config["safety"]["enabled"])
-    return json.loads(report)
+    """`episodes` episodes of `policy` (a Policy) on `scenario`, episode e on pair variant e mod V
+    with the episode seeds of seed_sequence(seed, episodes), flown by the library's evaluator
+    (EvalTeam::Evaluate, RunRollouts) with the team's configs: `coopnav-eval --policy ... --seed SEED`.
+    Returns its --json report as a dict (eta, xi, ci, ...)."""
+    return json.loads(policy._core.evaluate(os.fspath(scenario), int(episodes), int(seed)))

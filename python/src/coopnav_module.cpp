@@ -1,7 +1,10 @@
 // coopnav._coopnav: the pybind11 binding of libcoopnav behind the Python package (docs/python.md).
-// Thin on purpose: a batch of NavEnvs stepped from numpy arrays, the trained team's actors and the
-// evaluation's records and report. The PettingZoo-style dicts, the spaces and the seeding rules
-// live in python/coopnav/__init__.py.
+// Array marshalling only, over the library's public headers: a batch of NavEnvs stepped from
+// numpy arrays (their configs read by ParseEnvConfig, their episodes ordered by EpisodeSchedule
+// and recorded by EpisodeRecorder, their infos copied by StepInfoFields, their images drawn by
+// RenderTopView), a trained team of either algorithm (TrainedTeam, evaluated by EvalTeam as
+// coopnav-eval does) and the evaluation's records and report. The PettingZoo-style dicts, the
+// spaces and the seeding rules live in python/coopnav/__init__.py.
 //
 // Arrays cross the boundary once: every step writes the NavEnvs' results straight into freshly
 // allocated numpy arrays (observations float32, rewards float64, flags bool), with the GIL
@@ -21,21 +24,18 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/rng.hpp"
 #include "coopnav/core/version.hpp"
-#include "coopnav/env/planning.hpp"
+#include "coopnav/env/render.hpp"
+#include "coopnav/obs/layout.hpp"
 #include "coopnav/task/config.hpp"
 #include "coopnav/task/nav_env.hpp"
 #include "coopnav/task/rollout.hpp"
-#include "coopnav/train/learned_policy.hpp"
 #include "coopnav/train/run.hpp"
-#include "coopnav/train/trainer.hpp"
-#include "core/json.hpp"
-#include "env/config_json.hpp"
-#include "task/config_json.hpp"
 
 namespace py = pybind11;
 
@@ -45,38 +45,6 @@ namespace {
 using FloatArray = py::array_t<float, py::array::c_style>;
 using DoubleArray = py::array_t<double, py::array::c_style>;
 using BoolArray = py::array_t<bool, py::array::c_style>;
-
-// ---- configuration --------------------------------------------------------------------------
-
-// What one environment runs with: the "sim" section and the task sections.
-struct EnvSetup {
-  SimConfig sim;
-  TaskConfig task;
-};
-
-// A JSON object with any of the sections obs, reward, intervention, safety and sim, read by the
-// library's own section readers (strict: unknown keys, ranges; messages name `source` and the
-// JSON pointer). Empty text: every default.
-EnvSetup ParseEnvSetup(const std::string& text, const std::string& source) {
-  EnvSetup out;
-  if (text.empty()) return out;
-  detail::Json root = detail::ParseJsonStrict(text, source);
-  {
-    const detail::JsonView view(root, source);
-    view.ExpectObject();
-    view.ExpectOnlyKeys({"obs", "reward", "intervention", "safety", "sim"});
-    if (view.Has("sim")) detail::ReadConfig(view["sim"], &out.sim);
-  }
-  root.erase("sim");
-  detail::ReadConfig(detail::JsonView(root, source), &out.task);
-  return out;
-}
-
-std::string EnvSetupJson(const EnvSetup& setup) {
-  detail::Json j = detail::ConfigJson(setup.task);
-  j["sim"] = detail::ConfigJson(setup.sim);
-  return j.dump();
-}
 
 // ---- array checks ---------------------------------------------------------------------------
 
@@ -135,33 +103,34 @@ double At(const py::array& a, const py::buffer_info& info, py::ssize_t k) {
 
 // ---- one environment ------------------------------------------------------------------------
 
-// One NavEnv on one scenario with its seed stream and pair-variant round robin, recording its
-// episode as RunRollouts does (EpisodeRecorder), so the evaluation's metrics come from the same code.
+// One NavEnv on one scenario with its episode schedule (seed stream and pair-variant round robin),
+// recording its episode as RunRollouts does (EpisodeRecorder), so the evaluation's metrics come
+// from the same code.
 class EnvSlot {
  public:
-  EnvSlot(const std::string& scenario, const EnvSetup& setup) : env_(setup.sim, setup.task) {
-    scenario_ = env_.ScenarioIndex(scenario);
-    lengths_ = ShortestPathLengths(env_.model(scenario_), setup.sim);
-  }
+  EnvSlot(const std::string& scenario, const EnvConfig& config)
+      : env_(config.sim, config.task),
+        scenario_(env_.ScenarioIndex(scenario)),
+        lengths_(ShortestPathLengths(env_.model(scenario_), config.sim)),
+        schedule_(0, {num_variants()}) {}
 
-  // seed set: the stream restarts at it and the round robin at variant 0 (as RunRollouts does for
-  // `coopnav-eval --seed`); variant >= 0 flies that variant (the round robin continues after it).
+  // seed set: the schedule restarts at it (as RunRollouts starts it for `coopnav-eval --seed`);
+  // variant >= 0 flies that variant (the round robin continues after it).
   void Reset(std::optional<std::uint64_t> seed, int variant) {
-    if (seed) {
-      stream_ = *seed;
-      next_variant_ = 0;
+    if (seed) schedule_.Restart(*seed);
+    if (variant >= 0) {
+      const int count = num_variants();
+      COOPNAV_THROW_UNLESS(variant < count, "reset: variant " << variant << " is out of range [0, " << count << ") of "
+                                                              << env_.model(scenario_).scenario().name);
+      schedule_.Seek(variant);
     }
-    const int v = variant >= 0 ? variant : next_variant_;
-    const int count = num_variants();
-    COOPNAV_THROW_UNLESS(v < count, "reset: variant " << v << " is out of range [0, " << count << ") of "
-                                                      << env_.model(scenario_).scenario().name);
-    std::uint64_t next = stream_;
-    const std::uint64_t episode_seed = SplitMix64(next);
-    env_.Reset(episode_seed, scenario_, v);
-    stream_ = next;
-    episode_seed_ = episode_seed;
-    next_variant_ = (v + 1) % count;
-    recorder_.Begin(env_, episode_seed, lengths_[static_cast<std::size_t>(v)]);
+    // The schedule moves on only once the reset succeeded.
+    EpisodeSchedule after = schedule_;
+    const EpisodeSchedule::Episode next = after.Next();
+    env_.Reset(next.seed, scenario_, next.variant);
+    schedule_ = std::move(after);
+    episode_seed_ = next.seed;
+    recorder_.Begin(env_, next.seed, lengths_[static_cast<std::size_t>(next.variant)]);
     steps_ = 0;
     recorded_ = false;
   }
@@ -196,9 +165,8 @@ class EnvSlot {
   NavEnv env_;
   int scenario_ = 0;
   std::vector<std::vector<double>> lengths_;  // (variants, N) A* lengths for SPL
-  std::uint64_t stream_ = 0;
+  EpisodeSchedule schedule_;
   std::uint64_t episode_seed_ = 0;
-  int next_variant_ = 0;
   int steps_ = 0;
   bool recorded_ = false;
   EpisodeRecorder recorder_;
@@ -239,15 +207,23 @@ struct StepArrays {
   DoubleArray agent_rewards;  // (E, N) r_i
   BoolArray terminated, truncated;  // (E, N)
   BoolArray done;             // (E,)
-  DoubleArray reward_terms;   // (E, N, kNumRewardTerms)
-  DoubleArray team_terms;     // (E, kNumTeamRewardTerms)
-  BoolArray collisions;       // (E, N, 3) static, agent, dynamic
-  BoolArray arrived, intervention, triggered, dead_end;  // (E, N)
-  BoolArray local_optima;     // (E, N, 5) hover, repeat, block, wander, stall
-  DoubleArray executed_actions, proposed_actions;  // (E, N, 3)
-  BoolArray safety_corrected, safety_feasible;     // (E, N)
-  DoubleArray safety_correction;                   // (E, N)
+  // One per StepInfoFields() entry: (E, N[, width]) or, for a team field, (E[, width]); bool for
+  // flags, float64 otherwise. `info_data` holds their buffers, written without the GIL.
+  std::vector<py::array> info;
+  std::vector<void*> info_data;
+  BoolArray local_optima;     // (E, N, 5), see LocalOptimaFlagValues
 };
+
+// ---- the diagnosis flags: the one place that names LocalOptimaFlags' members ----------------
+// LocalOptimaFlags (task/intervention.hpp) gets its own field list with its move into a module of
+// its own; until then the binding names its five conditions here, and StepInfoFields leaves
+// StepInfo::local_optima out.
+constexpr int kNumLocalOptimaFlags = 5;
+const char* const kLocalOptimaFlagNames[kNumLocalOptimaFlags] = {"hover", "repeat", "block", "wander", "stall"};
+void LocalOptimaFlagValues(const LocalOptimaFlags& f, bool* out) {
+  out[0] = f.hover, out[1] = f.repeat, out[2] = f.block, out[3] = f.wander, out[4] = f.stall;
+}
+// ---- end of the diagnosis flags -----------------------------------------------------------
 
 class BatchEnv {
  public:
@@ -255,17 +231,17 @@ class BatchEnv {
       : threads_(threads), autoreset_(autoreset) {
     COOPNAV_THROW_UNLESS(num_envs >= 1 && num_envs <= 4096, "num_envs must be in [1, 4096], got " << num_envs);
     COOPNAV_THROW_UNLESS(threads >= 1 && threads <= 256, "threads must be in [1, 256], got " << threads);
-    setup_ = ParseEnvSetup(config_json, "config");
+    config_ = ParseEnvConfig(config_json, "config");
     slots_.reserve(static_cast<std::size_t>(num_envs));
-    for (int e = 0; e < num_envs; ++e) slots_.push_back(std::make_unique<EnvSlot>(scenario, setup_));
+    for (int e = 0; e < num_envs; ++e) slots_.push_back(std::make_unique<EnvSlot>(scenario, config_));
     actions_.assign(static_cast<std::size_t>(num_envs), Eigen::MatrixX3d::Zero(num_agents(), 3));
   }
 
   int num_envs() const { return static_cast<int>(slots_.size()); }
   int num_agents() const { return slots_.front()->num_agents(); }
-  int window() const { return setup_.task.obs.history; }
+  int window() const { return config_.task.obs.history; }
   int num_variants() const { return slots_.front()->num_variants(); }
-  std::string config_json() const { return EnvSetupJson(setup_); }
+  std::string config_json() const { return EnvConfigToJson(config_); }
   const WorldModel& model() const { return slots_.front()->model(); }
   EnvSlot& slot(int e) {
     COOPNAV_THROW_UNLESS(e >= 0 && e < num_envs(), "environment index " << e << " out of range [0, " << num_envs() << ")");
@@ -394,19 +370,21 @@ class BatchEnv {
     a.terminated = BoolArray(std::vector<py::ssize_t>{e, n});
     a.truncated = BoolArray(std::vector<py::ssize_t>{e, n});
     a.done = BoolArray(std::vector<py::ssize_t>{e});
-    a.reward_terms = DoubleArray(std::vector<py::ssize_t>{e, n, kNumRewardTerms});
-    a.team_terms = DoubleArray(std::vector<py::ssize_t>{e, kNumTeamRewardTerms});
-    a.collisions = BoolArray(std::vector<py::ssize_t>{e, n, kNumCollisionTypes});
-    a.arrived = BoolArray(std::vector<py::ssize_t>{e, n});
-    a.intervention = BoolArray(std::vector<py::ssize_t>{e, n});
-    a.triggered = BoolArray(std::vector<py::ssize_t>{e, n});
-    a.dead_end = BoolArray(std::vector<py::ssize_t>{e, n});
-    a.local_optima = BoolArray(std::vector<py::ssize_t>{e, n, 5});
-    a.executed_actions = DoubleArray(std::vector<py::ssize_t>{e, n, 3});
-    a.proposed_actions = DoubleArray(std::vector<py::ssize_t>{e, n, 3});
-    a.safety_corrected = BoolArray(std::vector<py::ssize_t>{e, n});
-    a.safety_feasible = BoolArray(std::vector<py::ssize_t>{e, n});
-    a.safety_correction = DoubleArray(std::vector<py::ssize_t>{e, n});
+    for (const StepInfoField& field : StepInfoFields()) {
+      std::vector<py::ssize_t> shape{e};
+      if (field.per_agent) shape.push_back(n);
+      if (field.width > 0) shape.push_back(field.width);
+      if (field.flag) {
+        BoolArray x(shape);
+        a.info_data.push_back(x.mutable_data());
+        a.info.push_back(std::move(x));
+      } else {
+        DoubleArray x(shape);
+        a.info_data.push_back(x.mutable_data());
+        a.info.push_back(std::move(x));
+      }
+    }
+    a.local_optima = BoolArray(std::vector<py::ssize_t>{e, n, kNumLocalOptimaFlags});
     return a;
   }
 
@@ -418,30 +396,28 @@ class BatchEnv {
     a->reward.mutable_data()[e] = r.reward;
     a->team_reward.mutable_data()[e] = r.team_reward;
     a->done.mutable_data()[e] = r.done;
-    for (int k = 0; k < kNumTeamRewardTerms; ++k) a->team_terms.mutable_data()[e * kNumTeamRewardTerms + k] = r.info.team_terms[k];
-    const StepInfo& info = r.info;
     for (int i = 0; i < n; ++i) {
-      const std::size_t j = en + i;
-      a->agent_rewards.mutable_data()[j] = r.agent_rewards[i];
-      a->terminated.mutable_data()[j] = r.terminated[i] != 0;
-      a->truncated.mutable_data()[j] = r.truncated[i] != 0;
-      for (int k = 0; k < kNumRewardTerms; ++k) a->reward_terms.mutable_data()[j * kNumRewardTerms + k] = info.reward_terms[i][k];
-      for (int k = 0; k < kNumCollisionTypes; ++k) a->collisions.mutable_data()[j * kNumCollisionTypes + k] = info.collisions[i][k] != 0;
-      a->arrived.mutable_data()[j] = info.arrived[i] != 0;
-      a->intervention.mutable_data()[j] = info.intervention_active[i] != 0;
-      a->triggered.mutable_data()[j] = info.local_optima_triggered[i] != 0;
-      a->dead_end.mutable_data()[j] = info.dead_end[i] != 0;
-      const LocalOptimaFlags& f = info.local_optima[i];
-      bool* lo = a->local_optima.mutable_data() + j * 5;
-      lo[0] = f.hover, lo[1] = f.repeat, lo[2] = f.block, lo[3] = f.wander, lo[4] = f.stall;
-      for (int c = 0; c < 3; ++c) {
-        a->executed_actions.mutable_data()[j * 3 + c] = info.executed_actions(i, c);
-        a->proposed_actions.mutable_data()[j * 3 + c] = info.proposed_actions(i, c);
-      }
-      a->safety_corrected.mutable_data()[j] = info.safety[i].corrected;
-      a->safety_feasible.mutable_data()[j] = info.safety[i].feasible;
-      a->safety_correction.mutable_data()[j] = info.safety[i].correction;
+      a->agent_rewards.mutable_data()[en + i] = r.agent_rewards[i];
+      a->terminated.mutable_data()[en + i] = r.terminated[i] != 0;
+      a->truncated.mutable_data()[en + i] = r.truncated[i] != 0;
     }
+    const std::vector<StepInfoField>& fields = StepInfoFields();
+    for (std::size_t f = 0; f < fields.size(); ++f) {
+      const StepInfoField& field = fields[f];
+      const int entries = field.per_agent ? n : 1, width = std::max(1, field.width);
+      const std::size_t first = static_cast<std::size_t>(e) * entries * width;
+      for (int i = 0; i < entries; ++i)
+        for (int k = 0; k < width; ++k) {
+          const double v = field.value(r.info, i, k);
+          const std::size_t j = first + static_cast<std::size_t>(i) * width + k;
+          if (field.flag)
+            static_cast<bool*>(a->info_data[f])[j] = v != 0.0;
+          else
+            static_cast<double*>(a->info_data[f])[j] = v;
+        }
+    }
+    for (int i = 0; i < n; ++i)
+      LocalOptimaFlagValues(r.info.local_optima[i], a->local_optima.mutable_data() + (en + i) * kNumLocalOptimaFlags);
   }
 
   static py::dict ToDict(const StepArrays& a) {
@@ -453,23 +429,13 @@ class BatchEnv {
     d["terminated"] = a.terminated;
     d["truncated"] = a.truncated;
     d["done"] = a.done;
-    d["reward_terms"] = a.reward_terms;
-    d["team_terms"] = a.team_terms;
-    d["collisions"] = a.collisions;
-    d["arrived"] = a.arrived;
-    d["intervention"] = a.intervention;
-    d["local_optima_triggered"] = a.triggered;
-    d["dead_end"] = a.dead_end;
+    const std::vector<StepInfoField>& fields = StepInfoFields();
+    for (std::size_t f = 0; f < fields.size(); ++f) d[fields[f].name] = a.info[f];
     d["local_optima"] = a.local_optima;
-    d["executed_actions"] = a.executed_actions;
-    d["proposed_actions"] = a.proposed_actions;
-    d["safety_corrected"] = a.safety_corrected;
-    d["safety_feasible"] = a.safety_feasible;
-    d["safety_correction"] = a.safety_correction;
     return d;
   }
 
-  EnvSetup setup_;
+  EnvConfig config_;
   std::vector<std::unique_ptr<EnvSlot>> slots_;
   std::vector<Eigen::MatrixX3d> actions_;  // (E) each (N, 3), the checked actions of the step
   int threads_ = 1;
@@ -478,99 +444,44 @@ class BatchEnv {
 
 // ---- top view -------------------------------------------------------------------------------
 
-// An RGB image (H, W, 3) of the arena from above at the take-off altitude: static obstacles by
-// the library's StaticDistance2D (the same geometry the A* grid uses), moving boxes, goals and
-// UAVs (red: collided at the last step). North (+y) is up.
-py::array_t<std::uint8_t> RenderTopView(const EnvSlot& slot, double pixels_per_metre) {
-  COOPNAV_THROW_UNLESS(pixels_per_metre > 0 && pixels_per_metre <= 100,
-                       "render: pixels_per_metre must be in (0, 100], got " << pixels_per_metre);
-  const WorldModel& model = slot.model();
-  const Scenario& s = model.scenario();
-  const SimConfig& sim = slot.env().sim_config();
-  const double x0 = s.bounds_min.x(), y0 = s.bounds_min.y();
-  const int w = std::max(1, static_cast<int>(std::ceil((s.bounds_max.x() - x0) * pixels_per_metre)));
-  const int h = std::max(1, static_cast<int>(std::ceil((s.bounds_max.y() - y0) * pixels_per_metre)));
-  COOPNAV_THROW_UNLESS(static_cast<long>(w) * h <= 16'000'000, "render: image of " << w << " x " << h << " pixels is too large");
-  py::array_t<std::uint8_t> image(std::vector<py::ssize_t>{h, w, 3});
-  std::uint8_t* px = image.mutable_data();
-  auto centre = [&](int col, int row) {
-    return Eigen::Vector2d(x0 + (col + 0.5) / pixels_per_metre, y0 + (h - 1 - row + 0.5) / pixels_per_metre);
-  };
-  auto paint = [&](int col, int row, std::uint8_t r, std::uint8_t g, std::uint8_t b) {
-    std::uint8_t* p = px + (static_cast<std::size_t>(row) * w + col) * 3;
-    p[0] = r, p[1] = g, p[2] = b;
-  };
-  const WorldState& state = slot.env().state();
+// The library's RenderTopView of environment `slot` as an (H, W, 3) uint8 array.
+py::array_t<std::uint8_t> RenderTopViewArray(const EnvSlot& slot, double pixels_per_metre) {
+  RgbImage image;
   {
     py::gil_scoped_release release;
-    for (int row = 0; row < h; ++row)
-      for (int col = 0; col < w; ++col) {
-        const bool blocked = StaticDistance2D(s, centre(col, row), sim.uav.takeoff_z) < 0.0;
-        const std::uint8_t v = blocked ? 60 : 245;
-        paint(col, row, v, v, v);
-      }
-    // Everything else is drawn inside its own bounding box of pixels.
-    auto fill = [&](const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, auto inside, std::uint8_t r,
-                    std::uint8_t g, std::uint8_t b) {
-      const int c0 = std::max(0, static_cast<int>(std::floor((lo.x() - x0) * pixels_per_metre)));
-      const int c1 = std::min(w - 1, static_cast<int>(std::ceil((hi.x() - x0) * pixels_per_metre)));
-      const int r0 = std::max(0, h - 1 - static_cast<int>(std::ceil((hi.y() - y0) * pixels_per_metre)));
-      const int r1 = std::min(h - 1, h - 1 - static_cast<int>(std::floor((lo.y() - y0) * pixels_per_metre)));
-      for (int row = r0; row <= r1; ++row)
-        for (int col = c0; col <= c1; ++col)
-          if (inside(centre(col, row))) paint(col, row, r, g, b);
-    };
-    if (state.started) {
-      for (std::size_t m = 0; m < s.moving.size() && m < state.moving_center.size(); ++m) {
-        const Eigen::Vector2d c = state.moving_center[m].head<2>(), half = s.moving[m].size.head<2>() / 2;
-        fill(c - half, c + half, [](const Eigen::Vector2d&) { return true; }, 230, 140, 20);
-      }
-      const double ring = std::max(0.15, 1.5 / pixels_per_metre);
-      for (int i = 0; i < state.num_agents(); ++i) {
-        const Eigen::Vector2d g = state.goal[i].head<2>();
-        const double r_goal = sim.uav.r_goal;
-        fill(g.array() - r_goal, g.array() + r_goal,
-             [&](const Eigen::Vector2d& p) { return std::abs((p - g).norm() - r_goal) < ring; }, 40, 160, 60);
-      }
-      for (int i = 0; i < state.num_agents(); ++i) {
-        const Eigen::Vector2d p = state.position[i].head<2>();
-        const double r = std::max(sim.uav.radius, 1.0 / pixels_per_metre);
-        bool hit = false;
-        for (char c : state.collided[i]) hit = hit || c != 0;
-        fill(p.array() - r, p.array() + r, [&](const Eigen::Vector2d& q) { return (q - p).norm() <= r; },
-             hit ? 220 : 30, hit ? 30 : 90, hit ? 30 : 220);
-      }
-    }
+    image = RenderTopView(slot.model(), slot.env().state(), pixels_per_metre);
   }
-  return image;
+  py::array_t<std::uint8_t> out(std::vector<py::ssize_t>{image.height, image.width, 3});
+  std::memcpy(out.mutable_data(), image.rgb.data(), image.rgb.size());
+  return out;
 }
 
 // ---- the trained team -----------------------------------------------------------------------
 
-// A MASAC team (a run directory, a policy/learner .safetensors with config.json beside it, or
-// "builtin") loaded by the library's LoadTrainedLearner, acting through LearnedPolicy.
+// A trained team of either algorithm (a run directory, a policy/learner .safetensors with
+// config.json beside it, or "builtin") loaded by the library's TrainedTeam::Load, acting through
+// its policies and evaluated by EvalTeam::Evaluate, the code behind coopnav-eval.
 class TeamPolicy {
  public:
   explicit TeamPolicy(const std::string& path) {
     path_ = path == "builtin" ? BuiltinPolicyDir() : path;
-    learner_ = LoadTrainedLearner(path_, &config_);
-    const std::string name = path == "builtin" ? "builtin" : "masac";
-    deterministic_ = std::make_unique<LearnedPolicy>(learner_.get(), /*deterministic=*/true, name);
-    stochastic_ = std::make_unique<LearnedPolicy>(learner_.get(), /*deterministic=*/false, name);
+    team_ = EvalTeam::FromRun(path_, path == "builtin" ? "builtin" : "masac");
+    trained_ = team_->trained();
     obs_.history.assign(static_cast<std::size_t>(num_agents()), ObsMatrix(window(), kObsDim));
     obs_.current.resize(num_agents(), kObsDim);
   }
 
-  int num_agents() const { return learner_->num_agents(); }
-  int window() const { return config_.rl.window; }
+  int num_agents() const { return trained_->num_agents(); }
+  int window() const { return trained_->task().obs.history; }
   const std::string& path() const { return path_; }
-  std::string name() const { return deterministic_->name(); }
+  const std::string& name() const { return team_->name(); }
+  const std::string& algorithm() const { return trained_->algorithm(); }
   // The simulator and task sections the team flies with in evaluation: its training config with
   // the intervention as its eval section says (coopnav-eval's default).
   std::string config_json() const {
-    EnvSetup setup{config_.sim, config_.task};
-    setup.task.intervention.enabled = config_.eval.intervention;
-    return EnvSetupJson(setup);
+    EnvConfig config{trained_->sim(), trained_->task()};
+    config.task.intervention.enabled = trained_->default_intervention();
+    return EnvConfigToJson(config);
   }
 
   // history: (agents, K, 33) float32/float64, oldest first; returns (agents, 3) float32 actions.
@@ -588,11 +499,13 @@ class TeamPolicy {
         }
       obs_.current.row(i) = obs_.history[i].row(k - 1);
     }
-    LearnedPolicy& policy = deterministic ? *deterministic_ : *stochastic_;
+    Policy& policy = trained_->policy(deterministic);
     {
       py::gil_scoped_release release;
       policy.Act(obs_, rng_, &actions_);
-      gates_ = *policy.gate_weights();
+      const Eigen::MatrixXd* gates = policy.gate_weights();
+      has_gates_ = gates != nullptr;
+      if (gates) gates_ = *gates;
     }
     FloatArray out(std::vector<py::ssize_t>{n, 3});
     for (int i = 0; i < n; ++i)
@@ -600,22 +513,30 @@ class TeamPolicy {
     return out;
   }
 
-  DoubleArray GateWeights() const {
+  // (agents, experts) of the last Act; None for actors without a gate (MAPPO).
+  py::object GateWeights() const {
+    if (!has_gates_) return py::none();
     DoubleArray out(std::vector<py::ssize_t>{gates_.rows(), gates_.cols()});
     for (Eigen::Index i = 0; i < gates_.rows(); ++i)
       for (Eigen::Index k = 0; k < gates_.cols(); ++k) out.mutable_data()[i * gates_.cols() + k] = gates_(i, k);
-    return out;
+    return std::move(out);
+  }
+
+  // `coopnav-eval --run PATH --scenario SCENARIO --episodes EPISODES --seed SEED --json`'s text.
+  std::string Evaluate(const std::string& scenario, int episodes, std::uint64_t seed) {
+    py::gil_scoped_release release;
+    return RolloutReportJson(team_->Evaluate(scenario, episodes, seed, team_->default_intervention()));
   }
 
  private:
   std::string path_;
-  TrainConfig config_;
-  std::unique_ptr<MasacLearner> learner_;
-  std::unique_ptr<LearnedPolicy> deterministic_, stochastic_;
+  std::unique_ptr<EvalTeam> team_;
+  TrainedTeam* trained_ = nullptr;  // team_'s
   MultiAgentObs obs_;
-  Rng rng_{0};  // LearnedPolicy draws from each agent's own stream (restored from the file), not from this
+  Rng rng_{0};  // the learned policies draw from their learner's streams (restored from the file), not from this
   Eigen::MatrixX3d actions_;
   Eigen::MatrixXd gates_;
+  bool has_gates_ = false;
 };
 
 // ---- evaluation records ---------------------------------------------------------------------
@@ -646,29 +567,27 @@ PYBIND11_MODULE(_coopnav, m) {
   m.attr("OBS_DIM") = kObsDim;
   m.attr("OMEGA_BEGIN") = kObsOmegaBegin;
   {
-    py::list terms, team_terms, collisions;
+    py::list blocks;
+    for (const ObsBlock& b : kObsBlocks) blocks.append(py::make_tuple(b.name, b.begin, b.size, b.low, b.high));
+    m.attr("OBS_BLOCKS") = py::tuple(blocks);
+    py::list terms, team_terms, collisions, step_info, flags;
     for (int k = 0; k < kNumRewardTerms; ++k) terms.append(ToString(static_cast<RewardTerm>(k)));
     for (int k = 0; k < kNumTeamRewardTerms; ++k) team_terms.append(ToString(static_cast<TeamRewardTerm>(k)));
     for (int k = 0; k < kNumCollisionTypes; ++k) collisions.append(ToString(static_cast<CollisionType>(k)));
+    for (const StepInfoField& f : StepInfoFields()) step_info.append(f.name);
+    for (const char* name : kLocalOptimaFlagNames) flags.append(name);
     m.attr("REWARD_TERMS") = py::tuple(terms);
     m.attr("TEAM_REWARD_TERMS") = py::tuple(team_terms);
     m.attr("COLLISION_TYPES") = py::tuple(collisions);
-    m.attr("LOCAL_OPTIMA_FLAGS") = py::make_tuple("hover", "repeat", "block", "wander", "stall");
+    m.attr("STEP_INFO_FIELDS") = py::tuple(step_info);
+    m.attr("LOCAL_OPTIMA_FLAGS") = py::tuple(flags);
   }
 
-  m.def(
-      "seed_sequence",
-      [](std::uint64_t seed, int count) {
-        COOPNAV_THROW_UNLESS(count >= 0, "seed_sequence: count must be >= 0, got " << count);
-        std::vector<std::uint64_t> out;
-        for (int k = 0; k < count; ++k) out.push_back(SplitMix64(seed));
-        return out;
-      },
-      py::arg("seed"), py::arg("count"),
-      "The first `count` outputs of SplitMix64 from state `seed`: the episode seeds of coopnav-eval --seed SEED.");
+  m.def("seed_sequence", &EpisodeSeeds, py::arg("seed"), py::arg("count"),
+        "The first `count` episode seeds from `seed` (EpisodeSeeds): those of coopnav-eval --seed SEED.");
   m.def("builtin_policy_dir", &BuiltinPolicyDir, "The shipped team's directory (data/policies/builtin).");
   m.def(
-      "normalise_config", [](const std::string& text) { return EnvSetupJson(ParseEnvSetup(text, "config")); },
+      "normalise_config", [](const std::string& text) { return EnvConfigToJson(ParseEnvConfig(text, "config")); },
       py::arg("json_text"), "Every field of the sections obs, reward, intervention, safety and sim, as JSON text.");
 
   py::class_<RolloutEpisode>(m, "EpisodeRecord", "One finished episode as coopnav-eval records it")
@@ -748,16 +667,19 @@ PYBIND11_MODULE(_coopnav, m) {
           "episode_record", [](BatchEnv& b, int e) { return b.slot(e).Finish(); }, py::arg("env") = 0,
           "The finished episode's record (for evaluation_report)")
       .def(
-          "render", [](BatchEnv& b, int e, double ppm) { return RenderTopView(b.slot(e), ppm); }, py::arg("env") = 0,
+          "render", [](BatchEnv& b, int e, double ppm) { return RenderTopViewArray(b.slot(e), ppm); }, py::arg("env") = 0,
           py::arg("pixels_per_metre") = 10.0);
 
-  py::class_<TeamPolicy>(m, "TeamPolicy", "A trained MASAC team (LoadTrainedLearner + LearnedPolicy)")
+  py::class_<TeamPolicy>(m, "TeamPolicy", "A trained MASAC or MAPPO team (TrainedTeam::Load, EvalTeam)")
       .def(py::init<const std::string&>(), py::arg("path"))
       .def_property_readonly("num_agents", &TeamPolicy::num_agents)
       .def_property_readonly("window", &TeamPolicy::window)
       .def_property_readonly("path", &TeamPolicy::path)
       .def_property_readonly("name", &TeamPolicy::name)
+      .def_property_readonly("algorithm", &TeamPolicy::algorithm)
       .def_property_readonly("config_json", &TeamPolicy::config_json)
       .def("act", &TeamPolicy::Act, py::arg("history"), py::arg("deterministic") = true)
-      .def_property_readonly("gate_weights", &TeamPolicy::GateWeights);
+      .def_property_readonly("gate_weights", &TeamPolicy::GateWeights)
+      .def("evaluate", &TeamPolicy::Evaluate, py::arg("scenario"), py::arg("episodes"), py::arg("seed"),
+           "The coopnav-eval --json text of `episodes` episodes on `scenario` from `seed` (EvalTeam::Evaluate)");
 }

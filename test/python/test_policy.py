@@ -1,13 +1,15 @@
-"""The shipped team from Python: Policy.load("builtin") flown through ParallelEnv against the
-coopnav-eval CLI's own numbers, and the PyTorch actor against the C++ actor."""
+"""Trained teams from Python: Policy.load("builtin") and a tiny MAPPO run, evaluated and flown
+through ParallelEnv by a loop in Python, against the coopnav-eval CLI's own numbers; and the
+PyTorch actor against the C++ actor."""
 import json
+import os
 import subprocess
 
 import numpy as np
 import pytest
 
 import coopnav
-from conftest import tool
+from conftest import SOURCE_DIR, tool
 
 
 def test_builtin_team_in_python_matches_coopnav_eval(tmp_path):
@@ -23,6 +25,70 @@ def test_builtin_team_in_python_matches_coopnav_eval(tmp_path):
     assert [r["seed"] for r in ours["records"]] == [r["seed"] for r in cli["records"]]
     assert ours["records"] == cli["records"]
     print(f"coopnav-eval and Python: eta {cli['eta']:.3f} xi {cli['xi']:.3f} over {episodes} episodes of {scenario}")
+
+
+def cli_eval(tmp_path, team_args, scenario, episodes, seed):
+    out = tmp_path / "eval.json"
+    subprocess.run([tool("coopnav-eval")] + team_args + ["--scenario", scenario, "--episodes", str(episodes),
+                    "--seed", str(seed), "--json", str(out)], check=True, capture_output=True)
+    return json.loads(out.read_text())
+
+
+def python_loop_report(policy, scenario, episodes, seed):
+    """The evaluation protocol written out in Python: ParallelEnv's resets (seed, then the stream
+    and the round robin), Policy.act on every window, the records the library keeps."""
+    env = policy.make_env(scenario, seed=seed, render_mode=None)
+    records = []
+    for e in range(episodes):
+        env.reset(seed=seed if e == 0 else None)
+        while env.agents:
+            actions = policy.act(env.team_history())
+            if policy.gate_weights is not None:
+                env.record_gate_weights(policy.gate_weights)
+            env.step({a: actions[i] for i, a in enumerate(env.possible_agents) if a in env.agents})
+        records.append(env.episode_record())
+    config = env.config
+    return json.loads(coopnav._coopnav.evaluation_report(records, scenario, policy.name,
+                                                         config["intervention"]["enabled"], config["safety"]["enabled"]))
+
+
+def test_a_python_loop_over_parallel_env_flies_coopnav_eval_episodes(tmp_path):
+    scenario, episodes, seed = "maze_mix", 4, 5
+    cli = cli_eval(tmp_path, ["--policy", "builtin"], scenario, episodes, seed)
+    ours = python_loop_report(coopnav.Policy.load("builtin"), scenario, episodes, seed)
+    assert ours == cli
+
+
+@pytest.fixture(scope="module")
+def mappo_run(tmp_path_factory):
+    """A MAPPO run of data/configs/mappo.json trained for 2 episodes (one update: 2 episodes per rollout)."""
+    d = tmp_path_factory.mktemp("mappo")
+    config = d / "mappo_tiny.json"
+    config.write_text(json.dumps({"base": os.path.join(SOURCE_DIR, "data", "configs", "mappo.json"),
+                                  "rl": {"rollout_episodes": 2}}))
+    run = d / "run"
+    subprocess.run([tool("coopnav-train"), "--config", str(config), "--episodes", "2", "--out", str(run)], check=True,
+                   capture_output=True)
+    return run
+
+
+def test_a_mappo_team_loads_acts_and_evaluates_as_coopnav_eval(mappo_run, tmp_path):
+    policy = coopnav.Policy.load(mappo_run)
+    assert (policy.algorithm, policy.name, policy.num_agents, policy.window) == ("mappo", "mappo", 2, 16)
+    assert policy.config["intervention"]["enabled"] is False  # MAPPO is evaluated as trained
+    env = policy.make_env("maze_03", seed=1)
+    env.reset()
+    history = env.team_history()
+    a = policy.act(history)
+    assert a.shape == (2, 3) and a.dtype == np.float32 and np.all(np.abs(a) <= 1)
+    assert policy.gate_weights is None  # no gate
+    assert np.array_equal(policy.act(history), a)
+    assert not np.array_equal(policy.act(history, deterministic=False), a)
+    scenario, episodes, seed = "maze_01", 2, 3
+    cli = cli_eval(tmp_path, ["--run", str(mappo_run)], scenario, episodes, seed)
+    assert coopnav.evaluate(coopnav.Policy.load(mappo_run), scenario, episodes=episodes, seed=seed) == cli
+    assert python_loop_report(coopnav.Policy.load(mappo_run), scenario, episodes, seed) == cli
+    assert cli["policy"] == "mappo" and len(cli["records"]) == episodes
 
 
 def test_policy_act_shapes_and_gate_weights():
@@ -69,3 +135,4 @@ def test_torch_actor_matches_the_cpp_actor():
                         float(np.abs(gates.numpy() - policy.gate_weights).max()))
     print(f"max |torch - C++| over {len(windows)} windows (actions, gates): {worst:.2e}")
     assert worst < 1e-5
+
