@@ -28,6 +28,7 @@ PyTorch gets its idiomatic fast path: the critic's parameters are frozen during 
 (no weight gradients), and the replay and BC windows of an actor go through one forward pass.
 """
 import argparse
+import importlib.util
 import json
 import os
 import statistics
@@ -64,34 +65,24 @@ torch = ensure_torch()
 nn = torch.nn
 
 
-class Head(nn.Module):
-    def __init__(self, hidden, action):
-        super().__init__()
-        self.mu = nn.Linear(hidden, action)
-        self.log_sigma = nn.Linear(hidden, action)
+def load_torch_moe():
+    """The package's one PyTorch actor and safetensors reader (python/coopnav/torch_moe.py), loaded
+    by its path from this source tree: it imports neither the compiled binding nor the package,
+    so the peer needs no Python build."""
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python", "coopnav", "torch_moe.py")
+    spec = importlib.util.spec_from_file_location("coopnav_torch_moe", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
-class MoeActor(nn.Module):
-    """Same parameter names and layouts as coopnav::nn::MoeActor (docs/nn.md)."""
+torch_moe = load_torch_moe()
+OBS_DIM = 33  # d_obs of the benchmark shape (bench/nn_bench.cpp, the S6 observation)
 
-    def __init__(self, obs_dim=33, hidden=128, omega_dim=4, num_experts=4, action_dim=3):
-        super().__init__()
-        self.proj = nn.Linear(obs_dim, hidden)
-        self.lstm = nn.LSTM(hidden, hidden, batch_first=True)
-        self.fc = nn.Linear(hidden, hidden)
-        self.gate = nn.Sequential(nn.Linear(omega_dim, hidden), nn.ReLU(), nn.Linear(hidden, num_experts))
-        self.experts = nn.ModuleList([Head(hidden, action_dim) for _ in range(num_experts)])
 
-    def forward(self, window, omega):  # window (B, K, obs_dim), omega (B, omega_dim)
-        p = torch.relu(self.proj(window))
-        out, _ = self.lstm(p)
-        h = torch.relu(self.fc(out[:, -1]))
-        g = torch.softmax(self.gate(omega), dim=-1)
-        mus = torch.stack([e.mu(h) for e in self.experts], 1)
-        log_sigmas = torch.stack([e.log_sigma(h) for e in self.experts], 1)
-        mu = (g.unsqueeze(-1) * mus).sum(1)
-        log_sigma = torch.clamp((g.unsqueeze(-1) * log_sigmas).sum(1), -5.0, 2.0)
-        return mu, log_sigma, g
+def default_actor():
+    """The default-shape actor of bench/nn_bench.cpp: d_obs 33, hidden 128, omega 4, 4 experts, action 3."""
+    return torch_moe.MoeActor(OBS_DIM)
 
 
 def median_time(fn, repeats, inner):
@@ -107,7 +98,7 @@ def median_time(fn, repeats, inner):
 def run_torch(threads, repeats, batch=128, window=16):
     torch.set_num_threads(threads)
     torch.manual_seed(0)
-    actor = MoeActor()
+    actor = default_actor()
     opt = torch.optim.Adam(actor.parameters(), lr=5e-5)
     x = torch.rand(batch, window, 33) * 2 - 1
     omega = torch.rand(batch, 4) * 2 - 1
@@ -164,7 +155,7 @@ def run_torch_update(threads, repeats, agents=2, batch=128, window=16, bc_rows=2
     torch.set_num_threads(threads)
     torch.manual_seed(0)
     obs = 33
-    actors = [MoeActor() for _ in range(agents)]
+    actors = [default_actor() for _ in range(agents)]
     actor_opts = [torch.optim.Adam(a.parameters(), lr=5e-5) for a in actors]
     log_alphas = [torch.tensor([float(torch.log(torch.tensor(0.2)))], requires_grad=True) for _ in range(agents)]
     alpha_opts = [torch.optim.Adam([la], lr=2e-5) for la in log_alphas]
@@ -254,28 +245,12 @@ def run_coopnav(bench, repeats, suite="nn"):
             return json.load(f)[suite]
 
 
-def load_safetensors(path):
-    """A minimal independent safetensors reader (F32 only), so no extra package is needed."""
-    with open(path, "rb") as f:
-        data = f.read()
-    n = int.from_bytes(data[:8], "little")
-    header = json.loads(data[8:8 + n])
-    header.pop("__metadata__", None)
-    out = {}
-    for name, entry in header.items():
-        assert entry["dtype"] == "F32", name
-        begin, end = entry["data_offsets"]
-        buf = bytearray(data[8 + n + begin:8 + n + end])
-        out[name] = torch.frombuffer(buf, dtype=torch.float32).reshape(entry["shape"]) if buf else torch.zeros(entry["shape"])
-    return out
-
-
 def check_checkpoint(build_dir):
     """Loads the actor checkpoint written by the nn tests into the torch module (strict names and
     shapes) and compares its forward pass with libcoopnav's."""
-    actor = MoeActor()
-    actor.load_state_dict(load_safetensors(os.path.join(build_dir, "nn_moe_actor.safetensors")), strict=True)
-    ref = load_safetensors(os.path.join(build_dir, "nn_moe_actor_reference.safetensors"))
+    actor = default_actor()
+    actor.load_state_dict(torch_moe.read_torch_tensors(os.path.join(build_dir, "nn_moe_actor.safetensors")), strict=True)
+    ref = torch_moe.read_torch_tensors(os.path.join(build_dir, "nn_moe_actor_reference.safetensors"))
     with torch.no_grad():
         mu, log_sigma, gate = actor(ref["window"], ref["omega"])
     errors = {k: float((a - ref[k]).abs().max()) for k, a in (("mu", mu), ("log_sigma", log_sigma), ("gate", gate))}

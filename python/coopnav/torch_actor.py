@@ -1,8 +1,10 @@
 """The MoE-LSTM actor (coopnav::nn::MoeActor, docs/nn.md) in PyTorch, loading our safetensors.
 
 Imported on demand (`import coopnav.torch_actor`); needs torch, which the rest of the package
-does not. The module's state_dict has exactly the C++ parameter names and shapes, so a team's
-weights load with load_state_dict(strict=True):
+does not. The actor and the safetensors reader are coopnav.torch_moe's (the one copy, which
+bench/torch_peer.py shares); this module adds the observation layout's defaults and the teams.
+The module's state_dict has exactly the C++ parameter names and shapes, so a team's weights
+load with load_state_dict(strict=True):
 
     window (B, K, 33) -> relu(proj) at every step -> LSTM, last hidden -> relu(fc) = h
     omega (B, 4) = window[:, -1, 29:33] -> gate MLP (ReLU hidden) -> softmax = g (B, N_e)
@@ -14,56 +16,35 @@ weights load with load_state_dict(strict=True):
 """
 import json
 import os
-import struct
 
-import numpy as np
 import torch
 from torch import nn
 
 from . import OBS_DIM, OMEGA_BEGIN, Error, builtin_policy_dir
+from . import torch_moe
+from .torch_moe import ExpertHead
+
+__all__ = ["MoeActor", "ExpertHead", "TorchTeam", "load_team", "read_safetensors", "OMEGA_DIM", "ACTION_DIM"]
 
 OMEGA_DIM = 4
 ACTION_DIM = 3
 
 
-class ExpertHead(nn.Module):
-    def __init__(self, hidden, action_dim):
-        super().__init__()
-        self.mu = nn.Linear(hidden, action_dim)
-        self.log_sigma = nn.Linear(hidden, action_dim)
-
-
-class MoeActor(nn.Module):
-    """Attribute order = the C++ registry order (proj, lstm, fc, gate, experts)."""
+class MoeActor(torch_moe.MoeActor):
+    """torch_moe.MoeActor with the observation's size by default and omega, when not given, taken
+    from the newest row's indices 29-32, as the C++ policy takes it."""
 
     def __init__(self, obs_dim=OBS_DIM, hidden=128, omega_dim=OMEGA_DIM, num_experts=4, action_dim=ACTION_DIM,
                  use_moe=True, log_sigma_min=-5.0, log_sigma_max=2.0):
-        super().__init__()
-        self.use_moe = use_moe
-        self.log_sigma_min, self.log_sigma_max = log_sigma_min, log_sigma_max
-        self.proj = nn.Linear(obs_dim, hidden)
-        self.lstm = nn.LSTM(hidden, hidden, batch_first=True)
-        self.fc = nn.Linear(hidden, hidden)
-        if use_moe:
-            self.gate = nn.Sequential(nn.Linear(omega_dim, hidden), nn.ReLU(), nn.Linear(hidden, num_experts))
-        self.experts = nn.ModuleList([ExpertHead(hidden, action_dim) for _ in range(num_experts if use_moe else 1)])
+        super().__init__(obs_dim, hidden, omega_dim, num_experts, action_dim, use_moe, log_sigma_min, log_sigma_max)
 
     def forward(self, window, omega=None):
         """window (B, K, obs_dim), oldest first; omega (B, 4) defaults to the newest row's
-        indices 29-32, as the C++ policy takes it. Returns mu, log_sigma (B, A) and the gate
-        (B, N_e); ones (B, 1) for the single-head variant."""
+        indices 29-32. Returns mu, log_sigma (B, A) and the gate (B, N_e); ones (B, 1) for the
+        single-head variant."""
         if omega is None:
             omega = window[:, -1, OMEGA_BEGIN:OMEGA_BEGIN + OMEGA_DIM]
-        p = torch.relu(self.proj(window))
-        h = torch.relu(self.fc(self.lstm(p)[0][:, -1]))
-        if not self.use_moe:
-            head = self.experts[0]
-            gate = torch.ones(window.shape[0], 1, dtype=window.dtype)
-            return head.mu(h), head.log_sigma(h).clamp(self.log_sigma_min, self.log_sigma_max), gate
-        gate = torch.softmax(self.gate(omega), dim=-1)
-        mu = (gate.unsqueeze(-1) * torch.stack([e.mu(h) for e in self.experts], 1)).sum(1)
-        log_sigma = (gate.unsqueeze(-1) * torch.stack([e.log_sigma(h) for e in self.experts], 1)).sum(1)
-        return mu, log_sigma.clamp(self.log_sigma_min, self.log_sigma_max), gate
+        return super().forward(window, omega)
 
 
 class TorchTeam(nn.Module):
@@ -84,24 +65,9 @@ class TorchTeam(nn.Module):
 
 
 def read_safetensors(path):
-    """(tensors {name: float32 ndarray}, metadata) of a safetensors file of F32 tensors."""
-    with open(path, "rb") as f:
-        data = f.read()
-    if len(data) < 8:
-        raise Error(f"{path}: header length: the file is shorter than 8 bytes")
-    (n,) = struct.unpack("<Q", data[:8])
-    if 8 + n > len(data):
-        raise Error(f"{path}: header length {n} runs past the end of the file")
-    header = json.loads(data[8:8 + n].decode("utf-8"))
-    metadata = header.pop("__metadata__", {})
-    buffer = memoryview(data)[8 + n:]
-    tensors = {}
-    for name, spec in header.items():
-        if spec["dtype"] != "F32":
-            raise Error(f"{path}: {name}: dtype {spec['dtype']}, only F32 is read")
-        begin, end = spec["data_offsets"]
-        tensors[name] = np.frombuffer(buffer[begin:end], dtype="<f4").reshape(spec["shape"]).copy()
-    return tensors, metadata
+    """(tensors {name: float32 ndarray}, metadata) of a safetensors file of F32 tensors
+    (torch_moe.read_safetensors, raising coopnav.Error)."""
+    return torch_moe.read_safetensors(path, Error)
 
 
 def _team_files(path):

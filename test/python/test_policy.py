@@ -4,12 +4,13 @@ PyTorch actor against the C++ actor."""
 import json
 import os
 import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 import coopnav
-from conftest import SOURCE_DIR, tool
+from conftest import BUILD_DIR, SOURCE_DIR, tool
 
 
 def test_builtin_team_in_python_matches_coopnav_eval(tmp_path):
@@ -136,3 +137,19 @@ def test_torch_actor_matches_the_cpp_actor():
     print(f"max |torch - C++| over {len(windows)} windows (actions, gates): {worst:.2e}")
     assert worst < 1e-5
 
+
+def test_torch_peer_checks_the_nn_checkpoint_with_the_packages_actor():
+    """bench/torch_peer.py flies coopnav.torch_moe's actor (the one PyTorch copy) on the checkpoint
+    the nn tests leave in the build directory."""
+    try:
+        import torch  # noqa: F401
+    except ImportError:
+        pytest.skip("torch is not installed (Debian: python3-torch): the benchmark peer is not run")
+    if not os.path.exists(os.path.join(BUILD_DIR, "nn_moe_actor_reference.safetensors")):
+        pytest.skip("no nn_moe_actor*.safetensors in the build directory (coopnav_test_nn writes them)")
+    out = subprocess.run([sys.executable, os.path.join(SOURCE_DIR, "bench", "torch_peer.py"), "--check-checkpoint",
+                          BUILD_DIR], capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "OK" in out.stdout
+    from coopnav import torch_actor, torch_moe
+    assert issubclass(torch_actor.MoeActor, torch_moe.MoeActor)
