@@ -214,16 +214,11 @@ struct StepArrays {
   BoolArray local_optima;     // (E, N, 5), see LocalOptimaFlagValues
 };
 
-// ---- the diagnosis flags: the one place that names LocalOptimaFlags' members ----------------
-// LocalOptimaFlags (task/intervention.hpp) gets its own field list with its move into a module of
-// its own; until then the binding names its five conditions here, and StepInfoFields leaves
-// StepInfo::local_optima out.
-constexpr int kNumLocalOptimaFlags = 5;
-const char* const kLocalOptimaFlagNames[kNumLocalOptimaFlags] = {"hover", "repeat", "block", "wander", "stall"};
+// The diagnosis flags, by the library's field list (intervention/diagnosis.hpp).
+constexpr int kNumLocalOptimaFlags = static_cast<int>(kLocalOptimaFlagFields.size());
 void LocalOptimaFlagValues(const LocalOptimaFlags& f, bool* out) {
-  out[0] = f.hover, out[1] = f.repeat, out[2] = f.block, out[3] = f.wander, out[4] = f.stall;
+  for (int k = 0; k < kNumLocalOptimaFlags; ++k) out[k] = f.*kLocalOptimaFlagFields[k].member;
 }
-// ---- end of the diagnosis flags -----------------------------------------------------------
 
 class BatchEnv {
  public:
@@ -575,7 +570,7 @@ PYBIND11_MODULE(_coopnav, m) {
     for (int k = 0; k < kNumTeamRewardTerms; ++k) team_terms.append(ToString(static_cast<TeamRewardTerm>(k)));
     for (int k = 0; k < kNumCollisionTypes; ++k) collisions.append(ToString(static_cast<CollisionType>(k)));
     for (const StepInfoField& f : StepInfoFields()) step_info.append(f.name);
-    for (const char* name : kLocalOptimaFlagNames) flags.append(name);
+    for (const auto& field : kLocalOptimaFlagFields) flags.append(field.name);
     m.attr("REWARD_TERMS") = py::tuple(terms);
     m.attr("TEAM_REWARD_TERMS") = py::tuple(team_terms);
     m.attr("COLLISION_TYPES") = py::tuple(collisions);
