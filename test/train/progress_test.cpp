@@ -5,7 +5,7 @@
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/train/progress.hpp"
-#include "train/checkpoint.hpp"
+#include "train/run_directory.hpp"
 
 using namespace coopnav;
 using Catch::Matchers::Contains;

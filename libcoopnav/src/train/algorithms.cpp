@@ -8,7 +8,7 @@
 #include "coopnav/train/learned_policy.hpp"
 #include "coopnav/train/mappo_trainer.hpp"
 #include "coopnav/train/trainer.hpp"
-#include "train/checkpoint.hpp"
+#include "train/run_directory.hpp"
 #include "train/config_json.hpp"
 
 namespace coopnav::detail {

@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "coopnav/core/error.hpp"
+#include "train/checkpoint.hpp"
 #include "train/recent_outcomes.hpp"
 
 namespace coopnav::detail {

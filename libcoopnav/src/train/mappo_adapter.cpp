@@ -2,6 +2,7 @@
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/obs/layout.hpp"
+#include "train/checkpoint.hpp"
 #include "train/learners.hpp"
 
 namespace coopnav::detail {

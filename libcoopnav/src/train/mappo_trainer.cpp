@@ -9,7 +9,7 @@
 #include "coopnav/task/rollout.hpp"
 #include "coopnav/train/config.hpp"
 #include "core/json.hpp"
-#include "train/checkpoint.hpp"
+#include "train/run_directory.hpp"
 #include "train/learners.hpp"
 
 namespace coopnav {

@@ -4,6 +4,7 @@
 #include "coopnav/core/error.hpp"
 #include "coopnav/obs/layout.hpp"
 #include "rl/tensor_io.hpp"
+#include "train/checkpoint.hpp"
 #include "train/learners.hpp"
 
 namespace coopnav::detail {

@@ -3,7 +3,7 @@
 #include <sstream>
 
 #include "coopnav/core/error.hpp"
-#include "train/checkpoint.hpp"
+#include "train/run_directory.hpp"
 
 namespace coopnav {
 

@@ -10,7 +10,7 @@
 #include "core/json.hpp"
 #include "env/scenario_json.hpp"
 #include "train/algorithms.hpp"
-#include "train/checkpoint.hpp"
+#include "train/run_directory.hpp"
 #include "train/config_json.hpp"
 
 namespace coopnav {

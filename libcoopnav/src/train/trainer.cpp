@@ -14,6 +14,7 @@
 #include "coopnav/train/learned_policy.hpp"
 #include "core/json.hpp"
 #include "train/checkpoint.hpp"
+#include "train/run_directory.hpp"
 #include "train/learners.hpp"
 
 namespace coopnav {
