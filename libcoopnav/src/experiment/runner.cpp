@@ -18,7 +18,7 @@
 #include "coopnav/env/scenario.hpp"
 #include "coopnav/experiment/results.hpp"
 #include "coopnav/train/run.hpp"
-#include "train/checkpoint.hpp"
+#include "train/run_directory.hpp"
 
 extern char** environ;
 
