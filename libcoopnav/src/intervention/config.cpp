@@ -1,6 +1,5 @@
 #include "coopnav/intervention/config.hpp"
 
-#include "coopnav/core/error.hpp"
 #include "core/json.hpp"
 #include "intervention/config_migration.hpp"
 
@@ -29,34 +28,44 @@ const std::vector<std::pair<std::string, InterventionConfig>>& InterventionPrese
 
 namespace {
 
-void MigrateIn(nlohmann::ordered_json* node, const std::string& source, const std::string& pointer) {
+// Checks every flat "intervention" object below `view` (the strict parse, for its messages).
+void CheckFlatSections(const detail::JsonView& view) {
+  const detail::Json& j = view.json();
+  if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i) CheckFlatSections(view[i]);
+  } else if (j.is_object()) {
+    for (const auto& item : j.items()) {
+      const detail::JsonView child = view[item.key()];
+      if (item.key() == "intervention" && detail::IsFlatIntervention(item.value()))
+        detail::CheckFlatSwitches(child);
+      else
+        CheckFlatSections(child);
+    }
+  }
+}
+
+// Rewrites every flat "intervention" object below `node` in place.
+void MigrateIn(nlohmann::ordered_json* node) {
   if (node->is_array()) {
-    for (std::size_t i = 0; i < node->size(); ++i) MigrateIn(&(*node)[i], source, pointer + "/" + std::to_string(i));
+    for (auto& element : *node) MigrateIn(&element);
     return;
   }
   if (!node->is_object()) return;
   for (auto& item : node->items()) {
-    const std::string where = pointer + "/" + item.key();
-    if (item.key() == "intervention" && detail::IsFlatIntervention(item.value())) {
-      // The switches must have the types the flat reader required.
-      for (const char* key : {"plan_cell", "approach_clearance"})
-        if (item.value().contains(key) && !item.value()[key].is_number())
-          throw Error(source + ": " + where + "/" + key + ": expected a number");
-      if (item.value().contains("openings") && !item.value()["openings"].is_boolean())
-        throw Error(source + ": " + where + "/openings: expected true or false");
+    if (item.key() == "intervention" && detail::IsFlatIntervention(item.value()))
       item.value() = detail::MigrateFlatIntervention(item.value());
-    } else {
-      MigrateIn(&item.value(), source, where);
-    }
+    else
+      MigrateIn(&item.value());
   }
 }
 
 }  // namespace
 
 std::string MigrateInterventionConfigText(const std::string& text, const std::string& source) {
-  detail::ParseJsonStrict(text, source);  // the project's strict reading and its messages
-  nlohmann::ordered_json doc = nlohmann::ordered_json::parse(text);
-  MigrateIn(&doc, source, "");
+  const detail::Json strict = detail::ParseJsonStrict(text, source);  // the project's strict reading and its messages
+  CheckFlatSections(detail::JsonView(strict, source));
+  nlohmann::ordered_json doc = nlohmann::ordered_json::parse(text);  // the file's key order kept
+  MigrateIn(&doc);
   return doc.dump(2) + "\n";
 }
 

@@ -155,10 +155,7 @@ inline void Serialize(JsonReadArchive* a, InterventionConfig* c) {
     SerializeFields(a, c);
     return;
   }
-  // The switches must have the types the flat reader required.
-  if (view.Has("plan_cell")) view["plan_cell"].Number();
-  if (view.Has("approach_clearance")) view["approach_clearance"].Number();
-  if (view.Has("openings")) view["openings"].Bool();
+  CheckFlatSwitches(view);
   const Json nested = MigrateFlatIntervention(view.json());
   for (const auto& item : view.json().items()) a->Has(item.key().c_str());  // all read below
   JsonReadArchive::Read(JsonView(nested, view.source() + " (flat intervention keys, migrated)", view.pointer()), c);

@@ -10,6 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/json.hpp"
+
 namespace coopnav::detail {
 
 // A flat key and where it lives now (a path of keys below "intervention").
@@ -90,6 +92,14 @@ bool IsFlatIntervention(const J& section) {
   for (const auto& k : FlatDeadEndWeights())
     if (section.contains(k.first)) return true;
   return false;
+}
+
+// The switches of the flat form must have the types its reader required (throws naming the
+// file and the key's pointer).
+inline void CheckFlatSwitches(const JsonView& section) {
+  if (section.Has("plan_cell")) section["plan_cell"].Number();
+  if (section.Has("approach_clearance")) section["approach_clearance"].Number();
+  if (section.Has("openings")) section["openings"].Bool();
 }
 
 // The nested form of `section`: its nested keys as they are, then every flat key at its new
