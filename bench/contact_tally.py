@@ -5,7 +5,7 @@ Flies one episode per pair variant of each scenario with examples/trajectory_pro
 deterministic policy, intervention as the run's eval.intervention sets it) and tallies the
 episodes with a contact: who was flying at the first contact (the policy, or the local-optima
 intervention's override), how many steps the UAVs were in contact, and the contact types
-(S static, A agent-agent, D dynamic obstacle). docs/notebook.md ("Full curriculum", item 17)
+(S static, A agent-agent, D dynamic obstacle). notebook/notebook.md ("Full curriculum", item 17)
 quotes it.
 
   bench/contact_tally.py PROBE_BIN SEED POLICY[,POLICY...] SCENARIO...

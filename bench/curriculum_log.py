@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Reads a training run's curriculum log (events.jsonl, episodes.csv) into the figures that
-docs/notebook.md ("Full curriculum") quotes.
+notebook/notebook.md ("Full curriculum") quotes.
 
   bench/curriculum_log.py passes RUN_DIR              every passed evaluation: episode, environment
                                                       steps, training seconds, eta / xi, the

@@ -4,7 +4,7 @@
 # the full framework, w/o demo and w/o MoE; off -> on for the others), on the cell's evaluation
 # scenarios with its evaluation seed and episode count as the runner wrote them in the cell's
 # spec.json. It separates what a policy learned from what the execution-level override adds
-# (docs/notebook.md, "Comparison and ablations").
+# (notebook/notebook.md, "Comparison and ablations").
 #
 #   bench/swap_intervention.sh OUT_DIR [EVAL_BIN] [EPISODES]
 #

@@ -1,7 +1,7 @@
 // `coopnav-bench train`: the user-visible throughput of a training run, env steps/s and updates/s
 // of a short, fixed run of the real Trainer (coopnav-train's loop), at two shapes:
 //   J      data/configs/trials/lidar_log_vertical_polyak_memory_requeue_hold.json, trial J of
-//          docs/notebook.md (K 8, actor width 64, critic 128, 10 updates per 50 env steps, BC):
+//          notebook/notebook.md (K 8, actor width 64, critic 128, 10 updates per 50 env steps, BC):
 //          the 25 training episodes after the warm-up, which hold one curriculum evaluation (20
 //          episodes) and one checkpoint, as every 25 episodes of such a run do;
 //   paper  data/configs/paper.json (K 16, width 128, 4 experts, 50 updates per 50 env steps, BC)

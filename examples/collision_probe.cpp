@@ -3,7 +3,7 @@
 // Flies the deterministic policy (intervention as coopnav-eval sets it) over the pair variants
 // and counts static contact events by place: within 0.45 m of the floor or ceiling of the
 // flight volume, or elsewhere (walls, obstacles, the boundary); agent-agent events too.
-// docs/notebook.md ("Full curriculum") quotes its output for the maze_02 checkpoints.
+// notebook/notebook.md ("Full curriculum") quotes its output for the maze_02 checkpoints.
 #include <iostream>
 #include <string>
 

@@ -278,7 +278,7 @@ TEST_CASE("RunRollouts flies the pair variants round-robin and repeats itself", 
   REQUIRE(a.records.size() == 10);
   for (int e = 0; e < 10; ++e) CHECK(a.records[e].record.variant == variants[e % 8].id);
   // Same seed, same report; on a static maze without sensor noise the greedy policy does not
-  // depend on the seed at all, so episodes of one variant are identical (docs/notebook.md).
+  // depend on the seed at all, so episodes of one variant are identical (notebook/notebook.md).
   CHECK(RolloutReportJson(RunRollouts(options)) == RolloutReportJson(a));
   options.seed = 4;
   const RolloutReport b = RunRollouts(options);

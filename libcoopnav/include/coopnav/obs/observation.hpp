@@ -17,13 +17,13 @@ struct ObsConfig {
   // Index 2, (goal_z - z): false = divided by d_max as S6 says; true = divided by the height of
   // the flight volume instead. A deviation from S6 (off by default): with d_max (28 m on
   // maze_01) one metre of altitude error reads 0.035, and learned teams drift into the floor
-  // and ceiling (docs/notebook.md).
+  // and ceiling (notebook/notebook.md).
   bool goal_z_by_height = false;
   // Indices 6-21 (LiDAR sectors and their frame delta): 0 = the reading d / R of S4 (R = LiDAR
   // range); r0 > 0 (m) = log(1 + d / r0) / log(1 + R / r0) instead, still 0 at d = 0 and 1 for
   // no hit. A deviation from S6 (off by default): with d / R, body contact (0.3 m) to 0.8 m spans
   // 0.04 of the input (0.15 with r0 = 0.5 m), and learned teams graze walls at full speed
-  // (docs/notebook.md). omega and kappa keep using d / R.
+  // (notebook/notebook.md). omega and kappa keep using d / R.
   double lidar_log_r0 = 0.0;
   // Indices 6-21 as passage readings (ours; 0 = off, the nearest return per sector of S6): > 0 (m)
   // = for each sector the longest free length of a body corridor of this half width over

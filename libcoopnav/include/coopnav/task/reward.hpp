@@ -34,7 +34,7 @@ struct RewardConfig {
   double tau_2 = 0.8;   // m
   // d_l = min(LiDAR, z - floor, ceiling - z) instead of the LiDAR alone (S7): the horizontal
   // LiDAR never sees floor or ceiling, so without it a drift in altitude is felt only at contact.
-  // A deviation from S7, off by default (docs/notebook.md).
+  // A deviation from S7, off by default (notebook/notebook.md).
   bool vertical_proximity = false;
   // Goal alignment w_align alpha + w_prog Delta p alpha.
   double w_align = 0.05;

@@ -38,7 +38,7 @@ struct TrainLoopConfig : LoopConfig {
   bool trace_params = false;  // append "update,fnv1a" of every learner tensor to param_trace.csv after each update
   // Training episodes (and pre-fill) end at the first collision, a terminal transition in the
   // replay; evaluations keep sim.terminate_on_collision (S2: false). A deviation from S2 for
-  // training only, off by default (docs/notebook.md).
+  // training only, off by default (notebook/notebook.md).
   bool terminate_on_collision = false;
   // At every passed evaluation the learner (the policy that passed) is saved to
   // passes/<stage>-episode-<N>.safetensors (~2 MB), so the policy of each pass survives the

@@ -30,7 +30,7 @@ struct CurriculumConfig {
   // Learning-rate schedule (ours; the paper keeps its rates constant): after the k-th passed
   // evaluation every learning rate is the configured one times max(lr_min_scale, lr_decay^k).
   // 1 = constant. A policy that keeps changing at the rate that learned maze_01 fast loses
-  // passed stages between evaluations (docs/notebook.md, "Full curriculum").
+  // passed stages between evaluations (notebook/notebook.md, "Full curriculum").
   double lr_decay = 1.0;
   double lr_min_scale = 0.1;
   // Training variety (ours, not the paper's; docs/training.md, "Training variety"): with
