@@ -369,11 +369,6 @@ std::string ReplayHtml(const Replay& replay, const std::string& title) {
   return out;
 }
 
-std::string ReplayTitle(const RolloutReport& r, std::uint64_t seed) {
-  return r.scenario + ", " + r.policy + (r.intervention ? " + intervention" : "") + (r.safety ? " + safety filter" : "") +
-         ", seed " + std::to_string(seed);
-}
-
 void WriteReplayPage(const std::string& path, const Replay& replay, const std::string& title) {
   const std::string page = ReplayHtml(replay, title);
   try {

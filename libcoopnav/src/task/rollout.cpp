@@ -88,6 +88,11 @@ std::vector<std::uint64_t> EpisodeSeeds(std::uint64_t seed, int count) {
   return out;
 }
 
+std::string ReplayTitle(const RolloutReport& r, std::uint64_t seed) {
+  return r.scenario + ", " + r.policy + (r.intervention ? " + intervention" : "") + (r.safety ? " + safety filter" : "") +
+         ", seed " + std::to_string(seed);
+}
+
 bool RunEpisode(NavEnv* env, const MultiAgentObs& first, Policy* policy, Rng& rng, std::uint64_t seed,
                 std::vector<double> shortest_path, bool trajectories, EpisodeRecorder* recorder,
                 EpisodeObserver* observer, ReplayRecorder* replay, const std::atomic<bool>* stop) {

@@ -21,7 +21,6 @@
 #include "coopnav/obs/observation.hpp"
 #include "coopnav/task/nav_env.hpp"
 #include "coopnav/task/reward.hpp"
-#include "coopnav/task/rollout.hpp"
 
 namespace coopnav {
 
@@ -111,8 +110,6 @@ std::string ReplayJson(const Replay& replay);
 // The page: the HTML template (src/task/replay_page.html) with ReplayJson embedded. `title`
 // heads the page.
 std::string ReplayHtml(const Replay& replay, const std::string& title);
-// The page title of an evaluation: "<scenario>, <policy>[ + intervention][ + safety filter], seed <seed>".
-std::string ReplayTitle(const RolloutReport& report, std::uint64_t seed);
 // Writes ReplayHtml atomically (core/io.hpp); throws coopnav::Error naming `path` on failure.
 void WriteReplayPage(const std::string& path, const Replay& replay, const std::string& title);
 

@@ -77,6 +77,10 @@ class EpisodeRecorder {
 // Fills report->summary (Summarize) from report->records.
 void SummarizeReport(RolloutReport* report);
 
+// The replay page title of an evaluation (task/replay.hpp):
+// "<scenario>, <policy>[ + intervention][ + safety filter], seed <seed>".
+std::string ReplayTitle(const RolloutReport& report, std::uint64_t seed);
+
 // What watches the steps of an episode besides its record: a trainer's learner, which stores each
 // transition and updates when due (src/train/learners.hpp).
 class EpisodeObserver {
