@@ -134,20 +134,24 @@ void PlannedEscape::Observe(const WorldState& s) {
     if (!s.arrived[i]) Integrate(static_cast<int>(i), s);
 }
 
-bool PlannedEscape::Heading(const EscapeContext& c, bool replan, EscapeHeading* heading) {
-  const WorldState& s = c.state;
-  const int i = c.agent;
-  const std::optional<double> bearing =
-      planners_[i].PlanBearing(&maps_[i], s.position[i].head<2>(), s.goal[i].head<2>(), s.lidar_ranges.row(i).data(),
-                               sim_.lidar.num_rays, sim_.lidar.range, replan);
+std::optional<double> PlannedEscape::Bearing(const WorldState& s, int i, bool replan) {
+  return planners_[i].PlanBearing(&maps_[i], s.position[i].head<2>(), s.goal[i].head<2>(), s.lidar_ranges.row(i).data(),
+                                  sim_.lidar.num_rays, sim_.lidar.range, replan);
+}
+
+namespace {
+bool SetHeading(const std::optional<double>& bearing, EscapeHeading* heading) {
   if (bearing) heading->angle = *bearing;
   return bearing.has_value();
 }
+}  // namespace
 
-bool PlannedEscape::Start(const EscapeContext& c, EscapeHeading* heading) { return Heading(c, /*replan=*/true, heading); }
+bool PlannedEscape::Start(const EscapeContext& c, EscapeHeading* heading) {
+  return SetHeading(Bearing(c.state, c.agent, /*replan=*/true), heading);
+}
 
 bool PlannedEscape::Follow(const EscapeContext& c, EscapeHeading* heading) {
-  return Heading(c, /*replan=*/false, heading);
+  return SetHeading(Bearing(c.state, c.agent, /*replan=*/false), heading);
 }
 
 }  // namespace coopnav

@@ -69,12 +69,17 @@ class PlannedEscape final : public EscapeStrategy {
   bool Start(const EscapeContext& context, EscapeHeading* heading) override;
   bool Follow(const EscapeContext& context, EscapeHeading* heading) override;
 
+  // Agent i's bearing (rad from +x) along its path on its own map (MapPlanner::PlanBearing with
+  // its current scan; replanned as there, or at once with `replan`); nullopt when the map shows no
+  // path. What Start and Follow fly, for a caller that flies the plan at every step (the planner
+  // follower, task/policy.hpp).
+  std::optional<double> Bearing(const WorldState& state, int i, bool replan);
+
   const SensedMap& map(int i) const { return maps_[i]; }
   const MapPlanner& planner(int i) const { return planners_[i]; }
 
  private:
   void Integrate(int i, const WorldState& state);
-  bool Heading(const EscapeContext& context, bool replan, EscapeHeading* heading);
 
   PlannerConfig config_;
   SimConfig sim_;
