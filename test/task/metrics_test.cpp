@@ -1,5 +1,9 @@
 #include <catch2/catch.hpp>
 
+#include <array>
+#include <string>
+
+#include "coopnav/core/error.hpp"
 #include "coopnav/task/metrics.hpp"
 
 using namespace coopnav;
@@ -147,4 +151,138 @@ TEST_CASE("Collision types count episodes, and overridden events are a share of 
   CHECK(s.xi_by_type[1] == 0.25);  // 1 of 4 with an agent contact
   CHECK(s.xi_by_type[2] == 0.0);
   CHECK(s.overridden_collision_share == 0.25);  // 1 of 4 events
+}
+
+TEST_CASE("SCT is S T_ref / max(T, T_ref) per agent-episode, averaged as SPL", "[task][metrics]") {
+  // T_ref in steps (EpisodeRecorder: shortest_path / (v_max_xy dt); 10 m at 2 m/s and 0.1 s = 50).
+  std::vector<EpisodeRecord> episodes = {
+      Episode({1, 1}, {80, 40}, {1.0, 1.0}, {0, 0}),    // slower than T_ref: 50 / 80; faster: 1
+      Episode({1, 0}, {50, -1}, {1.0, 7.0}, {0, 0}),    // exactly T_ref: 1; not arrived: 0
+      Episode({1, 1}, {100, 120}, {1.0, 1.0}, {0, 0}),  // agent 1 without a reference: 0
+  };
+  episodes[0].reference_steps = {50.0, 50.0};
+  episodes[1].reference_steps = {50.0, 50.0};
+  episodes[2].reference_steps = {25.0, 0.0};
+  CHECK(episodes[0].Sct(0) == Approx(0.625));
+  CHECK(episodes[0].Sct(1) == 1.0);
+  CHECK(episodes[1].Sct(0) == 1.0);
+  CHECK(episodes[1].Sct(1) == 0.0);
+  CHECK(episodes[2].Sct(0) == Approx(0.25));
+  CHECK(episodes[2].Sct(1) == 0.0);
+  const MetricSummary s = Summarize(episodes);
+  CHECK(s.sct == Approx((0.625 + 1.0 + 1.0 + 0.0 + 0.25 + 0.0) / 6));
+  CHECK(s.sct_ci.lo <= s.sct);
+  CHECK(s.sct_ci.hi >= s.sct);
+  // A record without references (empty) has SCT 0, as SPL without shortest paths.
+  EpisodeRecord none = Episode({1, 1}, {40, 50}, {1.0, 1.0}, {0, 0});
+  CHECK(none.Sct(0) == 0.0);
+  // Makespan: the last arrival of each all-arrived episode (80 and 120), mean 100.
+  CHECK(episodes[0].Makespan() == 80);
+  CHECK(s.makespan == Approx(100.0));
+  CHECK(s.makespan_ci.lo == 80.0);
+  CHECK(s.makespan_ci.hi == 120.0);
+}
+
+TEST_CASE("The outcome split gives each episode one outcome: arrived, first collision type, deadlock, timeout",
+          "[task][metrics]") {
+  std::vector<EpisodeRecord> episodes = {
+      Episode({1, 1}, {40, 50}, {1.0, 1.0}, {1, 0}),   // arrived, despite a collision
+      Episode({1, 0}, {40, -1}, {1.0, 5.0}, {0, 2}),   // first event an agent contact, then a static one
+      Episode({0, 0}, {-1, -1}, {5.0, 5.0}, {0, 2}),   // dynamic; no first type recorded (built by hand)
+      Episode({0, 1}, {-1, 60}, {4.0, 1.0}, {0, 0}),   // deadlocked at step 120, no collision
+      Episode({0, 0}, {-1, -1}, {3.0, 6.0}, {0, 0}),   // nothing: the horizon ran out
+      Episode({0, 0}, {-1, -1}, {3.0, 6.0}, {1, 0}),   // deadlocked and a static contact: the contact
+  };
+  episodes[0].collisions_by_type = {1, 0, 0};
+  episodes[0].first_collision_type = 0;
+  episodes[1].collisions_by_type = {1, 1, 0};
+  episodes[1].first_collision_type = 1;
+  episodes[2].collisions_by_type = {0, 0, 2};
+  episodes[3].deadlock_step = 120;
+  episodes[5].collisions_by_type = {1, 0, 0};
+  episodes[5].first_collision_type = 0;
+  episodes[5].deadlock_step = 70;
+  CHECK(episodes[0].Outcome() == EpisodeOutcome::kArrived);
+  CHECK(episodes[1].Outcome() == EpisodeOutcome::kAgentCollision);
+  CHECK(episodes[2].Outcome() == EpisodeOutcome::kDynamicCollision);
+  CHECK(episodes[3].Outcome() == EpisodeOutcome::kDeadlock);
+  CHECK(episodes[4].Outcome() == EpisodeOutcome::kTimeout);
+  CHECK(episodes[5].Outcome() == EpisodeOutcome::kStaticCollision);
+  const MetricSummary s = Summarize(episodes);
+  CHECK(s.outcome_episodes == std::array<int, kNumOutcomes>{1, 1, 1, 1, 1, 1});
+  for (int k = 0; k < kNumOutcomes; ++k) {
+    CHECK(s.outcome_rate[k] == Approx(1.0 / 6));
+    CHECK(s.outcome_ci[k].lo == WilsonInterval(1, 6).lo);
+    CHECK(s.outcome_ci[k].hi == WilsonInterval(1, 6).hi);
+  }
+  CHECK(s.outcome_rate[0] == s.eta);
+  // Deadlocks flagged, whatever the outcome: episodes 3 and 5.
+  CHECK(s.deadlock_episodes == 2);
+  CHECK(s.deadlock_rate == Approx(2.0 / 6));
+  CHECK(s.deadlock_ci.lo == WilsonInterval(2, 6).lo);
+  CHECK(std::string(OutcomeName(EpisodeOutcome::kDeadlock)) == "deadlock");
+  CHECK(std::string(OutcomeName(EpisodeOutcome::kAgentCollision)) == "agent");
+}
+
+TEST_CASE("Who flew the agent-steps: shares of steps x agents that sum to 1", "[task][metrics]") {
+  // 100 steps x 2 agents each. Episode 1: policy 150, filter 20, override 10, at goal 20.
+  // Episode 2: policy 100, filter 0, override 50, at goal 50.
+  std::vector<EpisodeRecord> episodes = {Episode({1, 1}, {40, 50}, {1, 1}, {0, 0}),
+                                         Episode({1, 1}, {40, 50}, {1, 1}, {0, 0})};
+  episodes[0].flown_steps = {150, 20, 10, 20};
+  episodes[0].intervention_steps = {10, 0};
+  episodes[1].flown_steps = {100, 0, 50, 50};
+  episodes[1].intervention_steps = {30, 20};
+  const MetricSummary s = Summarize(episodes);
+  CHECK(s.flown_share[static_cast<int>(Flown::kPolicy)] == Approx(250.0 / 400));
+  CHECK(s.flown_share[static_cast<int>(Flown::kFilter)] == Approx(20.0 / 400));
+  CHECK(s.flown_share[static_cast<int>(Flown::kOverride)] == Approx(60.0 / 400));
+  CHECK(s.flown_share[static_cast<int>(Flown::kAtGoal)] == Approx(70.0 / 400));
+  CHECK(s.flown_share[static_cast<int>(Flown::kOverride)] == Approx(s.intervention_rate));
+  // Bootstrap over episodes of a ratio of sums: between the two episodes' own shares.
+  CHECK(s.flown_share_ci[static_cast<int>(Flown::kPolicy)].lo == Approx(0.5));
+  CHECK(s.flown_share_ci[static_cast<int>(Flown::kPolicy)].hi == Approx(0.75));
+  CHECK(std::string(FlownName(Flown::kAtGoal)) == "at_goal");
+}
+
+TEST_CASE("DeadlockMonitor flags the first step at which no agent still flying made the progress in the window",
+          "[task][metrics]") {
+  DeadlockConfig config;
+  CHECK(config.progress == 0.5);
+  CHECK(config.window == 50);
+  config.window = 3;
+  DeadlockMonitor m(config);
+  m.Reset({10.0, 10.0});
+  // Agent 0 gains 1.3 m over steps 0..3; then 9.0 -> 8.6 over steps 1..4 (0.4 m < 0.5); agent 1 none.
+  const std::vector<std::vector<double>> d = {{9.0, 10.0}, {8.8, 10.0}, {8.7, 10.0}, {8.6, 10.0}, {8.5, 10.0}};
+  const std::vector<char> flying = {0, 0};
+  for (int t = 1; t <= 3; ++t) {
+    m.Step(d[t - 1], flying);
+    CHECK(m.first_step() == -1);
+  }
+  m.Step(d[3], flying);
+  CHECK(m.first_step() == 4);
+  m.Step(d[4], flying);
+  CHECK(m.first_step() == 4);  // the first step stays
+  // One agent's progress is enough: agent 1 moves 0.6 m in every window while agent 0 hovers.
+  m.Reset({10.0, 10.0});
+  for (int t = 1; t <= 10; ++t) m.Step({10.0, 10.0 - 0.2 * t}, flying);
+  CHECK(m.first_step() == -1);
+  // An arrived agent does not count: agent 1 arrived at step 1 and hovers, agent 0 stalls.
+  m.Reset({10.0, 2.5});
+  m.Step({10.0, 1.9}, {0, 1});
+  m.Step({10.0, 1.9}, {0, 1});
+  CHECK(m.first_step() == -1);  // step 2 < window
+  m.Step({10.0, 1.9}, {0, 1});
+  CHECK(m.first_step() == 3);
+  // Every agent arrived: no deadlock, however still.
+  m.Reset({2.5, 2.5});
+  for (int t = 1; t <= 10; ++t) m.Step({1.0, 1.0}, {1, 1});
+  CHECK(m.first_step() == -1);
+  // Moving away counts as negative progress.
+  m.Reset({10.0});
+  for (int t = 1; t <= 3; ++t) m.Step({10.0 + t}, {0});
+  CHECK(m.first_step() == 3);
+  config.window = 0;
+  CHECK_THROWS_AS(DeadlockMonitor(config), Error);
 }

@@ -262,7 +262,8 @@ TEST_CASE("RunRollouts reports the S12 metrics and their JSON keys", "[task][nav
   CHECK(r.summary.eta <= 1.0);
   const std::string json = RolloutReportJson(r);
   for (const char* key : {"\"eta\"", "\"xi\"", "\"terminal_distance\"", "\"arrival_gap\"", "\"intervention_rate\"",
-                          "\"episodes\"", "\"ci\"", "\"xi_by_type\"", "\"per_agent\"", "\"records\""})
+                          "\"episodes\"", "\"ci\"", "\"xi_by_type\"", "\"per_agent\"", "\"records\"", "\"sct\"",
+                          "\"makespan\"", "\"flown_by\"", "\"outcomes\"", "\"deadlock_rate\"", "\"deadlock_step\""})
     CHECK(json.find(key) != std::string::npos);
 }
 

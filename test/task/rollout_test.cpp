@@ -71,3 +71,61 @@ TEST_CASE("RunRollouts flies the episodes of EpisodeSchedule in order", "[task][
     CHECK(episode.record.variant == model.variants()[static_cast<std::size_t>(next.variant)].id);
   }
 }
+
+TEST_CASE("EpisodeRecorder: who flew each agent-step, SCT's reference times, the outcome of each episode",
+          "[task][rollout]") {
+  TaskConfig task;
+  task.safety.enabled = true;
+  NavEnv env(SimConfig{}, task);
+  const int maze = env.ScenarioIndex("maze_05");
+  auto greedy = MakeScriptedPolicy("greedy", env.GoalZScale(maze));
+  const RolloutReport r = RunRollouts(&env, maze, greedy.get(), 4, 3);
+  const SimConfig& sim = env.sim_config();
+  for (const RolloutEpisode& episode : r.records) {
+    const EpisodeRecord& e = episode.record;
+    int flown = 0, overridden = 0, safety = 0;
+    for (int k : e.flown_steps) flown += k;
+    for (int k : e.intervention_steps) overridden += k;
+    for (int k : e.safety_steps) safety += k;
+    CHECK(flown == e.steps * e.num_agents());
+    CHECK(e.flown_steps[static_cast<int>(Flown::kOverride)] == overridden);
+    CHECK(e.flown_steps[static_cast<int>(Flown::kFilter)] <= safety);  // corrected overrides count as the override's
+    int at_goal = 0;  // the steps after each arrival
+    for (int i = 0; i < e.num_agents(); ++i) {
+      if (e.arrived[i]) at_goal += e.steps - e.arrival_step[i];
+      CHECK(e.reference_steps[i] == Approx(e.shortest_path[i] / (sim.uav.v_max_xy * sim.dt)));
+      CHECK(e.Sct(i) >= 0.0);
+      CHECK(e.Sct(i) <= 1.0);
+    }
+    CHECK(e.flown_steps[static_cast<int>(Flown::kAtGoal)] == at_goal);
+    CHECK((e.Outcome() == EpisodeOutcome::kArrived) == e.AllArrived());
+  }
+  const MetricSummary& s = r.summary;
+  CHECK(s.flown_share[static_cast<int>(Flown::kOverride)] == Approx(s.intervention_rate));
+  CHECK(s.outcome_rate[static_cast<int>(EpisodeOutcome::kArrived)] == s.eta);
+  double total = 0.0;
+  for (double x : s.flown_share) total += x;
+  CHECK(total == Approx(1.0));
+}
+
+TEST_CASE("Greedy behind the safety filter without the override stalls in maze_04's pockets: a deadlock, no collision",
+          "[task][rollout]") {
+  TaskConfig task;
+  task.safety.enabled = true;
+  task.intervention.enabled = false;
+  NavEnv env(SimConfig{}, task);
+  const int maze = env.ScenarioIndex("maze_04");
+  auto greedy = MakeScriptedPolicy("greedy", env.GoalZScale(maze));
+  const RolloutReport r = RunRollouts(&env, maze, greedy.get(), 2, 1);
+  for (const RolloutEpisode& episode : r.records) {
+    CHECK(episode.record.Outcome() == EpisodeOutcome::kDeadlock);
+    CHECK(episode.record.deadlock_step >= DeadlockConfig{}.window);
+    CHECK(!episode.record.AnyCollision());
+  }
+  // A window longer than the horizon flags nothing: the same episodes time out.
+  DeadlockConfig never;
+  never.window = 1000;
+  const RolloutReport t = RunRollouts(&env, std::vector<int>{maze}, greedy.get(), 2, 1, -1, nullptr, never);
+  for (const RolloutEpisode& episode : t.records) CHECK(episode.record.Outcome() == EpisodeOutcome::kTimeout);
+  CHECK(t.summary.eta == r.summary.eta);
+}

@@ -23,6 +23,64 @@ int EpisodeRecord::ArrivalGap() const {
   return *hi - *lo;
 }
 
+int EpisodeRecord::Makespan() const {
+  return arrival_step.empty() ? 0 : *std::max_element(arrival_step.begin(), arrival_step.end());
+}
+
+double EpisodeRecord::Sct(int i) const {
+  const double t_ref = i < static_cast<int>(reference_steps.size()) ? reference_steps[i] : 0.0;
+  if (!arrived.at(i) || !(t_ref > 0)) return 0.0;
+  return t_ref / std::max(static_cast<double>(arrival_step.at(i)), t_ref);
+}
+
+EpisodeOutcome EpisodeRecord::Outcome() const {
+  if (AllArrived()) return EpisodeOutcome::kArrived;
+  int type = first_collision_type;
+  for (int t = 0; type < 0 && t < static_cast<int>(collisions_by_type.size()); ++t)
+    if (collisions_by_type[t] > 0) type = t;
+  if (type >= 0) return static_cast<EpisodeOutcome>(static_cast<int>(EpisodeOutcome::kStaticCollision) + type);
+  return deadlock_step >= 0 ? EpisodeOutcome::kDeadlock : EpisodeOutcome::kTimeout;
+}
+
+const char* FlownName(Flown who) {
+  static const char* const names[kNumFlown] = {"policy", "filter", "override", "at_goal"};
+  return names[static_cast<int>(who)];
+}
+
+const char* OutcomeName(EpisodeOutcome outcome) {
+  static const char* const names[kNumOutcomes] = {"arrived", "static", "agent", "dynamic", "deadlock", "timeout"};
+  return names[static_cast<int>(outcome)];
+}
+
+DeadlockMonitor::DeadlockMonitor(DeadlockConfig config) : config_(config) {
+  COOPNAV_THROW_UNLESS(config_.window >= 1, "deadlock window: expected >= 1 steps, got " << config_.window);
+  COOPNAV_THROW_UNLESS(config_.progress > 0 && std::isfinite(config_.progress),
+                       "deadlock progress: expected a positive number of metres, got " << config_.progress);
+}
+
+void DeadlockMonitor::Reset(const std::vector<double>& distance) {
+  history_.assign(static_cast<std::size_t>(config_.window) + 1, distance);
+  step_ = 0;
+  first_step_ = -1;
+}
+
+void DeadlockMonitor::Step(const std::vector<double>& distance, const std::vector<char>& arrived) {
+  COOPNAV_DEMAND(!history_.empty() && distance.size() == history_.front().size() && arrived.size() == distance.size());
+  ++step_;
+  const std::size_t ring = history_.size();
+  history_[static_cast<std::size_t>(step_) % ring] = distance;
+  if (first_step_ >= 0 || step_ < config_.window) return;
+  // Ring slot of step_ - window: ring = window + 1 slots, so it is the one after step_'s.
+  const std::vector<double>& before = history_[static_cast<std::size_t>(step_ + 1) % ring];
+  bool flying = false;
+  for (std::size_t i = 0; i < distance.size(); ++i) {
+    if (arrived[i]) continue;
+    flying = true;
+    if (before[i] - distance[i] >= config_.progress) return;
+  }
+  if (flying) first_step_ = step_;
+}
+
 double AgentStepRate(double flagged_agent_steps, double agent_steps) {
   return agent_steps > 0 ? flagged_agent_steps / agent_steps : 0.0;
 }
@@ -69,7 +127,10 @@ MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
   if (episodes.empty()) return s;
   const int n_agents = episodes.front().num_agents();
   int successes = 0, collided = 0;
-  std::vector<double> distances, gaps, spl, lengths, overridden_steps, episode_agent_steps;
+  std::vector<double> distances, gaps, spl, sct, makespans, lengths, overridden_steps, episode_agent_steps;
+  std::array<std::vector<double>, kNumFlown> flown;  // (episodes) agent-steps of each kind
+  std::array<int, kNumOutcomes> outcomes{};
+  int deadlocked = 0;
   std::vector<double> agent_success(static_cast<std::size_t>(n_agents), 0.0);
   std::vector<std::vector<double>> gate_sum;
   long gate_steps = 0;
@@ -86,7 +147,13 @@ MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
     COOPNAV_THROW_UNLESS(e.num_agents() == n_agents, "Summarize: episodes with different agent counts");
     successes += e.AllArrived();
     collided += e.AnyCollision();
-    if (e.AllArrived()) gaps.push_back(e.ArrivalGap());
+    if (e.AllArrived()) {
+      gaps.push_back(e.ArrivalGap());
+      makespans.push_back(e.Makespan());
+    }
+    ++outcomes[static_cast<std::size_t>(e.Outcome())];
+    deadlocked += e.deadlock_step >= 0;
+    for (int k = 0; k < kNumFlown; ++k) flown[k].push_back(static_cast<double>(e.flown_steps[k]));
     lengths.push_back(e.steps);
     long episode_overridden = 0;
     for (int i = 0; i < n_agents; ++i) {
@@ -96,6 +163,7 @@ MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
       const double l = e.shortest_path.empty() ? 0.0 : e.shortest_path[i];
       const double p = e.path_length.empty() ? 0.0 : e.path_length[i];
       spl.push_back(e.arrived[i] && l > 0 ? l / std::max(p, l) : 0.0);
+      sct.push_back(e.Sct(i));
     }
     overridden_steps.push_back(static_cast<double>(episode_overridden));
     episode_agent_steps.push_back(static_cast<double>(e.steps) * n_agents);
@@ -121,9 +189,25 @@ MetricSummary Summarize(const std::vector<EpisodeRecord>& episodes) {
   s.arrival_gap_episodes = static_cast<int>(gaps.size());
   s.spl = mean(spl);
   s.spl_ci = BootstrapMeanInterval(spl);
+  s.sct = mean(sct);
+  s.sct_ci = BootstrapMeanInterval(sct);
+  s.makespan = mean(makespans);
+  s.makespan_ci = BootstrapMeanInterval(makespans);
   const double agent_steps = std::accumulate(episode_agent_steps.begin(), episode_agent_steps.end(), 0.0);
   s.intervention_rate = AgentStepRate(std::accumulate(overridden_steps.begin(), overridden_steps.end(), 0.0), agent_steps);
   s.intervention_rate_ci = BootstrapRatioInterval(overridden_steps, episode_agent_steps);
+  for (int k = 0; k < kNumFlown; ++k) {
+    s.flown_share[k] = AgentStepRate(std::accumulate(flown[k].begin(), flown[k].end(), 0.0), agent_steps);
+    s.flown_share_ci[k] = BootstrapRatioInterval(flown[k], episode_agent_steps);
+  }
+  s.outcome_episodes = outcomes;
+  for (int k = 0; k < kNumOutcomes; ++k) {
+    s.outcome_rate[k] = static_cast<double>(outcomes[k]) / n;
+    s.outcome_ci[k] = WilsonInterval(outcomes[k], n);
+  }
+  s.deadlock_episodes = deadlocked;
+  s.deadlock_rate = static_cast<double>(deadlocked) / n;
+  s.deadlock_ci = WilsonInterval(deadlocked, n);
   s.safety_rate = AgentStepRate(static_cast<double>(safety_steps), agent_steps);
   s.safety_correction = safety_steps > 0 ? safety_correction / static_cast<double>(safety_steps) : 0.0;
   s.episode_length = mean(lengths);

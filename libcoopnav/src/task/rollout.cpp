@@ -9,6 +9,15 @@
 #include "coopnav/task/replay.hpp"
 
 namespace coopnav {
+namespace {
+
+// (N) metres from each agent to its goal, the deadlock monitor's input.
+void GoalDistances(const WorldState& s, std::vector<double>* distance) {
+  distance->resize(s.position.size());
+  for (std::size_t i = 0; i < s.position.size(); ++i) (*distance)[i] = (s.goal[i] - s.position[i]).norm();
+}
+
+}  // namespace
 
 RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episodes, std::uint64_t seed,
                           int record_episode, ReplayRecorder* replay) {
@@ -16,7 +25,7 @@ RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episode
 }
 
 RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy* policy, int episodes,
-                          std::uint64_t seed, int record_episode, ReplayRecorder* replay) {
+                          std::uint64_t seed, int record_episode, ReplayRecorder* replay, const DeadlockConfig& deadlock) {
   COOPNAV_THROW_UNLESS(episodes >= 1, "rollout: episodes must be >= 1, got " << episodes);
   COOPNAV_THROW_UNLESS(!scenarios.empty(), "rollout: expected at least one scenario");
   const int num_scenarios = static_cast<int>(scenarios.size());
@@ -31,7 +40,7 @@ RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy
   std::vector<int> variant_counts;
   for (int s : scenarios) variant_counts.push_back(static_cast<int>(env->model(s).variants().size()));
   EpisodeSchedule schedule(seed, std::move(variant_counts));
-  EpisodeRecorder recorder;
+  EpisodeRecorder recorder(deadlock);
   for (int e = 0; e < episodes; ++e) {
     const EpisodeSchedule::Episode next = schedule.Next();
     const std::uint64_t episode_seed = next.seed;
@@ -139,6 +148,9 @@ void EpisodeRecorder::Begin(const NavEnv& env, std::uint64_t seed, std::vector<d
   shortest_path_ = std::move(shortest_path);
   trajectories_ = trajectories;
   last_ = env.state().position;
+  arrived_ = env.state().arrived;
+  GoalDistances(env.state(), &distance_);
+  monitor_.Reset(distance_);
   if (trajectories_) {
     episode_.trajectories.assign(n, {});
     for (int i = 0; i < n; ++i) episode_.trajectories[i].push_back(last_[i]);
@@ -166,7 +178,21 @@ void EpisodeRecorder::Record(const NavEnv& env, const StepResult& r) {
     if (r.info.intervention_active[i])
       for (char c : r.info.collisions[i]) rec.overridden_collisions += c;
     if (trajectories_) episode_.trajectories[i].push_back(p);
+    const bool corrected = static_cast<std::size_t>(i) < r.info.safety.size() && r.info.safety[i].corrected;
+    const Flown who = arrived_[i]                     ? Flown::kAtGoal
+                      : r.info.intervention_active[i] ? Flown::kOverride
+                      : corrected                     ? Flown::kFilter
+                                                      : Flown::kPolicy;
+    ++rec.flown_steps[static_cast<std::size_t>(who)];
   }
+  // The first collision event's type (the first in CollisionType order within one step).
+  for (int t = 0; t < kNumCollisionTypes && rec.first_collision_type < 0; ++t)
+    for (int i = 0; i < env.num_agents(); ++i)
+      if (r.info.collisions[i][static_cast<std::size_t>(t)]) rec.first_collision_type = t;
+  arrived_ = env.state().arrived;
+  GoalDistances(env.state(), &distance_);
+  monitor_.Step(distance_, arrived_);
+  rec.deadlock_step = monitor_.first_step();
 }
 
 void EpisodeRecorder::Finish(const NavEnv& env) {
@@ -175,6 +201,10 @@ void EpisodeRecorder::Finish(const NavEnv& env) {
   const int n = env.num_agents();
   rec.shortest_path.assign(n, 0.0);
   for (int i = 0; i < n && i < static_cast<int>(shortest_path_.size()); ++i) rec.shortest_path[i] = shortest_path_[i];
+  // T_ref of SCT: the reference path at full horizontal speed, in steps.
+  const SimConfig& sim = env.sim_config();
+  rec.reference_steps.assign(n, 0.0);
+  for (int i = 0; i < n; ++i) rec.reference_steps[i] = rec.shortest_path[i] / (sim.uav.v_max_xy * sim.dt);
 }
 
 void SummarizeReport(RolloutReport* report) {
@@ -218,7 +248,8 @@ RolloutReport RunRollouts(const RolloutOptions& options, ReplayRecorder* replay)
   NavEnv env(options.sim, task);
   const std::vector<int> scenarios = env.ScenarioPool(options.scenario);
   const auto policy = MakeScriptedPolicy(options.policy, env.GoalZScale(scenarios.front()));
-  RolloutReport report = RunRollouts(&env, scenarios, policy.get(), options.episodes, options.seed, options.record_episode, replay);
+  RolloutReport report = RunRollouts(&env, scenarios, policy.get(), options.episodes, options.seed, options.record_episode,
+                                     replay, options.deadlock);
   report.scenario = options.scenario;
   return report;
 }
@@ -254,6 +285,27 @@ std::string RolloutReportJson(const RolloutReport& r) {
   Json per_agent_ci = Json::array();
   for (const Interval& i : s.per_agent_success_ci) per_agent_ci.push_back(interval(i));
   j["ci"]["per_agent"] = per_agent_ci;
+  // Ours beyond S12 (docs/task.md, "Metrics"): keys added, none of the above changed.
+  j["sct"] = s.sct;
+  j["makespan"] = s.arrival_gap_episodes > 0 ? Json(s.makespan) : Json(nullptr);
+  Json flown = Json::object(), flown_ci = Json::object();
+  for (int k = 0; k < kNumFlown; ++k) {
+    flown[FlownName(static_cast<Flown>(k))] = s.flown_share[k];
+    flown_ci[FlownName(static_cast<Flown>(k))] = interval(s.flown_share_ci[k]);
+  }
+  j["flown_by"] = flown;
+  Json outcomes = Json::object(), outcomes_ci = Json::object();
+  for (int k = 0; k < kNumOutcomes; ++k) {
+    outcomes[OutcomeName(static_cast<EpisodeOutcome>(k))] = s.outcome_rate[k];
+    outcomes_ci[OutcomeName(static_cast<EpisodeOutcome>(k))] = interval(s.outcome_ci[k]);
+  }
+  j["outcomes"] = outcomes;
+  j["deadlock_rate"] = s.deadlock_rate;
+  j["ci"]["sct"] = interval(s.sct_ci);
+  j["ci"]["makespan"] = interval(s.makespan_ci);
+  j["ci"]["flown_by"] = flown_ci;
+  j["ci"]["outcomes"] = outcomes_ci;
+  j["ci"]["deadlock_rate"] = interval(s.deadlock_ci);
   Json records = Json::array();
   for (const auto& ep : r.records) {
     const EpisodeRecord& e = ep.record;
@@ -272,6 +324,15 @@ std::string RolloutReportJson(const RolloutReport& r) {
     Json arrived = Json::array();
     for (char a : e.arrived) arrived.push_back(a != 0);
     x["agent_arrived"] = arrived;
+    x["outcome"] = OutcomeName(e.Outcome());
+    x["makespan"] = e.AllArrived() ? Json(e.Makespan()) : Json(nullptr);
+    x["deadlock_step"] = e.deadlock_step >= 0 ? Json(e.deadlock_step) : Json(nullptr);
+    Json sct = Json::array();
+    for (int i = 0; i < e.num_agents(); ++i) sct.push_back(e.Sct(i));
+    x["sct"] = sct;
+    Json flown_steps = Json::object();
+    for (int k = 0; k < kNumFlown; ++k) flown_steps[FlownName(static_cast<Flown>(k))] = e.flown_steps[k];
+    x["flown_by"] = flown_steps;
     records.push_back(x);
   }
   j["records"] = records;

@@ -55,14 +55,18 @@ std::vector<std::vector<double>> ShortestPathLengths(const WorldModel& model, co
 //   recorder.Finish(env);
 class EpisodeRecorder {
  public:
-  // After NavEnv::Reset. `shortest_path` (N) are the episode's A* lengths (empty: unknown, SPL 0);
-  // `trajectories` keeps every position (RolloutEpisode::trajectories).
+  // `deadlock`: the deadlock rule of the outcome split (DeadlockMonitor).
+  explicit EpisodeRecorder(DeadlockConfig deadlock = {}) : monitor_(deadlock) {}
+  // After NavEnv::Reset. `shortest_path` (N) are the episode's A* lengths (empty: unknown, SPL and
+  // SCT 0); `trajectories` keeps every position (RolloutEpisode::trajectories).
   void Begin(const NavEnv& env, std::uint64_t seed, std::vector<double> shortest_path, bool trajectories = false);
   // The gate weights (N, experts) of the action about to be stepped; null: the policy has none.
   void Decide(const Eigen::MatrixXd* gate_weights);
-  // After every NavEnv::Step.
+  // After every NavEnv::Step: path lengths, the override and filter counts, who flew each
+  // agent-step (Flown), the first collision and the deadlock monitor.
   void Record(const NavEnv& env, const StepResult& step);
-  // After the last step: the end-of-episode fields (RecordEpisodeEnd) and the A* lengths.
+  // After the last step: the end-of-episode fields (RecordEpisodeEnd), the A* lengths and the
+  // SCT reference times (shortest_path / (sim.uav.v_max_xy sim.dt)).
   void Finish(const NavEnv& env);
   const RolloutEpisode& episode() const { return episode_; }
   RolloutEpisode& episode() { return episode_; }
@@ -71,7 +75,10 @@ class EpisodeRecorder {
   RolloutEpisode episode_;
   std::vector<double> shortest_path_;
   std::vector<Eigen::Vector3d> last_;  // (N) positions before the step, for the path length
+  std::vector<char> arrived_;          // (N) arrived before the step (Flown::kAtGoal)
+  std::vector<double> distance_;       // (N) the deadlock monitor's input, metres to the goal
   bool trajectories_ = false;
+  DeadlockMonitor monitor_;
 };
 
 // Fills report->summary (Summarize) from report->records.
@@ -140,9 +147,11 @@ bool RunEpisode(NavEnv* env, const MultiAgentObs& first, Policy* policy, Rng& rn
 RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episodes, std::uint64_t seed,
                           int record_episode = -1, ReplayRecorder* replay = nullptr);
 // The same over a pool of scenarios (NavEnv::ScenarioPool): episode e flies member e mod S on
-// that member's variant (e / S) mod V, so a pool of one is the call above.
+// that member's variant (e / S) mod V, so a pool of one is the call above. `deadlock`: the
+// outcome split's deadlock rule.
 RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy* policy, int episodes,
-                          std::uint64_t seed, int record_episode = -1, ReplayRecorder* replay = nullptr);
+                          std::uint64_t seed, int record_episode = -1, ReplayRecorder* replay = nullptr,
+                          const DeadlockConfig& deadlock = {});
 
 struct RolloutOptions {
   std::string scenario = "maze_01";  // built-in name or path
@@ -153,6 +162,7 @@ struct RolloutOptions {
   int record_episode = -1;           // keep this episode's trajectories (for the SVG)
   SimConfig sim;
   TaskConfig task;
+  DeadlockConfig deadlock;           // the outcome split's deadlock rule
 };
 RolloutReport RunRollouts(const RolloutOptions& options, ReplayRecorder* replay = nullptr);
 
@@ -163,7 +173,12 @@ RolloutReport RunRollouts(const RolloutOptions& options, ReplayRecorder* replay 
 // (N x experts, empty without a gate), per_agent (success per agent), ci (95% intervals as
 // [lo, hi] of eta, xi, per_agent (one per agent): Wilson; of terminal_distance and spl:
 // percentile bootstrap over agent-episodes; of arrival_gap, episode_length and intervention_rate:
-// over episodes) and records (one object per episode). docs/training.md lists the keys.
+// over episodes) and records (one object per episode). Ours beyond S12, keys added beside them
+// (docs/task.md, "Metrics"): sct, makespan (null as arrival_gap), flown_by (policy, filter,
+// override, at_goal), outcomes (arrived, static, agent, dynamic, deadlock, timeout),
+// deadlock_rate, each with its interval in ci (sct: over agent-episodes; makespan, flown_by: over
+// episodes; outcomes, deadlock_rate: Wilson); per record outcome, makespan, deadlock_step, sct
+// (per agent) and flown_by. docs/training.md lists the keys.
 std::string RolloutReportJson(const RolloutReport& report);
 
 // Top view of the scenario with the recorded trajectories of `record`.
