@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # One entry point for a fresh Debian 12 machine (as root) or a developer checkout:
-#   bash scripts/run.sh demo   install what is missing, build, run the main job (train + evaluate demo)
-#   bash scripts/run.sh test   install what is missing, build, run the whole test suite, then a
-#                              sanitized subset and a short fuzz run (test/ci_sanitized.sh)
-#   bash scripts/run.sh build  install what is missing and build only
+#   bash scripts/run.sh demo   install what is missing, build the library and the three apps the
+#                              demo calls, run the main job (train + evaluate, scripts/demo.sh)
+#   bash scripts/run.sh test   install what is missing, build everything, run the whole test suite,
+#                              then a sanitized subset and a short fuzz run (test/ci_sanitized.sh)
+#   bash scripts/run.sh build  install what is missing and build everything
+# All three use one build directory with one configuration: the demo only builds fewer of its
+# targets, so a later test or build run compiles just the rest and never reconfigures.
 # Environment: BUILD_DIR (default build), JOBS (default nproc), COOPNAV_CMAKE_ARGS (extra cmake args),
 # FUZZ_SECONDS (test mode: each libFuzzer target runs this long after the suite, default 60;
 # 0 skips the sanitizer/fuzz step and its clang packages).
@@ -41,7 +44,10 @@ fi
 
 # shellcheck disable=SC2086
 cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release ${COOPNAV_CMAKE_ARGS:-}
-cmake --build "$build_dir" -j "$jobs"
+targets=()  # all
+# The demo needs the library and the apps scripts/demo.sh calls: about half the build.
+[ "$mode" = demo ] && targets=(--target coopnav-inspect coopnav-train coopnav-eval)
+cmake --build "$build_dir" -j "$jobs" "${targets[@]}"
 
 case "$mode" in
   build) ;;
