@@ -3,7 +3,8 @@
 #   bash scripts/run.sh demo   install what is missing, build the library and the three apps the
 #                              demo calls, run the main job (train + evaluate, scripts/demo.sh)
 #   bash scripts/run.sh test   install what is missing, build everything, run the whole test suite,
-#                              then a sanitized subset and a short fuzz run (test/ci_sanitized.sh)
+#                              the MPI experiment test (test/ci_mpi.sh), then a sanitized subset and
+#                              a short fuzz run (test/ci_sanitized.sh)
 #   bash scripts/run.sh build  install what is missing and build everything
 # All three use one build directory with one configuration: the demo only builds fewer of its
 # targets, so a later test or build run compiles just the rest and never reconfigures.
@@ -27,6 +28,8 @@ fuzz_seconds="${FUZZ_SECONDS:-60}"
 [ "$mode" = test ] && [ "$fuzz_seconds" != 0 ] && packages+=(clang libclang-rt-14-dev)
 # The test command's replay page check (test/replay_browser_test.py) runs headless Chromium.
 [ "$mode" = test ] && packages+=(chromium)
+# The test command's MPI step (test/ci_mpi.sh) builds coopnav-experiment with Open MPI.
+[ "$mode" = test ] && packages+=(libopenmpi-dev openmpi-bin)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -53,6 +56,9 @@ case "$mode" in
   build) ;;
   test)
     ctest --test-dir "$build_dir" --output-on-failure -j "$jobs"
+    # coopnav-experiment under mpirun -n 2 against a one-process run of the smoke plan, built
+    # with MPI beside this build (docs/experiments.md, "MPI"); about a minute.
+    bash test/ci_mpi.sh "$build_dir" "$build_dir-mpi"
     # One clang ASan + UBSan build: the core, nn, obs and env tests under the sanitizers, then a
     # short libFuzzer run of each loader, one target per core (docs/reliability.md, sections 1
     # and 3). Fails on any test failure or finding.
