@@ -1,16 +1,32 @@
 // EpisodeSchedule, the order of an evaluation's episodes (RunRollouts and the Python environments).
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/rng.hpp"
+#include "coopnav/env/planning.hpp"
+#include "coopnav/env/scenario.hpp"
 #include "coopnav/task/nav_env.hpp"
 #include "coopnav/task/policy.hpp"
 #include "coopnav/task/rollout.hpp"
 
 using namespace coopnav;
+
+// The timing test below is for optimised builds: sanitizers slow the searches 10-40x.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define COOPNAV_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define COOPNAV_SANITIZED 1
+#endif
+#endif
+#ifndef COOPNAV_SANITIZED
+#define COOPNAV_SANITIZED 0
+#endif
 
 TEST_CASE("EpisodeSchedule: seeds are the SplitMix64 stream, variants round-robin within each pool member", "[task][rollout]") {
   // Hand-rolled: the stream's outputs, and member e mod S on variant (e / S) mod V_member.
@@ -128,4 +144,99 @@ TEST_CASE("Greedy behind the safety filter without the override stalls in maze_0
   const RolloutReport t = RunRollouts(&env, std::vector<int>{maze}, greedy.get(), 2, 1, -1, nullptr, never);
   for (const RolloutEpisode& episode : t.records) CHECK(episode.record.Outcome() == EpisodeOutcome::kTimeout);
   CHECK(t.summary.eta == r.summary.eta);
+}
+
+namespace {
+std::string Num(double x) { return std::to_string(x); }
+
+// A scenario at every documented limit (docs/scenario-format.md): a 1000 m arena, 64 agents x 256
+// pairs crossing it (starts near x = 10..80 m, goals near x = 920..990 m), 4096 static obstacles
+// in columns across the middle and 4096 moving boxes beside them.
+std::string ArenaAtTheLimits() {
+  std::string pairs, obstacles, moving;
+  for (int p = 0; p < 256; ++p) {
+    std::string starts, goals;
+    for (int a = 0; a < 64; ++a) {
+      const double y = 6 + 15.3 * a + 3.6 * (p / 64), x = 10 + 1.1 * (p % 64);
+      starts += std::string(a ? "," : "") + "[" + Num(x) + "," + Num(y) + "]";
+      goals += std::string(a ? "," : "") + "[" + Num(1000 - x) + "," + Num(y + 0.7) + "]";
+    }
+    pairs += std::string(p ? "," : "") + "{\"starts\":[" + starts + "],\"goals\":[" + goals + "]}";
+  }
+  for (int k = 0; k < 4096; ++k) {
+    const double x = 200 + 9.0 * (k / 64), y = 8 + 15.3 * (k % 64) + 4.0;
+    obstacles += std::string(k ? "," : "") +
+                 (k % 2 ? "{\"cylinder\":{\"center\":[" + Num(x) + "," + Num(y) + "],\"radius\":1.0}}"
+                        : "{\"box\":{\"center\":[" + Num(x) + "," + Num(y) + ",1.5],\"size\":[2.5,2.0,3],\"yaw\":0.4}}");
+    moving += std::string(k ? "," : "") + "{\"size\":[1,1,3],\"from\":[" + Num(x + 4.5) + "," + Num(y - 3) +
+              ",1.5],\"to\":[" + Num(x + 4.5) + "," + Num(y + 3) + ",1.5]}";
+  }
+  return R"({"name":"limits","type":"dynamic","bounds":{"min":[0,0,0],"max":[1000,1000,3]},"obstacles":[)" + obstacles +
+         R"(],"moving_obstacles":[)" + moving + R"(],"pairs":[)" + pairs + "]}";
+}
+}  // namespace
+
+TEST_CASE("ReferenceGridCell: 0.2 m up to 1e6 cells (every built-in and generated maze), coarser beyond", "[task][rollout]") {
+  for (const char* name : {"maze_01", "maze_02", "maze_03", "maze_04", "maze_05", "maze_06", "maze_07", "maze_mix"})
+    CHECK(ReferenceGridCell(LoadScenario(name)) == kReferenceCell);
+  Scenario s = LoadScenario("maze_01");
+  s.bounds_min = Eigen::Vector3d(-100, -100, 0);
+  s.bounds_max = Eigen::Vector3d(100, 100, 3);  // the generator's largest arena: exactly 1e6 cells
+  CHECK(ReferenceGridCell(s) == kReferenceCell);
+  s.bounds_max.x() = 100.1;
+  CHECK(ReferenceGridCell(s) > kReferenceCell);
+  s.bounds_min = Eigen::Vector3d(0, 0, 0);
+  s.bounds_max = Eigen::Vector3d(1000, 1000, 3);
+  CHECK(ReferenceGridCell(s) == 1.0);
+  s.bounds_max = Eigen::Vector3d(999.5, 433.3, 3);
+  const double cell = ReferenceGridCell(s);
+  const OccupancyGrid grid(s, 1.8, 0.3, cell);
+  CHECK(static_cast<double>(grid.nx()) * grid.ny() <= kMaxReferenceCells);
+  CHECK(static_cast<double>(grid.nx()) * grid.ny() > 0.99 * kMaxReferenceCells);  // no coarser than needed
+}
+
+TEST_CASE("ReferencePaths computes a variant's lengths once, when first asked, as ShortestPathLengths", "[task][rollout]") {
+  NavEnv env;
+  const WorldModel& model = env.model(env.ScenarioIndex("maze_04"));
+  const std::vector<std::vector<double>> all = ShortestPathLengths(model, env.sim_config());
+  ReferencePaths references(model, env.sim_config());
+  const std::vector<double>& third = references.Lengths(3);
+  CHECK(third == all[3]);
+  CHECK(&references.Lengths(3) == &third);  // kept, not recomputed
+  for (int v = 0; v < static_cast<int>(all.size()); ++v) CHECK(references.Lengths(v) == all[static_cast<std::size_t>(v)]);
+  CHECK_THROWS_AS(references.Lengths(static_cast<int>(all.size())), Error);
+}
+
+TEST_CASE("The SPL references of a scenario at every limit take seconds for 20 episodes, not hours", "[task][rollout]") {
+  // Before: A* on the 0.2 m grid (25e6 cells) for every agent of every one of the 1024 variants
+  // before the first episode (coopnav-eval past 600 s for one episode). Now only the variants flown,
+  // on a 1 m grid. The whole evaluation's bound (20 episodes <= 60 s): bench/eval_bound.sh.
+  if (COOPNAV_SANITIZED) {
+    WARN("skipped in a sanitized build: the searches are covered by the smaller tests");
+    return;
+  }
+  const Scenario scenario = ParseScenario(ArenaAtTheLimits(), "limits.json");
+  REQUIRE(scenario.num_agents() == 64);
+  REQUIRE(scenario.pairs.size() == 256);
+  CHECK(ReferenceGridCell(scenario) == 1.0);
+  NavEnv env;
+  const WorldModel& model = env.model(env.AddScenario(scenario));
+  REQUIRE(model.variants().size() == 4 * 256);  // fwd, rev, swap, rev+swap per pair
+  const auto t0 = std::chrono::steady_clock::now();
+  ReferencePaths references(model, env.sim_config());
+  EpisodeSchedule schedule(100, {static_cast<int>(model.variants().size())});
+  for (int e = 0; e < 20; ++e) {
+    const int variant = schedule.Next().variant;
+    const PairVariant& pv = model.variants()[static_cast<std::size_t>(variant)];
+    const std::vector<double>& lengths = references.Lengths(variant);
+    REQUIRE(lengths.size() == 64);
+    for (int i = 0; i < 64; ++i) {
+      const double straight = (pv.goals[i] - pv.starts[i]).head<2>().norm();
+      CHECK(lengths[i] >= straight - 1e-9);       // a path, no shorter than the straight line
+      CHECK(lengths[i] <= 1.0824 * straight + 4);  // the octile bound (1 + (sqrt 2 - 1)^2 / 2...) plus detours
+    }
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  INFO("20 variants x 64 agents took " << seconds << " s");
+  CHECK(seconds < 30);  // about 2.5 s in Release on the development machine, loaded
 }

@@ -182,6 +182,18 @@ OccupancyGrid::OccupancyGrid(const Scenario& scenario, double z, double inflate,
   }
 }
 
+double ReferenceGridCell(const Scenario& scenario) {
+  const Eigen::Vector2d ext = scenario.bounds_max.head<2>() - scenario.bounds_min.head<2>();
+  // OccupancyGrid's cell count for a cell c.
+  auto cells = [&](double c) {
+    return std::max(1.0, std::ceil(ext.x() / c - 1e-9)) * std::max(1.0, std::ceil(ext.y() / c - 1e-9));
+  };
+  if (cells(kReferenceCell) <= kMaxReferenceCells) return kReferenceCell;
+  double c = std::max(kReferenceCell, std::sqrt(ext.x() * ext.y() / kMaxReferenceCells));
+  while (cells(c) > kMaxReferenceCells) c *= 1.001;  // the rounding up of the edges: a few steps
+  return c;
+}
+
 FreeSpace::FreeSpace(const OccupancyGrid& grid) : grid_(grid) {
   const int nx = grid.nx(), ny = grid.ny();
   std::vector<int> parent;

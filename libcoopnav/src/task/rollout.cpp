@@ -35,10 +35,13 @@ RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy
   report.policy = policy->name();
   report.intervention = env->task_config().intervention.enabled;
   report.safety = env->task_config().safety.enabled;
-  // A* lengths for SPL, once per (scenario, variant) flown.
-  std::vector<std::vector<std::vector<double>>> shortest(static_cast<std::size_t>(num_scenarios));
+  // A* lengths for SPL and SCT, once per (scenario, variant) flown.
+  std::vector<ReferencePaths> references;
   std::vector<int> variant_counts;
-  for (int s : scenarios) variant_counts.push_back(static_cast<int>(env->model(s).variants().size()));
+  for (int s : scenarios) {
+    variant_counts.push_back(static_cast<int>(env->model(s).variants().size()));
+    references.emplace_back(env->model(s), env->sim_config());
+  }
   EpisodeSchedule schedule(seed, std::move(variant_counts));
   EpisodeRecorder recorder(deadlock);
   for (int e = 0; e < episodes; ++e) {
@@ -46,13 +49,10 @@ RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy
     const std::uint64_t episode_seed = next.seed;
     const int k = next.member, variant = next.variant;
     const int scenario = scenarios[static_cast<std::size_t>(k)];
-    const WorldModel& model = env->model(scenario);
-    std::vector<std::vector<double>>& lengths = shortest[static_cast<std::size_t>(k)];
-    if (lengths.empty()) lengths = ShortestPathLengths(model, env->sim_config());
+    const std::vector<double>& lengths = references[static_cast<std::size_t>(k)].Lengths(variant);
     Rng rng(episode_seed ^ 0x9e3779b97f4a7c15ull);  // the policy's own stream, apart from the world's
     const MultiAgentObs& first = env->Reset(episode_seed, scenario, variant);
-    RunEpisode(env, first, policy, rng, episode_seed, lengths[static_cast<std::size_t>(variant)], e == record_episode,
-               &recorder, nullptr, replay);
+    RunEpisode(env, first, policy, rng, episode_seed, lengths, e == record_episode, &recorder, nullptr, replay);
     report.records.push_back(std::move(recorder.episode()));
   }
   SummarizeReport(&report);
@@ -121,16 +121,37 @@ bool RunEpisode(NavEnv* env, const MultiAgentObs& first, Policy* policy, Rng& rn
   return true;
 }
 
-std::vector<std::vector<double>> ShortestPathLengths(const WorldModel& model, const SimConfig& sim) {
-  const OccupancyGrid grid(model.scenario(), sim.uav.takeoff_z, sim.uav.radius);
-  std::vector<std::vector<double>> lengths(model.variants().size());
-  for (std::size_t v = 0; v < model.variants().size(); ++v) {
-    const PairVariant& pv = model.variants()[v];
-    for (std::size_t i = 0; i < pv.starts.size(); ++i) {
-      const auto path = grid.ShortestPath(pv.starts[i], pv.goals[i]);
-      lengths[v].push_back(path ? path->length : 0.0);
-    }
+ReferencePaths::ReferencePaths(const WorldModel& model, const SimConfig& sim)
+    : model_(&model),
+      z_(sim.uav.takeoff_z),
+      inflate_(sim.uav.radius),
+      lengths_(model.variants().size()),
+      known_(model.variants().size(), 0) {}
+
+ReferencePaths::~ReferencePaths() = default;
+ReferencePaths::ReferencePaths(ReferencePaths&&) noexcept = default;
+ReferencePaths& ReferencePaths::operator=(ReferencePaths&&) noexcept = default;
+
+const std::vector<double>& ReferencePaths::Lengths(int variant) {
+  COOPNAV_THROW_UNLESS(variant >= 0 && variant < static_cast<int>(lengths_.size()),
+                       "ReferencePaths: variant " << variant << " of " << lengths_.size());
+  const std::size_t v = static_cast<std::size_t>(variant);
+  if (known_[v]) return lengths_[v];
+  const Scenario& scenario = model_->scenario();
+  if (!grid_) grid_ = std::make_unique<OccupancyGrid>(scenario, z_, inflate_, ReferenceGridCell(scenario));
+  const PairVariant& pv = model_->variants()[v];
+  for (std::size_t i = 0; i < pv.starts.size(); ++i) {
+    const auto path = grid_->ShortestPath(pv.starts[i], pv.goals[i]);
+    lengths_[v].push_back(path ? path->length : 0.0);
   }
+  known_[v] = 1;
+  return lengths_[v];
+}
+
+std::vector<std::vector<double>> ShortestPathLengths(const WorldModel& model, const SimConfig& sim) {
+  ReferencePaths references(model, sim);
+  std::vector<std::vector<double>> lengths;
+  for (std::size_t v = 0; v < model.variants().size(); ++v) lengths.push_back(references.Lengths(static_cast<int>(v)));
   return lengths;
 }
 

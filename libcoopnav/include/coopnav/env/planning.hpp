@@ -51,6 +51,15 @@ class OccupancyGrid {
   std::vector<char> blocked_;
 };
 
+// The cell (m) of the reference paths of SPL and SCT (task/rollout.hpp, ReferencePaths): 0.2 m,
+// the validation's grid, unless the scenario's horizontal bounds would then hold more than
+// kMaxReferenceCells cells; then the smallest cell (at least 0.2 m) whose grid holds no more (an
+// A* over a 1 km arena's 25e6 cells took seconds per agent). Every built-in maze, and every
+// arena up to 200 x 200 m, keeps 0.2 m. docs/task.md, "Metrics".
+inline constexpr double kReferenceCell = 0.2;
+inline constexpr double kMaxReferenceCells = 1e6;
+double ReferenceGridCell(const Scenario& scenario);
+
 // The connected parts of an occupancy grid's free cells, to ask many times whether ShortestPath
 // would find a path (the scenario validation: one labelling of the grid instead of an A* search
 // per agent of every pair). ShortestPath moves diagonally only where both orthogonal neighbours

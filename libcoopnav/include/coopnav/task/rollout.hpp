@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,7 @@
 namespace coopnav {
 
 class ReplayRecorder;  // task/replay.hpp
+class OccupancyGrid;   // env/planning.hpp
 
 // One rollout episode: the shared S12 record (task/metrics.hpp) plus what only rollouts keep.
 struct RolloutEpisode {
@@ -44,8 +46,29 @@ void RecordEpisodeEnd(const WorldState& state, EpisodeRecord* record);
 // Adds one step's safety-filter work (StepInfo::safety) to `record`'s safety fields.
 void RecordSafetyStep(const StepInfo& info, EpisodeRecord* record);
 
-// The A* length (m) from each agent's start to its goal in every pair variant of `model`
-// (obstacles inflated by the UAV radius, S5): the SPL denominators, (variants, N); 0 where no path.
+// The reference paths of SPL and SCT: the A* length (m) from each agent's start to its goal in a
+// pair variant of `model` (obstacles inflated by the UAV radius, S5; the grid's cell is
+// ReferenceGridCell, env/planning.hpp), 0 where there is no path. Each variant's lengths are
+// computed the first time they are asked for and kept (an evaluation flies only some of a large
+// scenario's variants); the grid is built on first use. `model` must outlive this object.
+class ReferencePaths {
+ public:
+  ReferencePaths(const WorldModel& model, const SimConfig& sim);
+  ~ReferencePaths();
+  ReferencePaths(ReferencePaths&&) noexcept;
+  ReferencePaths& operator=(ReferencePaths&&) noexcept;
+  // (N) metres, for pair variant `variant` of the model.
+  const std::vector<double>& Lengths(int variant);
+
+ private:
+  const WorldModel* model_;
+  double z_, inflate_;
+  std::unique_ptr<OccupancyGrid> grid_;
+  std::vector<std::vector<double>> lengths_;  // (variants) empty until asked for
+  std::vector<char> known_;                   // (variants)
+};
+
+// ReferencePaths of every pair variant of `model`: the SPL denominators, (variants, N).
 std::vector<std::vector<double>> ShortestPathLengths(const WorldModel& model, const SimConfig& sim);
 
 // One episode's record filled step by step, as RunRollouts keeps every episode (the Python
@@ -143,7 +166,8 @@ bool RunEpisode(NavEnv* env, const MultiAgentObs& first, Policy* policy, Rng& rn
 // EpisodeSchedule(seed, ...): episode e on pair variant e mod (number of variants). The policy
 // acts with an Rng of its own per episode (seeded from the episode seed), apart from the world's.
 // `record_episode` >= 0 keeps that episode's trajectories; a non-null `replay` records every
-// episode step by step for the replay page.
+// episode step by step for the replay page. The SPL and SCT references (ReferencePaths) are
+// computed once per (scenario, variant) flown.
 RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episodes, std::uint64_t seed,
                           int record_episode = -1, ReplayRecorder* replay = nullptr);
 // The same over a pool of scenarios (NavEnv::ScenarioPool): episode e flies member e mod S on
