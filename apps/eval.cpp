@@ -1,4 +1,4 @@
-// coopnav-eval (--run RUN_DIR | --checkpoint FILE | --policy builtin|greedy|random)
+// coopnav-eval (--run RUN_DIR | --checkpoint FILE | --policy builtin|greedy|random|follower)
 //              --scenario NAME_OR_FILE --episodes N --seed N [--json OUT.json] [--svg OUT.svg]
 //              [--replay OUT.html] [--intervention on|off] [--safety on|off] [--sim FILE] [--task FILE]
 // Evaluates a team over the scenario's pair variants (round-robin) with the metrics of S12.
@@ -12,6 +12,7 @@
 #include "coopnav/core/error.hpp"
 #include "coopnav/core/io.hpp"
 #include "coopnav/env/scenario.hpp"
+#include "coopnav/task/policy.hpp"
 #include "coopnav/task/replay.hpp"
 #include "coopnav/task/rollout.hpp"
 #include "coopnav/train/run.hpp"
@@ -24,7 +25,11 @@ int main(int argc, char** argv) {
   auto* g = app.add_option_group("policy");
   g->add_option("--run", run, "a run directory of coopnav-train");
   g->add_option("--checkpoint", checkpoint, "a learner/policy .safetensors file (config.json beside it)");
-  g->add_option("--policy", policy_name, "builtin | greedy | random")->check(CLI::IsMember({"builtin", "greedy", "random"}));
+  std::vector<std::string> policies = {"builtin"};  // the shipped team, then the scripted policies
+  for (const std::string& name : coopnav::ScriptedPolicyNames()) policies.push_back(name);
+  std::string policy_help;
+  for (const std::string& name : policies) policy_help += (policy_help.empty() ? "" : " | ") + name;
+  g->add_option("--policy", policy_name, policy_help)->check(CLI::IsMember(policies));
   g->require_option(1);
   app.add_option("--scenario", scenario, "built-in name, JSON path, generated:<type>:<seed> or a pool generated:<type>:<a>-<b>")->required();
   app.add_option("--episodes", episodes, "episodes (pair variants round-robin)")->check(CLI::Range(1, 1000000));
@@ -75,6 +80,16 @@ int main(int argc, char** argv) {
     if (r.safety)
       std::cout << "  safety filter: corrected " << s.safety_rate << " of agent-steps, mean correction "
                 << s.safety_correction << "\n";
+    // Ours beyond S12 (docs/task.md, "Metrics").
+    std::cout << "  sct " << s.sct << " [" << s.sct_ci.lo << ", " << s.sct_ci.hi << "]  makespan ";
+    if (s.arrival_gap_episodes > 0) std::cout << s.makespan << " steps"; else std::cout << "none";
+    std::cout << "\n  agent-steps flown by:";
+    for (int k = 0; k < coopnav::kNumFlown; ++k)
+      std::cout << " " << coopnav::FlownName(static_cast<coopnav::Flown>(k)) << " " << s.flown_share[k];
+    std::cout << "\n  outcomes:";
+    for (int k = 0; k < coopnav::kNumOutcomes; ++k)
+      std::cout << " " << coopnav::OutcomeName(static_cast<coopnav::EpisodeOutcome>(k)) << " " << s.outcome_rate[k];
+    std::cout << "  (a deadlock flagged in " << s.deadlock_rate << " of the episodes)\n";
     if (!json_path.empty()) coopnav::WriteFileAtomic(json_path, coopnav::RolloutReportJson(r));
     if (!svg_path.empty()) {
       const auto& ep = r.records.front();

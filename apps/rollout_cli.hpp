@@ -1,5 +1,5 @@
 // The `rollout` subcommand of coopnav-inspect (S13):
-//   coopnav-inspect rollout SCENARIO --policy greedy|random [--intervention on|off]
+//   coopnav-inspect rollout SCENARIO --policy greedy|random|follower [--intervention on|off]
 //                   [--safety on|off] [--task FILE] [--sim FILE] [--episodes N] [--seed N] [--json FILE] [--svg FILE]
 //                   [--replay FILE]
 // Prints eta, xi, mean terminal distance, arrival gap and intervention rate; --json writes them
@@ -20,6 +20,7 @@
 #include <string>
 
 #include "coopnav/core/io.hpp"
+#include "coopnav/task/policy.hpp"
 #include "coopnav/task/replay.hpp"
 #include "coopnav/task/rollout.hpp"
 
@@ -83,7 +84,9 @@ inline CLI::App* AddRolloutCommand(CLI::App& app) {
   auto args = std::make_shared<RolloutArgs>();
   CLI::App* cmd = app.add_subcommand("rollout", "run a scripted policy over the pair variants and report metrics");
   cmd->add_option("scenario", args->scenario, "built-in name, JSON path, generated:<type>:<seed> or a pool generated:<type>:<a>-<b>")->required();
-  cmd->add_option("--policy", args->policy, "greedy or random")->check(CLI::IsMember({"greedy", "random"}));
+  std::string policy_help;
+  for (const std::string& name : coopnav::ScriptedPolicyNames()) policy_help += (policy_help.empty() ? "" : " | ") + name;
+  cmd->add_option("--policy", args->policy, policy_help)->check(CLI::IsMember(coopnav::ScriptedPolicyNames()));
   cmd->add_option("--intervention", args->intervention, "local-optima intervention on|off")
       ->check(CLI::IsMember({"on", "off"}));
   cmd->add_option("--safety", args->safety, "execution-level safety filter on|off (default off)")

@@ -7,11 +7,15 @@ prints a markdown table beside the paper's values (paper Table "Evaluation resul
                       [--heldout-seeds 1001-1020] [--task T.json] [--json OUT.json]
 
 TEAM is what coopnav-eval takes as its policy flag: "--policy builtin", "--run runs/S-s1",
-"--checkpoint runs/S-s1/passes/maze_07-episode-N.safetensors", or "greedy+intervention" and
-"greedy+intervention+safety" for the scripted baselines. Protocol "off" evaluates with
-data/configs/eval/noise_off.json (no start jitter, command or LiDAR noise: deterministic on the
-static mazes, comparable with every earlier measurement), "on" with noise_on.json (20 distinct
-flights per maze). "--safety off" reports a filter-trained team's own xi without the filter.
+"--checkpoint runs/S-s1/passes/maze_07-episode-N.safetensors", "--policy follower --safety on", or
+"greedy+intervention" and "greedy+intervention+safety" for the scripted baselines, and
+"follower+safety" for the planner follower alone behind the filter (override off). Protocol "off"
+evaluates with data/configs/eval/noise_off.json (no start jitter, command or LiDAR noise:
+deterministic on the static mazes, comparable with every earlier measurement), "on" with
+noise_on.json (20 distinct flights per maze), "default" with the team's own simulator config (no
+--sim: coopnav-eval's defaults). "--safety off" reports a filter-trained team's own xi without the
+filter. A second table gives, per maze and protocol, SCT and who flew the agent-steps (policy /
+filter / override shares) with the episodes' outcomes (docs/task.md, "Metrics").
 --scenarios takes any coopnav-eval scenario, pools included (--heldout adds the four held-out
 generated pools generated:<type>:1001-1020, never used by a training config: 20 episodes = 20
 different mazes; --heldout-seeds picks another range). --task passes coopnav-eval's --task (fields
@@ -31,6 +35,8 @@ PAPER = {  # eta, xi (paper Table "Evaluation results")
 }
 HERE = os.path.dirname(os.path.abspath(__file__))
 NOISE = {p: os.path.join(HERE, "..", "data", "configs", "eval", f"noise_{p}.json") for p in ("off", "on")}
+NOISE["default"] = None  # the team's own sim config
+OUTCOMES = ("arrived", "static", "agent", "dynamic", "deadlock", "timeout")
 
 
 def team_args(team):
@@ -38,6 +44,8 @@ def team_args(team):
         return ["--policy", "greedy", "--intervention", "on"]
     if team == "greedy+intervention+safety":
         return ["--policy", "greedy", "--intervention", "on", "--safety", "on"]
+    if team == "follower+safety":
+        return ["--policy", "follower", "--intervention", "off", "--safety", "on"]
     return team.split()
 
 
@@ -65,7 +73,9 @@ def main():
             for m in a.scenarios.split(","):
                 path = os.path.join(tmp, "e.json")
                 cmd = [os.path.join(a.apps, "coopnav-eval"), *team_args(team), "--scenario", m, "--episodes",
-                       str(a.episodes), "--seed", str(a.seed), "--sim", NOISE[protocol], "--json", path]
+                       str(a.episodes), "--seed", str(a.seed), "--json", path]
+                if NOISE[protocol]:
+                    cmd += ["--sim", NOISE[protocol]]
                 if a.safety != "default":
                     cmd += ["--safety", a.safety]
                 if a.task:
@@ -73,12 +83,13 @@ def main():
                 subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
                 d = json.load(open(path))
                 out[f"{protocol}/{m}"] = {k: d[k] for k in ("eta", "xi", "spl", "arrival_gap", "terminal_distance",
-                                                             "intervention_rate", "safety", "xi_by_type")}
+                                                             "intervention_rate", "safety", "xi_by_type", "sct",
+                                                             "makespan", "flown_by", "outcomes", "deadlock_rate")}
     protocols = a.protocols.split(",")
     print(f"`{team}`" + (f", safety {a.safety}" if a.safety != "default" else "") +
           (f", task {a.task}" if a.task else "") +
           f": {a.episodes} episodes, seed {a.seed}; eta / xi (SPL) per protocol\n")
-    print("| maze | paper | " + " | ".join(f"noise {p}" for p in protocols) + " |")
+    print("| maze | paper | " + " | ".join("own sim config" if p == "default" else f"noise {p}" for p in protocols) + " |")
     print("|---|---|" + "---|" * len(protocols))
     for m in a.scenarios.split(","):
         cells = []
@@ -87,6 +98,17 @@ def main():
             cells.append(f"{d['eta']:.2f} / {d['xi']:.2f} ({d['spl']:.2f})")
         paper = f"{PAPER[m][0]:.2f} / {PAPER[m][1]:.2f}" if m in PAPER else "-"
         print(f"| {m} | {paper} | " + " | ".join(cells) + " |")
+    print("\nSCT and who flew the agent-steps (shares of steps x agents; the rest hovered at the goal), and the "
+          "outcome of each episode (arrived, static / agent / dynamic collision, deadlock, timeout; counts):\n")
+    print("| maze | protocol | eta / xi | SPL | SCT | policy | filter | override | outcomes (" + " / ".join(OUTCOMES) + ") |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for m in a.scenarios.split(","):
+        for p in protocols:
+            d = out[f"{p}/{m}"]
+            f = d["flown_by"]
+            counts = " / ".join(str(round(d["outcomes"][o] * a.episodes)) for o in OUTCOMES)
+            print(f"| {m} | {p} | {d['eta']:.2f} / {d['xi']:.2f} | {d['spl']:.2f} | {d['sct']:.2f} | {f['policy']:.2f} | "
+                  f"{f['filter']:.2f} | {f['override']:.2f} | {counts} |")
     ruled = [m for m in a.scenarios.split(",") if m != "maze_mix"]
     print("\nmean eta without maze_mix: " +
           ", ".join(f"noise {p} {sum(out[f'{p}/{m}']['eta'] for m in ruled) / len(ruled):.3f}" for p in protocols))

@@ -107,7 +107,7 @@ bool RunEpisode(NavEnv* env, const MultiAgentObs& first, Policy* policy, Rng& rn
   Eigen::MatrixX3d actions;
   while (!env->done()) {
     if (stop && stop->load()) return false;
-    policy->Act(*obs, rng, &actions);
+    policy->ActInWorld(env->current_model(), env->state(), *obs, rng, &actions);
     recorder->Decide(policy->gate_weights());
     if (replay) replay->RecordDecision(*obs, policy->gate_weights());
     if (observer) observer->BeforeStep(*env, *obs);

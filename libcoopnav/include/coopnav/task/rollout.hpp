@@ -155,7 +155,7 @@ std::vector<std::uint64_t> EpisodeSeeds(std::uint64_t seed, int count);
 // The one episode runner of the evaluator, `coopnav-inspect rollout` and both trainers: flies
 // `policy` in `env` from `first` (what NavEnv::Reset with `seed` returned) until the episode ends, filling `recorder`
 // (Begin with `shortest_path` and `trajectories`, a Record per step, Finish). Actions draw from
-// `rng`. Per step: the stop check, Policy::Act, the gate weights, observer->BeforeStep,
+// `rng`. Per step: the stop check, Policy::ActInWorld, the gate weights, observer->BeforeStep,
 // NavEnv::Step, observer->AfterStep, the replay and the record. Returns false, with the record
 // unfinished, when *stop was set before a step.
 bool RunEpisode(NavEnv* env, const MultiAgentObs& first, Policy* policy, Rng& rng, std::uint64_t seed,
@@ -179,7 +179,7 @@ RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy
 
 struct RolloutOptions {
   std::string scenario = "maze_01";  // built-in name or path
-  std::string policy = "greedy";     // random | greedy
+  std::string policy = "greedy";     // a ScriptedPolicyNames() entry
   bool intervention = true;
   int episodes = 20;
   std::uint64_t seed = 0;
