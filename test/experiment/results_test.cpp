@@ -2,6 +2,7 @@
 // pooled numbers.
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -40,6 +41,7 @@ ScenarioResult Eval(const std::string& scenario, int arrived, int collided, doub
   ScenarioResult r;
   r.scenario = scenario;
   r.intervention = true;
+  r.beyond_s12 = false;  // S12's metrics only; SetBeyondS12 adds ours
   MetricSummary& s = r.summary;
   s.episodes = 20;
   s.all_arrived_episodes = arrived;
@@ -198,4 +200,79 @@ TEST_CASE("Learning curves pool evaluations over seeds with a min-max band", "[e
   CHECK(wide.find("width=\"1010\"") != std::string::npos);  // 60 + 500 + 44 + 6.6 px x 60 characters + 10
   const std::string bars = detail::GroupedBarSvg("g", {"UAV 1"}, {{0.25, 0.75}});
   CHECK(bars.find("expert 2") != std::string::npos);
+}
+
+namespace {
+// Ours beyond S12 on a synthetic evaluation of 20 episodes.
+void SetBeyondS12(ScenarioResult* r, double sct, double makespan, std::array<double, kNumFlown> shares,
+                  std::array<int, kNumOutcomes> outcomes, int deadlocks) {
+  r->beyond_s12 = true;
+  MetricSummary& s = r->summary;
+  s.sct = sct;
+  s.makespan = makespan;
+  s.flown_share = shares;
+  s.outcome_episodes = outcomes;
+  s.deadlock_episodes = deadlocks;
+}
+}  // namespace
+
+TEST_CASE("Beyond S12: cells keep SCT, makespan, shares and outcomes; pooling skips results without them",
+          "[experiment][results]") {
+  const ExperimentPlan plan = SyntheticPlan();
+  std::vector<CellResult> cells = SyntheticCells();
+  // maze_mix of the three full seeds: seed 1 and 2 with the metrics, seed 3 from an earlier release.
+  SetBeyondS12(&cells[0].evaluations[1], 0.40, 120.0, {0.6, 0.1, 0.2, 0.1}, {10, 2, 0, 0, 5, 3}, 6);
+  SetBeyondS12(&cells[1].evaluations[1], 0.60, 100.0, {0.7, 0.1, 0.1, 0.1}, {15, 0, 0, 0, 0, 5}, 1);
+  const CellResult back = ParseCellResult(CellResultJson(cells[0]), "result.json");
+  REQUIRE(back.evaluations[1].beyond_s12);
+  const MetricSummary& s = back.evaluations[1].summary;
+  CHECK(s.sct == 0.40);
+  CHECK(s.makespan == 120.0);
+  CHECK(s.flown_share == std::array<double, kNumFlown>{0.6, 0.1, 0.2, 0.1});
+  CHECK(s.outcome_episodes == std::array<int, kNumOutcomes>{10, 2, 0, 0, 5, 3});
+  CHECK(s.outcome_rate[4] == 0.25);
+  CHECK(s.deadlock_episodes == 6);
+  // A result.json written before these metrics: no key, read as without them.
+  nlohmann::json old = nlohmann::json::parse(CellResultJson(cells[2]));
+  for (auto& e : old["evaluations"])
+    for (const char* key : {"sct", "makespan", "flown_by", "outcome_episodes", "deadlock_episodes"}) e.erase(key);
+  cells[2] = ParseCellResult(old.dump(), "old/result.json");
+  CHECK_FALSE(cells[2].evaluations[1].beyond_s12);
+  // Outcomes must account for every episode.
+  nlohmann::json bad = nlohmann::json::parse(CellResultJson(cells[0]));
+  bad["evaluations"][1]["outcome_episodes"]["timeout"] = 4;
+  CHECK_THROWS_WITH(ParseCellResult(bad.dump(), "bad.json"), Catch::Contains("bad.json: /evaluations/1/outcome_episodes: 21"));
+
+  const std::vector<PooledResult> pooled = PoolResults(plan, cells);
+  const PooledResult& mix = pooled[1];
+  CHECK(mix.seeds == 3);
+  CHECK(mix.beyond_seeds == 2);
+  CHECK(mix.beyond_episodes == 40);
+  CHECK(mix.sct.mean == Approx(0.5));
+  // t(1) = 12.706 x (sd 0.1414 / sqrt 2 = 0.1): 0.5 +- 1.27, clipped to [0, 1].
+  CHECK(mix.sct.ci.lo == 0.0);
+  CHECK(mix.sct.ci.hi == 1.0);
+  CHECK(mix.makespan.mean == Approx(110.0));
+  CHECK(mix.flown_share[static_cast<int>(Flown::kPolicy)].mean == Approx(0.65));
+  CHECK(mix.outcome_episodes == std::array<int, kNumOutcomes>{25, 2, 0, 0, 5, 8});
+  CHECK(mix.outcome_rate[0] == Approx(25.0 / 40));
+  CHECK(mix.outcome_ci[0].lo == WilsonInterval(25, 40).lo);
+  CHECK(mix.deadlock_rate == Approx(7.0 / 40));
+  CHECK(mix.deadlock_ci.hi == WilsonInterval(7, 40).hi);
+
+  const std::string md = TablesMarkdown(plan, pooled, {});
+  INFO(md);
+  CHECK(md.find("## Beyond S12 (ours)") != std::string::npos);
+  CHECK(md.find("| maze_mix | Full framework | 2 | 0.500 [") != std::string::npos);
+  CHECK(md.find("| 25 / 2 / 0 / 0 / 5 / 8 | 0.175 [") != std::string::npos);
+  const auto j = nlohmann::json::parse(ResultsJson(plan, cells, pooled, {}));
+  CHECK(j["pooled"][1]["sct"]["mean"] == Approx(0.5));
+  CHECK(j["pooled"][1]["outcomes"]["deadlock"]["episodes"] == 5);
+  CHECK(j["pooled"][1]["beyond_s12_seeds"] == 2);
+  CHECK(j["pooled"][1]["eta"] == 0.5);  // S12's keys as before
+  const std::string bars = detail::GroupedBarSvg("w", {"Full"}, {{0.6, 0.1, 0.2, 0.1}}, {"policy", "filter", "override", "at_goal"},
+                                                 "share of agent-steps");
+  CHECK(bars.find(">override</text>") != std::string::npos);
+  CHECK(bars.find("share of agent-steps") != std::string::npos);
+  CHECK(bars.find("expert") == std::string::npos);
 }

@@ -153,7 +153,9 @@ std::string LineChartSvg(const std::string& title, const std::string& y_label, c
 }
 
 std::string GroupedBarSvg(const std::string& title, const std::vector<std::string>& group_labels,
-                          const std::vector<std::vector<double>>& values) {
+                          const std::vector<std::vector<double>>& values, const std::vector<std::string>& series,
+                          const std::string& y_label) {
+  auto series_name = [&](std::size_t e) { return e < series.size() ? series[e] : "expert " + std::to_string(e + 1); };
   std::size_t experts = 0;
   for (const auto& g : values) experts = std::max(experts, g.size());
   const double left = 60, right = 140, top = 40, bottom = 50, bar = 22, gap = 24;
@@ -171,14 +173,16 @@ std::string GroupedBarSvg(const std::string& title, const std::vector<std::strin
       << "\" stroke=\"#ddd\"/><text x=\"" << left - 8 << "\" y=\"" << Num(Y(y) + 4) << "\" text-anchor=\"end\">" << Tick(y)
       << "</text>\n";
   }
-  o << "<text transform=\"translate(16," << top + ph / 2 << ") rotate(-90)\" text-anchor=\"middle\">mean gate weight</text>\n";
+  o << "<text transform=\"translate(16," << top + ph / 2 << ") rotate(-90)\" text-anchor=\"middle\">" << Escape(y_label)
+    << "</text>\n";
   for (std::size_t g = 0; g < values.size(); ++g) {
     const double x0 = left + gap + group_w * static_cast<double>(g);
     for (std::size_t e = 0; e < values[g].size(); ++e) {
       const double v = values[g][e];
       o << "<rect x=\"" << Num(x0 + bar * static_cast<double>(e)) << "\" y=\"" << Num(Y(v)) << "\" width=\"" << bar - 2
         << "\" height=\"" << Num(Y(0) - Y(v)) << "\" fill=\"" << kPalette[e % kPaletteSize] << "\"><title>"
-        << Escape(g < group_labels.size() ? group_labels[g] : "") << " expert " << e + 1 << ": " << v << "</title></rect>\n";
+        << Escape(g < group_labels.size() ? group_labels[g] : "") << " " << Escape(series_name(e)) << ": " << v
+        << "</title></rect>\n";
     }
     o << "<text x=\"" << Num(x0 + bar * static_cast<double>(values[g].size()) / 2) << "\" y=\"" << top + ph + 18
       << "\" text-anchor=\"middle\">" << Escape(g < group_labels.size() ? group_labels[g] : "") << "</text>\n";
@@ -188,8 +192,8 @@ std::string GroupedBarSvg(const std::string& title, const std::vector<std::strin
   for (std::size_t e = 0; e < experts; ++e) {
     const double ly = top + 14 + 20.0 * static_cast<double>(e);
     o << "<rect x=\"" << Num(left + pw + 14) << "\" y=\"" << ly - 9 << "\" width=\"14\" height=\"12\" fill=\""
-      << kPalette[e % kPaletteSize] << "\"/><text x=\"" << Num(left + pw + 34) << "\" y=\"" << ly + 2 << "\">expert " << e + 1
-      << "</text>\n";
+      << kPalette[e % kPaletteSize] << "\"/><text x=\"" << Num(left + pw + 34) << "\" y=\"" << ly + 2 << "\">"
+      << Escape(series_name(e)) << "</text>\n";
   }
   o << "</svg>\n";
   return o.str();
@@ -231,6 +235,24 @@ std::vector<std::string> WriteExperimentFigures(const ExperimentPlan& plan, cons
   for (const auto& s : plan.train_scenarios) stages += (stages.empty() ? "" : ", ") + s;
   write("eta_vs_episode.svg", LineChartSvg("Cooperative success rate eta during training (" + stages + ")", "eta", eta_bands));
   write("xi_vs_episode.svg", LineChartSvg("Collision rate xi during training (" + stages + ")", "xi", xi_bands));
+  // Who flew the agent-steps (ours, docs/task.md "Metrics"): per evaluation scenario, one group per
+  // variant with its mean shares over seeds.
+  for (const std::string& evaluated : plan.eval_scenarios) {
+    std::vector<std::string> labels;
+    std::vector<std::vector<double>> shares;
+    for (const PooledResult& p : pooled) {
+      if (p.scenario != evaluated || p.beyond_seeds == 0) continue;
+      labels.push_back(p.label);
+      shares.emplace_back();
+      for (const SeedStat& share : p.flown_share) shares.back().push_back(share.mean);
+    }
+    if (shares.empty()) continue;
+    std::vector<std::string> series;
+    for (int k = 0; k < kNumFlown; ++k) series.push_back(FlownName(static_cast<Flown>(k)));
+    write("who_flew_" + fs::path(evaluated).stem().string() + ".svg",
+          GroupedBarSvg("Who flew the agent-steps on " + evaluated + " (mean over seeds)", labels, shares, series,
+                        "share of agent-steps"));
+  }
   for (const PooledResult& p : pooled) {
     if (p.scenario != scenario || p.gate_weights.empty()) continue;
     std::vector<std::string> labels;

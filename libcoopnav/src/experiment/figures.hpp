@@ -1,6 +1,7 @@
 // Hand-written SVG figures of an experiment (no dependencies): learning curves of eta and xi
 // over training episodes per variant (mean over seeds, min-max band), gate weights per agent and
-// expert (grouped bars), and a copy of one representative trajectory per variant.
+// expert (grouped bars), who flew the agent-steps per variant (grouped bars), and a copy of one
+// representative trajectory per variant.
 #pragma once
 
 #include <string>
@@ -27,9 +28,11 @@ struct CurveBand {
 CurveBand PoolCurves(const std::string& label, const std::vector<std::vector<CurvePoint>>& runs, bool eta);
 
 std::string LineChartSvg(const std::string& title, const std::string& y_label, const std::vector<CurveBand>& bands);
-// groups: one per agent (label), each with one bar per expert.
+// groups: one per agent (label), each with one bar per expert; values in [0, 1]. `series` names
+// the bars of a group in the legend (empty: "expert 1", "expert 2", ...), `y_label` the axis.
 std::string GroupedBarSvg(const std::string& title, const std::vector<std::string>& group_labels,
-                          const std::vector<std::vector<double>>& values);
+                          const std::vector<std::vector<double>>& values, const std::vector<std::string>& series = {},
+                          const std::string& y_label = "mean gate weight");
 
 // Writes OUT/figures/*.svg for the finished cells; returns the files written (relative to OUT).
 std::vector<std::string> WriteExperimentFigures(const ExperimentPlan& plan, const std::string& out_dir,

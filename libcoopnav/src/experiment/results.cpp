@@ -89,21 +89,32 @@ std::string CellResultJson(const CellResult& c) {
   Json evals = Json::array();
   for (const ScenarioResult& e : c.evaluations) {
     const MetricSummary& s = e.summary;
-    evals.push_back({{"scenario", e.scenario},
-                     {"intervention", e.intervention},
-                     {"episodes", s.episodes},
-                     {"arrived_episodes", s.all_arrived_episodes},
-                     {"collision_episodes", s.collision_episodes},
-                     {"eta", s.eta},
-                     {"xi", s.xi},
-                     {"terminal_distance", s.terminal_distance},
-                     {"arrival_gap", s.arrival_gap_episodes > 0 ? Json(s.arrival_gap) : Json(nullptr)},
-                     {"arrival_gap_episodes", s.arrival_gap_episodes},
-                     {"spl", s.spl},
-                     {"intervention_rate", s.intervention_rate},
-                     {"episode_length", s.episode_length},
-                     {"per_agent_success", s.per_agent_success},
-                     {"gate_weights", s.mean_gate_weights}});
+    Json x = {{"scenario", e.scenario},
+              {"intervention", e.intervention},
+              {"episodes", s.episodes},
+              {"arrived_episodes", s.all_arrived_episodes},
+              {"collision_episodes", s.collision_episodes},
+              {"eta", s.eta},
+              {"xi", s.xi},
+              {"terminal_distance", s.terminal_distance},
+              {"arrival_gap", s.arrival_gap_episodes > 0 ? Json(s.arrival_gap) : Json(nullptr)},
+              {"arrival_gap_episodes", s.arrival_gap_episodes},
+              {"spl", s.spl},
+              {"intervention_rate", s.intervention_rate},
+              {"episode_length", s.episode_length},
+              {"per_agent_success", s.per_agent_success},
+              {"gate_weights", s.mean_gate_weights}};
+    if (e.beyond_s12) {  // ours beyond S12 (docs/task.md, "Metrics"), keys added beside S12's
+      Json flown = Json::object(), outcomes = Json::object();
+      for (int k = 0; k < kNumFlown; ++k) flown[FlownName(static_cast<Flown>(k))] = s.flown_share[k];
+      for (int k = 0; k < kNumOutcomes; ++k) outcomes[OutcomeName(static_cast<EpisodeOutcome>(k))] = s.outcome_episodes[k];
+      x["sct"] = s.sct;
+      x["makespan"] = s.arrival_gap_episodes > 0 ? Json(s.makespan) : Json(nullptr);
+      x["flown_by"] = flown;
+      x["outcome_episodes"] = outcomes;
+      x["deadlock_episodes"] = s.deadlock_episodes;
+    }
+    evals.push_back(x);
   }
   Json j = {{"variant", c.variant},
             {"seed", c.seed},
@@ -158,6 +169,25 @@ CellResult ParseCellResult(const std::string& text, const std::string& source) {
     pa.ExpectArray();
     for (std::size_t k = 0; k < pa.Size(); ++k) s.per_agent_success.push_back(pa[k].Number());
     s.mean_gate_weights = ReadMatrix(e["gate_weights"]);
+    // Ours beyond S12: absent from a result.json of an earlier release.
+    r.beyond_s12 = e.Has("sct");
+    if (r.beyond_s12) {
+      s.sct = e["sct"].Number();
+      s.makespan = s.arrival_gap_episodes > 0 ? e["makespan"].Number() : 0.0;
+      const JsonView flown = e["flown_by"], outcomes = e["outcome_episodes"];
+      for (int k = 0; k < kNumFlown; ++k) s.flown_share[k] = flown[FlownName(static_cast<Flown>(k))].Number();
+      int total = 0;
+      for (int k = 0; k < kNumOutcomes; ++k) {
+        s.outcome_episodes[k] =
+            static_cast<int>(outcomes[OutcomeName(static_cast<EpisodeOutcome>(k))].IntegerIn(0, s.episodes));
+        total += s.outcome_episodes[k];
+        s.outcome_rate[k] = s.episodes > 0 ? static_cast<double>(s.outcome_episodes[k]) / s.episodes : 0.0;
+      }
+      COOPNAV_THROW_UNLESS(total == s.episodes, source << ": /evaluations/" << i << "/outcome_episodes: " << total
+                                                       << " outcomes for " << s.episodes << " episodes");
+      s.deadlock_episodes = static_cast<int>(e["deadlock_episodes"].IntegerIn(0, s.episodes));
+      s.deadlock_rate = s.episodes > 0 ? static_cast<double>(s.deadlock_episodes) / s.episodes : 0.0;
+    }
     c.evaluations.push_back(std::move(r));
   }
   return c;
@@ -201,7 +231,8 @@ std::vector<PooledResult> PoolResults(const ExperimentPlan& plan, const std::vec
       p.label = v.label;
       p.paper = v.paper;
       p.scenario = scenario;
-      std::vector<double> eta, xi, dist, spl, gap, rate, length;
+      std::vector<double> eta, xi, dist, spl, gap, rate, length, sct, makespan;
+      std::array<std::vector<double>, kNumFlown> flown;
       for (const CellResult& c : cells) {
         if (c.variant != v.name) continue;
         for (const ScenarioResult& r : c.evaluations) {
@@ -218,6 +249,15 @@ std::vector<PooledResult> PoolResults(const ExperimentPlan& plan, const std::vec
           if (e.arrival_gap_episodes > 0) gap.push_back(e.arrival_gap);
           rate.push_back(e.intervention_rate);
           length.push_back(e.episode_length);
+          if (r.beyond_s12) {
+            ++p.beyond_seeds;
+            p.beyond_episodes += e.episodes;
+            sct.push_back(e.sct);
+            if (e.arrival_gap_episodes > 0) makespan.push_back(e.makespan);
+            for (int k = 0; k < kNumFlown; ++k) flown[k].push_back(e.flown_share[k]);
+            for (int k = 0; k < kNumOutcomes; ++k) p.outcome_episodes[k] += e.outcome_episodes[k];
+            p.deadlock_episodes += e.deadlock_episodes;
+          }
           const std::vector<std::vector<double>>& gates = e.mean_gate_weights;
           if (!gates.empty()) {
             ++gated;
@@ -247,6 +287,15 @@ std::vector<PooledResult> PoolResults(const ExperimentPlan& plan, const std::vec
       p.arrival_gap = StudentTOverSeeds(gap, 0.0);
       p.intervention_rate = StudentTOverSeeds(rate, 0.0, 1.0);
       p.episode_length = StudentTOverSeeds(length, 0.0);
+      p.sct = StudentTOverSeeds(sct, 0.0, 1.0);
+      p.makespan = StudentTOverSeeds(makespan, 0.0);
+      for (int k = 0; k < kNumFlown; ++k) p.flown_share[k] = StudentTOverSeeds(flown[k], 0.0, 1.0);
+      for (int k = 0; k < kNumOutcomes; ++k) {
+        p.outcome_rate[k] = p.beyond_episodes > 0 ? static_cast<double>(p.outcome_episodes[k]) / p.beyond_episodes : kNaN;
+        p.outcome_ci[k] = WilsonInterval(p.outcome_episodes[k], p.beyond_episodes);
+      }
+      p.deadlock_rate = p.beyond_episodes > 0 ? static_cast<double>(p.deadlock_episodes) / p.beyond_episodes : kNaN;
+      p.deadlock_ci = WilsonInterval(p.deadlock_episodes, p.beyond_episodes);
       out.push_back(std::move(p));
     }
   }
@@ -266,26 +315,40 @@ std::string ResultsJson(const ExperimentPlan& plan, const std::vector<CellResult
   j["cells"] = jc;
   Json jp = Json::array();
   for (const PooledResult& p : pooled) {
-    jp.push_back({{"variant", p.variant},
-                  {"label", p.label},
-                  {"paper_row", p.paper.empty() ? Json(nullptr) : Json(p.paper)},
-                  {"scenario", p.scenario},
-                  {"seeds", p.seeds},
-                  {"episodes", p.episodes},
-                  {"arrived_episodes", p.arrived_episodes},
-                  {"collision_episodes", p.collision_episodes},
-                  {"eta", p.eta},
-                  {"eta_ci", IntervalJson(p.eta_ci)},
-                  {"xi", p.xi},
-                  {"xi_ci", IntervalJson(p.xi_ci)},
-                  {"eta_over_seeds", SeedStatJson(p.eta_seeds)},
-                  {"xi_over_seeds", SeedStatJson(p.xi_seeds)},
-                  {"terminal_distance", SeedStatJson(p.terminal_distance)},
-                  {"spl", SeedStatJson(p.spl)},
-                  {"arrival_gap", SeedStatJson(p.arrival_gap)},
-                  {"intervention_rate", SeedStatJson(p.intervention_rate)},
-                  {"episode_length", SeedStatJson(p.episode_length)},
-                  {"gate_weights", p.gate_weights}});
+    Json row = {{"variant", p.variant},
+                {"label", p.label},
+                {"paper_row", p.paper.empty() ? Json(nullptr) : Json(p.paper)},
+                {"scenario", p.scenario},
+                {"seeds", p.seeds},
+                {"episodes", p.episodes},
+                {"arrived_episodes", p.arrived_episodes},
+                {"collision_episodes", p.collision_episodes},
+                {"eta", p.eta},
+                {"eta_ci", IntervalJson(p.eta_ci)},
+                {"xi", p.xi},
+                {"xi_ci", IntervalJson(p.xi_ci)},
+                {"eta_over_seeds", SeedStatJson(p.eta_seeds)},
+                {"xi_over_seeds", SeedStatJson(p.xi_seeds)},
+                {"terminal_distance", SeedStatJson(p.terminal_distance)},
+                {"spl", SeedStatJson(p.spl)},
+                {"arrival_gap", SeedStatJson(p.arrival_gap)},
+                {"intervention_rate", SeedStatJson(p.intervention_rate)},
+                {"episode_length", SeedStatJson(p.episode_length)},
+                {"gate_weights", p.gate_weights}};
+    // Ours beyond S12 (docs/task.md, "Metrics"), keys added beside S12's.
+    Json flown = Json::object(), outcomes = Json::object();
+    for (int k = 0; k < kNumFlown; ++k) flown[FlownName(static_cast<Flown>(k))] = SeedStatJson(p.flown_share[k]);
+    for (int k = 0; k < kNumOutcomes; ++k)
+      outcomes[OutcomeName(static_cast<EpisodeOutcome>(k))] = {
+          {"episodes", p.outcome_episodes[k]}, {"rate", NumberOrNull(p.outcome_rate[k])}, {"ci", IntervalJson(p.outcome_ci[k])}};
+    row["beyond_s12_seeds"] = p.beyond_seeds;
+    row["beyond_s12_episodes"] = p.beyond_episodes;
+    row["sct"] = SeedStatJson(p.sct);
+    row["makespan"] = SeedStatJson(p.makespan);
+    row["flown_by"] = flown;
+    row["outcomes"] = outcomes;
+    row["deadlock"] = {{"episodes", p.deadlock_episodes}, {"rate", NumberOrNull(p.deadlock_rate)}, {"ci", IntervalJson(p.deadlock_ci)}};
+    jp.push_back(row);
   }
   j["pooled"] = jp;
   j["missing_cells"] = missing;
@@ -394,6 +457,32 @@ std::string TablesMarkdown(const ExperimentPlan& plan, const std::vector<PooledR
         << WithInterval(p->spl.mean, p->spl.ci) << " | " << WithInterval(p->arrival_gap.mean, p->arrival_gap.ci, 1) << " | "
         << WithInterval(p->intervention_rate.mean, p->intervention_rate.ci) << " | "
         << WithInterval(p->episode_length.mean, p->episode_length.ci, 1) << " |\n";
+    }
+  }
+  // Ours beyond S12: time, who flew, how the episodes ended.
+  o << "\n## Beyond S12 (ours): SCT, makespan, who flew the agent-steps, outcomes\n\n"
+    << "SCT (success weighted by completion time, per agent-episode as SPL), makespan (steps, all-arrived "
+       "episodes) and the shares of agent-steps flown by the policy unchanged, corrected by the safety filter "
+       "and taken over by the override (the rest hovered at the goal): Student-t 95% over the per-seed values. "
+       "Outcomes: episodes pooled over seeds (arrived / static / agent / dynamic collision / deadlock / timeout), "
+       "and the share of episodes with a deadlock flagged, Wilson 95% (docs/task.md, \"Metrics\"). Only seeds "
+       "whose results have these metrics count.\n\n"
+    << "| Scenario | Variant | seeds | SCT | makespan | policy | filter | override | outcomes (arrived / static / agent / "
+       "dynamic / deadlock / timeout) | deadlock flagged |\n"
+    << "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& s : plan.eval_scenarios) {
+    for (const auto& v : plan.variants) {
+      const PooledResult* p = Find(pooled, v.name, s);
+      if (!p || p->beyond_seeds == 0) continue;
+      o << "| " << s << " | " << v.label << " | " << p->beyond_seeds << " | " << WithInterval(p->sct.mean, p->sct.ci) << " | "
+        << WithInterval(p->makespan.mean, p->makespan.ci, 1);
+      for (const Flown k : {Flown::kPolicy, Flown::kFilter, Flown::kOverride}) {
+        const SeedStat& share = p->flown_share[static_cast<std::size_t>(k)];
+        o << " | " << WithInterval(share.mean, share.ci);
+      }
+      o << " | ";
+      for (int k = 0; k < kNumOutcomes; ++k) o << (k ? " / " : "") << p->outcome_episodes[k];
+      o << " | " << WithInterval(p->deadlock_rate, p->deadlock_ci) << " |\n";
     }
   }
   return o.str();

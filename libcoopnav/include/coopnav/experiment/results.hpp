@@ -9,6 +9,7 @@
 // freedom; none for a single seed).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -24,11 +25,16 @@ namespace coopnav {
 // evaluation computed it. A cell's result.json keeps the summary's counts and means (episodes,
 // all_arrived_episodes as "arrived_episodes", collision_episodes, eta, xi, terminal_distance,
 // arrival_gap and its episodes, spl, intervention_rate, episode_length, per_agent_success,
-// mean_gate_weights as "gate_weights"); ParseCellResult reads those back, the rest stays default.
+// mean_gate_weights as "gate_weights"; ours beyond S12: sct, makespan, flown_by (the four shares),
+// outcome_episodes (counts by outcome) and deadlock_episodes); ParseCellResult reads those back,
+// the rest stays default.
 struct ScenarioResult {
   std::string scenario;
   bool intervention = false;
   MetricSummary summary;
+  // The summary holds the metrics beyond S12 (docs/task.md, "Metrics"); false for a result.json
+  // written before they existed, whose cells the pooled rows of those metrics leave out.
+  bool beyond_s12 = true;
 };
 
 struct CellResult {
@@ -66,6 +72,18 @@ struct PooledResult {
   Interval eta_ci, xi_ci;      // Wilson 95%
   SeedStat eta_seeds, xi_seeds, terminal_distance, spl, arrival_gap, intervention_rate, episode_length;
   std::vector<std::vector<double>> gate_weights;  // (N, experts), mean over seeds; empty without a gate
+  // Ours beyond S12, over the seeds whose results have them (beyond_seeds of the seeds,
+  // beyond_episodes episodes): SCT, makespan and the shares of who flew (Flown order) as t over
+  // seeds; the outcome split and the deadlock share pooled over those episodes, Wilson 95%.
+  int beyond_seeds = 0, beyond_episodes = 0;
+  SeedStat sct, makespan;
+  std::array<SeedStat, kNumFlown> flown_share;
+  std::array<int, kNumOutcomes> outcome_episodes{};
+  std::array<double, kNumOutcomes> outcome_rate{};
+  std::array<Interval, kNumOutcomes> outcome_ci{};
+  int deadlock_episodes = 0;
+  double deadlock_rate = 0.0;
+  Interval deadlock_ci;
 };
 
 // Pools the cells of each (variant, scenario) over seeds, in plan order.
