@@ -216,7 +216,7 @@ void SetBeyondS12(ScenarioResult* r, double sct, double makespan, std::array<dou
 }
 }  // namespace
 
-TEST_CASE("Beyond S12: cells keep SCT, makespan, shares and outcomes; pooling skips results without them",
+TEST_CASE("Beyond S12: cells keep SCT, makespan, shares and outcomes, and pooling skips results without them",
           "[experiment][results]") {
   const ExperimentPlan plan = SyntheticPlan();
   std::vector<CellResult> cells = SyntheticCells();
