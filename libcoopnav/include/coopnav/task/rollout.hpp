@@ -202,7 +202,7 @@ RolloutReport RunRollouts(const RolloutOptions& options, ReplayRecorder* replay 
 // override, at_goal), outcomes (arrived, static, agent, dynamic, deadlock, timeout),
 // deadlock_rate, each with its interval in ci (sct: over agent-episodes; makespan, flown_by: over
 // episodes; outcomes, deadlock_rate: Wilson); per record outcome, makespan, deadlock_step, sct
-// (per agent) and flown_by. docs/training.md lists the keys.
+// (per agent) and flown_by. docs/training.md lists S12's keys, docs/task.md ("Metrics") ours.
 std::string RolloutReportJson(const RolloutReport& report);
 
 // Top view of the scenario with the recorded trajectories of `record`.
