@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The main job of the README's first command: validate the built-in scenarios, train a team from
-# scratch on maze_01 for 250 episodes with data/configs/demo.json (quick.json stopped early, about
-# 2-3 minutes on 2 cores), and evaluate it next to the scripted baselines, then fly the shipped
-# team (data/policies/builtin, trained through the full curriculum with the safety filter) beside
-# it on the unseen maze_mix. DEMO_CONFIG chooses another config (data/configs/quick.json trains
-# until maze_01's dual condition holds, about 6 minutes), DEMO_EPISODES overrides the budget.
+# scratch on maze_01 for 250 episodes with data/configs/demo.json (quick.json stopped early; its
+# measured time is in the README's Quick start), evaluate it next to the scripted baselines, then
+# fly the shipped team (data/policies/builtin, trained through the full curriculum with the safety
+# filter) beside it on the unseen maze_mix. DEMO_CONFIG chooses another config
+# (data/configs/quick.json trains until maze_01's dual condition holds, about 6 minutes),
+# DEMO_EPISODES overrides the budget.
 set -euo pipefail
 build_dir="${1:-build}"
 bin="$build_dir/apps"
