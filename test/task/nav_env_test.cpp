@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "coopnav/core/error.hpp"
@@ -156,7 +157,7 @@ TEST_CASE("NavEnv: the intervention overrides a stuck greedy agent and reports i
 TEST_CASE("NavEnv: an override ends only with the goal in line of sight (or at max_override)", "[task][nav_env]") {
   TaskConfig task;
   const InterventionConfig& ic = task.intervention;
-  REQUIRE(ic.hold_until_goal_visible);
+  REQUIRE(ic.schedule.hold_until_goal_visible);
   NavEnv env(SimConfig{}, task);
   const int sc = env.ScenarioIndex("maze_06");
   GreedyPolicy greedy(env.model(sc).scenario().diagonal());
@@ -175,23 +176,79 @@ TEST_CASE("NavEnv: an override ends only with the goal in line of sight (or at m
     for (int i = 0; i < n; ++i) {
       run[i] = r.info.intervention_active[i] ? run[i] + 1 : 0;
       longest = std::max(longest, run[i]);
-      const bool active = env.monitor(i).active();
+      const bool active = env.intervention(i).active;
       if (was_active[i] && !active && !s.arrived[i]) {
         ++ends;
         const Eigen::Vector3d to_goal = s.goal[i] - s.position[i];
         INFO("agent " << i << " step " << s.step);
-        CHECK((GoalInSight(s.lidar_ranges.row(i).data(), env.sim_config().lidar.num_rays,
-                           env.sim_config().lidar.range, to_goal.head<2>(), ic) ||
-               env.monitor(i).overridden_steps() >= ic.max_override));
+        CHECK((InLineOfSight(s.lidar_ranges.row(i).data(), env.sim_config().lidar.num_rays,
+                             env.sim_config().lidar.range, to_goal.head<2>(), ic.corridor, ic.schedule.sight_beyond_range) ||
+               env.intervention(i).overridden_steps >= ic.schedule.max_override));
       }
       was_active[i] = active;
     }
   }
   CHECK(ends > 0);
-  CHECK(longest > ic.duration);  // held past the first graded duration
-  CHECK(longest <= ic.max_override);
+  CHECK(longest > ic.schedule.duration);  // held past the first graded duration
+  CHECK(longest <= ic.schedule.max_override);
   // The point of the hold: greedy + intervention gets both UAVs out of the maze_06 pockets.
   CHECK(env.state().AllArrived());
+}
+
+TEST_CASE("StepInfoFields reads every StepInfo member but local_optima, under its info name", "[task][nav_env]") {
+  const std::vector<StepInfoField>& fields = StepInfoFields();
+  std::vector<std::string> names;
+  for (const StepInfoField& f : fields) names.emplace_back(f.name);
+  CHECK(names == std::vector<std::string>{"reward_terms", "team_terms", "collisions", "arrived", "intervention",
+                                          "local_optima_triggered", "dead_end", "executed_actions", "proposed_actions",
+                                          "safety_corrected", "safety_feasible", "safety_correction"});
+  // A stuck greedy team with the intervention and the safety filter on, so overrides and
+  // corrections show; each field's values against the member, written out.
+  TaskConfig task;
+  task.safety.enabled = true;
+  NavEnv env(SimConfig{}, task);
+  const int sc = env.ScenarioIndex("maze_05");
+  GreedyPolicy greedy(env.GoalZScale(sc));
+  Rng rng(1);
+  const MultiAgentObs* obs = &env.Reset(4, sc, 0);
+  Eigen::MatrixX3d actions;
+  const int n = env.num_agents();
+  int checked = 0;
+  for (int step = 0; step < 200 && !env.done(); ++step) {
+    greedy.Act(*obs, rng, &actions);
+    const StepResult& r = env.Step(actions);
+    obs = &r.obs;
+    const StepInfo& info = r.info;
+    for (const StepInfoField& f : fields) {
+      const std::string name = f.name;
+      INFO("step " << step << " field " << name);
+      const int entries = f.per_agent ? n : 1;
+      for (int i = 0; i < entries; ++i)
+        for (int k = 0; k < std::max(1, f.width); ++k) {
+          double expected = 0.0;
+          if (name == "reward_terms") expected = info.reward_terms[i][k];
+          else if (name == "team_terms") expected = info.team_terms[k];
+          else if (name == "collisions") expected = info.collisions[i][k];
+          else if (name == "arrived") expected = info.arrived[i];
+          else if (name == "intervention") expected = info.intervention_active[i];
+          else if (name == "local_optima_triggered") expected = info.local_optima_triggered[i];
+          else if (name == "dead_end") expected = info.dead_end[i];
+          else if (name == "executed_actions") expected = info.executed_actions(i, k);
+          else if (name == "proposed_actions") expected = info.proposed_actions(i, k);
+          else if (name == "safety_corrected") expected = info.safety[i].corrected;
+          else if (name == "safety_feasible") expected = info.safety[i].feasible;
+          else if (name == "safety_correction") expected = info.safety[i].correction;
+          REQUIRE(f.value(info, i, k) == expected);
+          if (f.flag) REQUIRE((expected == 0.0 || expected == 1.0));
+          ++checked;
+        }
+    }
+  }
+  CHECK(checked > 1000);
+  CHECK(fields[0].width == kNumRewardTerms);
+  CHECK_FALSE(fields[1].per_agent);
+  CHECK(fields[1].width == kNumTeamRewardTerms);
+  CHECK(fields[2].width == kNumCollisionTypes);
 }
 
 TEST_CASE("RunRollouts reports the S12 metrics and their JSON keys", "[task][nav_env]") {
@@ -205,7 +262,8 @@ TEST_CASE("RunRollouts reports the S12 metrics and their JSON keys", "[task][nav
   CHECK(r.summary.eta <= 1.0);
   const std::string json = RolloutReportJson(r);
   for (const char* key : {"\"eta\"", "\"xi\"", "\"terminal_distance\"", "\"arrival_gap\"", "\"intervention_rate\"",
-                          "\"episodes\"", "\"ci\"", "\"xi_by_type\"", "\"per_agent\"", "\"records\""})
+                          "\"episodes\"", "\"ci\"", "\"xi_by_type\"", "\"per_agent\"", "\"records\"", "\"sct\"",
+                          "\"makespan\"", "\"flown_by\"", "\"outcomes\"", "\"deadlock_rate\"", "\"deadlock_step\""})
     CHECK(json.find(key) != std::string::npos);
 }
 
@@ -221,7 +279,7 @@ TEST_CASE("RunRollouts flies the pair variants round-robin and repeats itself", 
   REQUIRE(a.records.size() == 10);
   for (int e = 0; e < 10; ++e) CHECK(a.records[e].record.variant == variants[e % 8].id);
   // Same seed, same report; on a static maze without sensor noise the greedy policy does not
-  // depend on the seed at all, so episodes of one variant are identical (docs/notebook.md).
+  // depend on the seed at all, so episodes of one variant are identical (notebook/notebook.md).
   CHECK(RolloutReportJson(RunRollouts(options)) == RolloutReportJson(a));
   options.seed = 4;
   const RolloutReport b = RunRollouts(options);
@@ -332,10 +390,10 @@ TEST_CASE("RunRollouts over a pool spreads episodes over its members; a pool of 
   CHECK(env.ScenarioPool("maze_03") == std::vector<int>{b});
 }
 
-TEST_CASE("NavEnv: approach_clearance flies a visible goal's bearing until the policy's goal sector reads clear", "[task][nav_env]") {
+TEST_CASE("NavEnv: the approach flies a visible goal's bearing until the policy's goal sector reads clear", "[task][nav_env]") {
   TaskConfig task;
-  task.intervention.sight_beyond_range = true;
-  task.intervention.approach_clearance = 4.0;
+  task.intervention.schedule.sight_beyond_range = true;
+  task.intervention.schedule.approach = ApproachConfig{4.0};
   const InterventionConfig& ic = task.intervention;
   NavEnv env(SimConfig{}, task);
   const SimConfig& sim = env.sim_config();
@@ -361,20 +419,21 @@ TEST_CASE("NavEnv: approach_clearance flies a visible goal's bearing until the p
           // The override's command is the goal's bearing at 0.8 of full speed.
           ++approaching_steps;
           const double bearing = std::atan2(to_goal[i].y(), to_goal[i].x());
-          CHECK(r.info.proposed_actions(i, 0) == Approx(ic.speed * std::cos(bearing)).margin(1e-9));
-          CHECK(r.info.proposed_actions(i, 1) == Approx(ic.speed * std::sin(bearing)).margin(1e-9));
+          CHECK(r.info.proposed_actions(i, 0) == Approx(ic.action.speed * std::cos(bearing)).margin(1e-9));
+          CHECK(r.info.proposed_actions(i, 1) == Approx(ic.action.speed * std::sin(bearing)).margin(1e-9));
         }
         const Eigen::Vector3d g = s.goal[i] - s.position[i];
-        const bool in_sight = GoalInSight(s.lidar_ranges.row(i).data(), sim.lidar.num_rays, sim.lidar.range, g.head<2>(), ic);
+        const bool in_sight = InLineOfSight(s.lidar_ranges.row(i).data(), sim.lidar.num_rays, sim.lidar.range, g.head<2>(),
+                                            ic.corridor, ic.schedule.sight_beyond_range);
         const double reading = s.lidar_sectors(i, SectorOfDirection(g.x(), g.y())) * sim.lidar.range;
-        const bool clear = reading >= std::min(ic.approach_clearance, g.head<2>().norm());
-        const bool active = env.monitor(i).active();
+        const bool clear = reading >= std::min(ic.schedule.approach->clearance, g.head<2>().norm());
+        const bool active = env.intervention(i).active;
         if (was_active[i] && !active && !s.arrived[i]) {
           // Released with the goal in sight and its sector clear (or held to max_override).
           ++releases;
-          CHECK(((in_sight && clear) || env.monitor(i).overridden_steps() >= ic.max_override));
+          CHECK(((in_sight && clear) || env.intervention(i).overridden_steps >= ic.schedule.max_override));
         }
-        approach[i] = active && !r.info.local_optima_triggered[i] && env.monitor(i).overridden_steps() >= ic.min_override &&
+        approach[i] = active && !r.info.local_optima_triggered[i] && env.intervention(i).overridden_steps >= ic.schedule.min_override &&
                       in_sight && !clear;
         was_active[i] = active;
       }
@@ -423,14 +482,14 @@ TEST_CASE("obs.passage_half_width puts passage readings at indices 6-21; omega k
   CHECK(differing > 0);
 }
 
-TEST_CASE("NavEnv: graded_release keeps an override that follows one without progress past min_override", "[task][nav_env]") {
+TEST_CASE("NavEnv: schedule.graded_release keeps an override that follows one without progress past min_override", "[task][nav_env]") {
   // A policy that flees its goal: every override turns it round, every release lets it flee
   // again, so no trigger follows progress and the escalation level climbs.
   auto runs_of = [](bool graded) {
     TaskConfig task;
-    task.intervention.stall = true;
-    task.intervention.sight_beyond_range = true;
-    task.intervention.graded_release = graded;
+    task.intervention.diagnosis.stall = true;
+    task.intervention.schedule.sight_beyond_range = true;
+    task.intervention.schedule.graded_release = graded;
     NavEnv env(SimConfig{}, task);
     env.Reset(3, env.ScenarioIndex("maze_01"), 0);
     std::vector<int> runs;
@@ -445,11 +504,11 @@ TEST_CASE("NavEnv: graded_release keeps an override that follows one without pro
       const StepResult& r = env.Step(actions);
       if (r.info.intervention_active[0]) {
         ++run;
-        level = env.monitor(0).level();
+        level = env.intervention(0).level;
       } else if (run > 0) {
         // With graded_release an override of level L lasts at least min_override + (L - 1) x
         // duration steps (the release waits; the graded duration itself is longer still).
-        if (graded) CHECK(run >= ic.min_override + (level - 1) * ic.duration);
+        if (graded) CHECK(run >= ic.schedule.min_override + (level - 1) * ic.schedule.duration);
         runs.push_back(run);
         run = 0;
       }
@@ -466,7 +525,7 @@ TEST_CASE("NavEnv: graded_release keeps an override that follows one without pro
   auto longer_than = [](const std::vector<int>& runs, int steps) {
     return std::count_if(runs.begin(), runs.end(), [&](int r) { return r > steps; });
   };
-  CHECK(longer_than(off, ic.min_override + 1) <= 1);
-  CHECK(longer_than(on, ic.min_override + ic.duration - 1) >= 3);
-  CHECK(on.front() <= ic.min_override + 1);  // the first override (level 1) is not lengthened
+  CHECK(longer_than(off, ic.schedule.min_override + 1) <= 1);
+  CHECK(longer_than(on, ic.schedule.min_override + ic.schedule.duration - 1) >= 3);
+  CHECK(on.front() <= ic.schedule.min_override + 1);  // the first override (level 1) is not lengthened
 }

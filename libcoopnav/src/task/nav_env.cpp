@@ -2,10 +2,41 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "coopnav/core/error.hpp"
+#include "coopnav/obs/scan_geometry.hpp"
 
 namespace coopnav {
+
+const std::vector<StepInfoField>& StepInfoFields() {
+  static_assert(std::tuple_size<RewardBreakdown>::value == kNumRewardTerms, "reward_terms: one value per RewardTerm");
+  // clang-format off
+  static const std::vector<StepInfoField> fields = {
+      {"reward_terms", true, kNumRewardTerms, false,
+       [](const StepInfo& s, int i, int k) { return s.reward_terms[i][k]; }},
+      {"team_terms", false, kNumTeamRewardTerms, false,
+       [](const StepInfo& s, int, int k) { return s.team_terms[k]; }},
+      {"collisions", true, kNumCollisionTypes, true,
+       [](const StepInfo& s, int i, int k) { return static_cast<double>(s.collisions[i][k]); }},
+      {"arrived", true, 0, true, [](const StepInfo& s, int i, int) { return static_cast<double>(s.arrived[i]); }},
+      {"intervention", true, 0, true,
+       [](const StepInfo& s, int i, int) { return static_cast<double>(s.intervention_active[i]); }},
+      {"local_optima_triggered", true, 0, true,
+       [](const StepInfo& s, int i, int) { return static_cast<double>(s.local_optima_triggered[i]); }},
+      {"dead_end", true, 0, true, [](const StepInfo& s, int i, int) { return static_cast<double>(s.dead_end[i]); }},
+      {"executed_actions", true, 3, false, [](const StepInfo& s, int i, int k) { return s.executed_actions(i, k); }},
+      {"proposed_actions", true, 3, false, [](const StepInfo& s, int i, int k) { return s.proposed_actions(i, k); }},
+      {"safety_corrected", true, 0, true,
+       [](const StepInfo& s, int i, int) { return s.safety[i].corrected ? 1.0 : 0.0; }},
+      {"safety_feasible", true, 0, true,
+       [](const StepInfo& s, int i, int) { return s.safety[i].feasible ? 1.0 : 0.0; }},
+      {"safety_correction", true, 0, false, [](const StepInfo& s, int i, int) { return s.safety[i].correction; }},
+  };
+  // clang-format on
+  return fields;
+}
+
 namespace {
 
 // A NaN/Inf observation or reward is an error naming the scenario, step, agent and field: it
@@ -204,7 +235,7 @@ void NavEnv::BuildObservations() {
       in.prev_lidar = &prev_passage;
     }
     in.prev_action = state_.action[i];
-    in.memory = memory_[i].Features(intervention_.monitor(i).active());
+    in.memory = memory_[i].Features(intervention_.trace(i).active);
     result_.obs.current.row(i) = BuildObservation(in, scales, task_.obs.theta).transpose();
   }
 }
@@ -265,7 +296,7 @@ void NavEnv::FilterCommands(const WorldModel& m) {
 void NavEnv::SimulateStep(const WorldModel& m) {
   prev_sectors_ = state_.lidar_sectors;
   m.Step(command_, &state_);
-  intervention_.IntegrateScans(state_);
+  intervention_.Observe(state_);
   if (task_.obs.passage_half_width > 0.0) {
     prev_passages_.swap(passages_);
     ComputePassages();
@@ -287,8 +318,9 @@ void NavEnv::RecordAgent(int i, bool triggered) {
   const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];
   const double d = to_goal.norm();
   info.local_optima_triggered[i] = triggered ? 1 : 0;
-  info.local_optima[i] = intervention_.monitor(i).flags();
-  info.dead_end[i] = intervention_.dead_end(i) ? 1 : 0;
+  const InterventionTrace& trace = intervention_.trace(i);
+  info.local_optima[i] = trace.flags;
+  info.dead_end[i] = trace.heading.dead_end ? 1 : 0;
   info.collisions[i] = state_.collided[i];
   info.arrived[i] = state_.arrived[i];
   info.executed_actions.row(i) = state_.action[i].transpose();

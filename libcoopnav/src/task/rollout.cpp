@@ -9,6 +9,15 @@
 #include "coopnav/task/replay.hpp"
 
 namespace coopnav {
+namespace {
+
+// (N) metres from each agent to its goal, the deadlock monitor's input.
+void GoalDistances(const WorldState& s, std::vector<double>* distance) {
+  distance->resize(s.position.size());
+  for (std::size_t i = 0; i < s.position.size(); ++i) (*distance)[i] = (s.goal[i] - s.position[i]).norm();
+}
+
+}  // namespace
 
 RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episodes, std::uint64_t seed,
                           int record_episode, ReplayRecorder* replay) {
@@ -16,7 +25,7 @@ RolloutReport RunRollouts(NavEnv* env, int scenario, Policy* policy, int episode
 }
 
 RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy* policy, int episodes,
-                          std::uint64_t seed, int record_episode, ReplayRecorder* replay) {
+                          std::uint64_t seed, int record_episode, ReplayRecorder* replay, const DeadlockConfig& deadlock) {
   COOPNAV_THROW_UNLESS(episodes >= 1, "rollout: episodes must be >= 1, got " << episodes);
   COOPNAV_THROW_UNLESS(!scenarios.empty(), "rollout: expected at least one scenario");
   const int num_scenarios = static_cast<int>(scenarios.size());
@@ -26,27 +35,71 @@ RolloutReport RunRollouts(NavEnv* env, const std::vector<int>& scenarios, Policy
   report.policy = policy->name();
   report.intervention = env->task_config().intervention.enabled;
   report.safety = env->task_config().safety.enabled;
-  // A* lengths for SPL, once per (scenario, variant) flown.
-  std::vector<std::vector<std::vector<double>>> shortest(static_cast<std::size_t>(num_scenarios));
-  std::uint64_t seed_stream = seed;
-  EpisodeRecorder recorder;
+  // A* lengths for SPL and SCT, once per (scenario, variant) flown.
+  std::vector<ReferencePaths> references;
+  std::vector<int> variant_counts;
+  for (int s : scenarios) {
+    variant_counts.push_back(static_cast<int>(env->model(s).variants().size()));
+    references.emplace_back(env->model(s), env->sim_config());
+  }
+  EpisodeSchedule schedule(seed, std::move(variant_counts));
+  EpisodeRecorder recorder(deadlock);
   for (int e = 0; e < episodes; ++e) {
-    const std::uint64_t episode_seed = SplitMix64(seed_stream);
-    // Members round-robin; within a member, its variants round-robin (a pool of one: variant e mod V).
-    const int k = e % num_scenarios;
+    const EpisodeSchedule::Episode next = schedule.Next();
+    const std::uint64_t episode_seed = next.seed;
+    const int k = next.member, variant = next.variant;
     const int scenario = scenarios[static_cast<std::size_t>(k)];
-    const WorldModel& model = env->model(scenario);
-    const int variant = (e / num_scenarios) % static_cast<int>(model.variants().size());
-    std::vector<std::vector<double>>& lengths = shortest[static_cast<std::size_t>(k)];
-    if (lengths.empty()) lengths = ShortestPathLengths(model, env->sim_config());
+    const std::vector<double>& lengths = references[static_cast<std::size_t>(k)].Lengths(variant);
     Rng rng(episode_seed ^ 0x9e3779b97f4a7c15ull);  // the policy's own stream, apart from the world's
     const MultiAgentObs& first = env->Reset(episode_seed, scenario, variant);
-    RunEpisode(env, first, policy, rng, episode_seed, lengths[static_cast<std::size_t>(variant)], e == record_episode,
-               &recorder, nullptr, replay);
+    RunEpisode(env, first, policy, rng, episode_seed, lengths, e == record_episode, &recorder, nullptr, replay);
     report.records.push_back(std::move(recorder.episode()));
   }
   SummarizeReport(&report);
   return report;
+}
+
+EpisodeSchedule::EpisodeSchedule(std::uint64_t seed, std::vector<int> variant_counts)
+    : stream_(seed), variant_counts_(std::move(variant_counts)) {
+  COOPNAV_THROW_UNLESS(!variant_counts_.empty(), "EpisodeSchedule: expected at least one scenario");
+  for (std::size_t k = 0; k < variant_counts_.size(); ++k)
+    COOPNAV_THROW_UNLESS(variant_counts_[k] >= 1,
+                         "EpisodeSchedule: scenario " << k << " has " << variant_counts_[k] << " pair variants");
+}
+
+EpisodeSchedule::Episode EpisodeSchedule::Next() {
+  const long members = static_cast<long>(variant_counts_.size());
+  Episode out;
+  out.seed = SplitMix64(stream_);
+  // Members round-robin; within a member, its variants round-robin.
+  out.member = static_cast<int>(episode_ % members);
+  out.variant = static_cast<int>((episode_ / members) % variant_counts_[static_cast<std::size_t>(out.member)]);
+  ++episode_;
+  return out;
+}
+
+void EpisodeSchedule::Restart(std::uint64_t seed) {
+  stream_ = seed;
+  episode_ = 0;
+}
+
+void EpisodeSchedule::Seek(long episode) {
+  COOPNAV_THROW_UNLESS(episode >= 0, "EpisodeSchedule::Seek: episode " << episode << " is negative");
+  episode_ = episode;
+}
+
+std::vector<std::uint64_t> EpisodeSeeds(std::uint64_t seed, int count) {
+  COOPNAV_THROW_UNLESS(count >= 0, "EpisodeSeeds: count must be >= 0, got " << count);
+  std::vector<std::uint64_t> out;
+  out.reserve(static_cast<std::size_t>(count));
+  EpisodeSchedule schedule(seed, {1});
+  for (int k = 0; k < count; ++k) out.push_back(schedule.Next().seed);
+  return out;
+}
+
+std::string ReplayTitle(const RolloutReport& r, std::uint64_t seed) {
+  return r.scenario + ", " + r.policy + (r.intervention ? " + intervention" : "") + (r.safety ? " + safety filter" : "") +
+         ", seed " + std::to_string(seed);
 }
 
 bool RunEpisode(NavEnv* env, const MultiAgentObs& first, Policy* policy, Rng& rng, std::uint64_t seed,
@@ -59,7 +112,7 @@ bool RunEpisode(NavEnv* env, const MultiAgentObs& first, Policy* policy, Rng& rn
   Eigen::MatrixX3d actions;
   while (!env->done()) {
     if (stop && stop->load()) return false;
-    policy->Act(*obs, rng, &actions);
+    policy->ActInWorld(env->current_model(), env->state(), *obs, rng, &actions);
     recorder->Decide(policy->gate_weights());
     if (replay) replay->RecordDecision(*obs, policy->gate_weights());
     if (observer) observer->BeforeStep(*env, *obs);
@@ -73,16 +126,37 @@ bool RunEpisode(NavEnv* env, const MultiAgentObs& first, Policy* policy, Rng& rn
   return true;
 }
 
-std::vector<std::vector<double>> ShortestPathLengths(const WorldModel& model, const SimConfig& sim) {
-  const OccupancyGrid grid(model.scenario(), sim.uav.takeoff_z, sim.uav.radius);
-  std::vector<std::vector<double>> lengths(model.variants().size());
-  for (std::size_t v = 0; v < model.variants().size(); ++v) {
-    const PairVariant& pv = model.variants()[v];
-    for (std::size_t i = 0; i < pv.starts.size(); ++i) {
-      const auto path = grid.ShortestPath(pv.starts[i], pv.goals[i]);
-      lengths[v].push_back(path ? path->length : 0.0);
-    }
+ReferencePaths::ReferencePaths(const WorldModel& model, const SimConfig& sim)
+    : model_(&model),
+      z_(sim.uav.takeoff_z),
+      inflate_(sim.uav.radius),
+      lengths_(model.variants().size()),
+      known_(model.variants().size(), 0) {}
+
+ReferencePaths::~ReferencePaths() = default;
+ReferencePaths::ReferencePaths(ReferencePaths&&) noexcept = default;
+ReferencePaths& ReferencePaths::operator=(ReferencePaths&&) noexcept = default;
+
+const std::vector<double>& ReferencePaths::Lengths(int variant) {
+  COOPNAV_THROW_UNLESS(variant >= 0 && variant < static_cast<int>(lengths_.size()),
+                       "ReferencePaths: variant " << variant << " of " << lengths_.size());
+  const std::size_t v = static_cast<std::size_t>(variant);
+  if (known_[v]) return lengths_[v];
+  const Scenario& scenario = model_->scenario();
+  if (!grid_) grid_ = std::make_unique<OccupancyGrid>(scenario, z_, inflate_, ReferenceGridCell(scenario));
+  const PairVariant& pv = model_->variants()[v];
+  for (std::size_t i = 0; i < pv.starts.size(); ++i) {
+    const auto path = grid_->ShortestPath(pv.starts[i], pv.goals[i]);
+    lengths_[v].push_back(path ? path->length : 0.0);
   }
+  known_[v] = 1;
+  return lengths_[v];
+}
+
+std::vector<std::vector<double>> ShortestPathLengths(const WorldModel& model, const SimConfig& sim) {
+  ReferencePaths references(model, sim);
+  std::vector<std::vector<double>> lengths;
+  for (std::size_t v = 0; v < model.variants().size(); ++v) lengths.push_back(references.Lengths(static_cast<int>(v)));
   return lengths;
 }
 
@@ -100,6 +174,9 @@ void EpisodeRecorder::Begin(const NavEnv& env, std::uint64_t seed, std::vector<d
   shortest_path_ = std::move(shortest_path);
   trajectories_ = trajectories;
   last_ = env.state().position;
+  arrived_ = env.state().arrived;
+  GoalDistances(env.state(), &distance_);
+  monitor_.Reset(distance_);
   if (trajectories_) {
     episode_.trajectories.assign(n, {});
     for (int i = 0; i < n; ++i) episode_.trajectories[i].push_back(last_[i]);
@@ -127,7 +204,21 @@ void EpisodeRecorder::Record(const NavEnv& env, const StepResult& r) {
     if (r.info.intervention_active[i])
       for (char c : r.info.collisions[i]) rec.overridden_collisions += c;
     if (trajectories_) episode_.trajectories[i].push_back(p);
+    const bool corrected = static_cast<std::size_t>(i) < r.info.safety.size() && r.info.safety[i].corrected;
+    const Flown who = arrived_[i]                     ? Flown::kAtGoal
+                      : r.info.intervention_active[i] ? Flown::kOverride
+                      : corrected                     ? Flown::kFilter
+                                                      : Flown::kPolicy;
+    ++rec.flown_steps[static_cast<std::size_t>(who)];
   }
+  // The first collision event's type (the first in CollisionType order within one step).
+  for (int t = 0; t < kNumCollisionTypes && rec.first_collision_type < 0; ++t)
+    for (int i = 0; i < env.num_agents(); ++i)
+      if (r.info.collisions[i][static_cast<std::size_t>(t)]) rec.first_collision_type = t;
+  arrived_ = env.state().arrived;
+  GoalDistances(env.state(), &distance_);
+  monitor_.Step(distance_, arrived_);
+  rec.deadlock_step = monitor_.first_step();
 }
 
 void EpisodeRecorder::Finish(const NavEnv& env) {
@@ -136,6 +227,10 @@ void EpisodeRecorder::Finish(const NavEnv& env) {
   const int n = env.num_agents();
   rec.shortest_path.assign(n, 0.0);
   for (int i = 0; i < n && i < static_cast<int>(shortest_path_.size()); ++i) rec.shortest_path[i] = shortest_path_[i];
+  // T_ref of SCT: the reference path at full horizontal speed, in steps.
+  const SimConfig& sim = env.sim_config();
+  rec.reference_steps.assign(n, 0.0);
+  for (int i = 0; i < n; ++i) rec.reference_steps[i] = rec.shortest_path[i] / (sim.uav.v_max_xy * sim.dt);
 }
 
 void SummarizeReport(RolloutReport* report) {
@@ -179,7 +274,8 @@ RolloutReport RunRollouts(const RolloutOptions& options, ReplayRecorder* replay)
   NavEnv env(options.sim, task);
   const std::vector<int> scenarios = env.ScenarioPool(options.scenario);
   const auto policy = MakeScriptedPolicy(options.policy, env.GoalZScale(scenarios.front()));
-  RolloutReport report = RunRollouts(&env, scenarios, policy.get(), options.episodes, options.seed, options.record_episode, replay);
+  RolloutReport report = RunRollouts(&env, scenarios, policy.get(), options.episodes, options.seed, options.record_episode,
+                                     replay, options.deadlock);
   report.scenario = options.scenario;
   return report;
 }
@@ -215,6 +311,27 @@ std::string RolloutReportJson(const RolloutReport& r) {
   Json per_agent_ci = Json::array();
   for (const Interval& i : s.per_agent_success_ci) per_agent_ci.push_back(interval(i));
   j["ci"]["per_agent"] = per_agent_ci;
+  // Ours beyond S12 (docs/task.md, "Metrics"): keys added, none of the above changed.
+  j["sct"] = s.sct;
+  j["makespan"] = s.arrival_gap_episodes > 0 ? Json(s.makespan) : Json(nullptr);
+  Json flown = Json::object(), flown_ci = Json::object();
+  for (int k = 0; k < kNumFlown; ++k) {
+    flown[FlownName(static_cast<Flown>(k))] = s.flown_share[k];
+    flown_ci[FlownName(static_cast<Flown>(k))] = interval(s.flown_share_ci[k]);
+  }
+  j["flown_by"] = flown;
+  Json outcomes = Json::object(), outcomes_ci = Json::object();
+  for (int k = 0; k < kNumOutcomes; ++k) {
+    outcomes[OutcomeName(static_cast<EpisodeOutcome>(k))] = s.outcome_rate[k];
+    outcomes_ci[OutcomeName(static_cast<EpisodeOutcome>(k))] = interval(s.outcome_ci[k]);
+  }
+  j["outcomes"] = outcomes;
+  j["deadlock_rate"] = s.deadlock_rate;
+  j["ci"]["sct"] = interval(s.sct_ci);
+  j["ci"]["makespan"] = interval(s.makespan_ci);
+  j["ci"]["flown_by"] = flown_ci;
+  j["ci"]["outcomes"] = outcomes_ci;
+  j["ci"]["deadlock_rate"] = interval(s.deadlock_ci);
   Json records = Json::array();
   for (const auto& ep : r.records) {
     const EpisodeRecord& e = ep.record;
@@ -233,6 +350,15 @@ std::string RolloutReportJson(const RolloutReport& r) {
     Json arrived = Json::array();
     for (char a : e.arrived) arrived.push_back(a != 0);
     x["agent_arrived"] = arrived;
+    x["outcome"] = OutcomeName(e.Outcome());
+    x["makespan"] = e.AllArrived() ? Json(e.Makespan()) : Json(nullptr);
+    x["deadlock_step"] = e.deadlock_step >= 0 ? Json(e.deadlock_step) : Json(nullptr);
+    Json sct = Json::array();
+    for (int i = 0; i < e.num_agents(); ++i) sct.push_back(e.Sct(i));
+    x["sct"] = sct;
+    Json flown_steps = Json::object();
+    for (int k = 0; k < kNumFlown; ++k) flown_steps[FlownName(static_cast<Flown>(k))] = e.flown_steps[k];
+    x["flown_by"] = flown_steps;
     records.push_back(x);
   }
   j["records"] = records;

@@ -28,7 +28,7 @@
 #include "coopnav/env/world.hpp"
 #include "coopnav/obs/observation.hpp"
 #include "coopnav/task/config.hpp"
-#include "coopnav/task/sensed_map.hpp"
+#include "coopnav/intervention/team_intervention.hpp"
 
 namespace coopnav {
 
@@ -45,6 +45,21 @@ struct StepInfo {
   Eigen::MatrixX3d proposed_actions;                          // (N, 3) the same before the safety filter
   std::vector<SafetyOutcome> safety;                          // (N) the filter's work (all default when off)
 };
+
+// StepInfo's fields by name, for code that copies every field out (the Python binding's info
+// arrays): each is `width` values per agent, or for the team, of 0/1 flags or real numbers.
+// Every field but `local_optima`, whose flags (LocalOptimaFlags, task/intervention.hpp) are
+// listed with their own struct.
+struct StepInfoField {
+  const char* name;  // the key of the Python infos ("intervention" is intervention_active)
+  bool per_agent;    // one entry per agent, (N, width); false: one for the team, (width)
+  int width;         // values per entry; 0: a single value (no axis of its own)
+  bool flag;         // 0/1 values, else real numbers
+  // Value k (0 for a single value) of `agent`'s entry (the team's: `agent` unused).
+  double (*value)(const StepInfo& info, int agent, int k);
+};
+// In StepInfo's member order.
+const std::vector<StepInfoField>& StepInfoFields();
 
 struct StepResult {
   MultiAgentObs obs;               // observations after the step
@@ -96,9 +111,10 @@ class NavEnv {
   // LiDAR sectors of the previous step, the other half of the frame delta (S6).
   const RowMatrixXf& previous_sectors() const { return prev_sectors_; }
   const VisitMemory& memory(int agent) const { return memory_[agent]; }
-  // The agent's own map of its returns (intervention.plan_cell > 0; nullptr when off).
+  // The agent's own map of its returns (with intervention.planner; nullptr without).
   const SensedMap* sensed_map(int agent) const { return intervention_.sensed_map(agent); }
-  const LocalOptimaMonitor& monitor(int agent) const { return intervention_.monitor(agent); }
+  // The agent's intervention after the last step: diagnosis, schedule, heading.
+  const InterventionTrace& intervention(int agent) const { return intervention_.trace(agent); }
   const SimConfig& sim_config() const { return sim_; }
   const TaskConfig& task_config() const { return task_; }
   // Agent-steps with the override since the last Reset (the rate: AgentStepRate, task/metrics.hpp).
