@@ -14,21 +14,11 @@
 #include "coopnav/env/scenario.hpp"
 #include "coopnav/env/world.hpp"
 #include "core/json.hpp"
+#include "sanitized.hpp"
 
 using namespace coopnav;
 namespace fs = std::filesystem;
 
-// Sanitized builds run 10-40x slower: the timing test below is for optimised builds only.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define COOPNAV_SANITIZED 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define COOPNAV_SANITIZED 1
-#endif
-#endif
-#ifndef COOPNAV_SANITIZED
-#define COOPNAV_SANITIZED 0
-#endif
 
 namespace {
 std::string Repeat(const std::string& item, int n) {

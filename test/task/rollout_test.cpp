@@ -13,20 +13,10 @@
 #include "coopnav/task/nav_env.hpp"
 #include "coopnav/task/policy.hpp"
 #include "coopnav/task/rollout.hpp"
+#include "sanitized.hpp"
 
 using namespace coopnav;
 
-// The timing test below is for optimised builds: sanitizers slow the searches 10-40x.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define COOPNAV_SANITIZED 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define COOPNAV_SANITIZED 1
-#endif
-#endif
-#ifndef COOPNAV_SANITIZED
-#define COOPNAV_SANITIZED 0
-#endif
 
 TEST_CASE("EpisodeSchedule: seeds are the SplitMix64 stream, variants round-robin within each pool member", "[task][rollout]") {
   // Hand-rolled: the stream's outputs, and member e mod S on variant (e / S) mod V_member.
