@@ -26,11 +26,12 @@ void TeamIntervention::Resize(int n, const Eigen::Vector2d& bounds_min, const Ei
   diagnoses_.assign(n, DiagnosisMonitor(config_.diagnosis, window_));
   schedules_.assign(n, OverrideSchedule(config_.schedule, config_.enabled));
   motion_.assign(n, Eigen::Vector2d::Zero());
-  traces_.assign(n, InterventionTrace{});
+  headings_.assign(n, EscapeHeading{});
 }
 
-void TeamIntervention::Record(int i) {
-  InterventionTrace& t = traces_[i];
+InterventionTrace TeamIntervention::trace(int i) const {
+  InterventionTrace t;
+  t.heading = headings_[i];
   t.flags = diagnoses_[i].flags();
   t.window = diagnoses_[i].summary();
   t.active = schedules_[i].active();
@@ -39,6 +40,7 @@ void TeamIntervention::Record(int i) {
   t.cooldown = schedules_[i].cooldown();
   t.level = schedules_[i].level();
   t.overridden_steps = schedules_[i].overridden_steps();
+  return t;
 }
 
 void TeamIntervention::Reset(const WorldState& s) {
@@ -48,8 +50,7 @@ void TeamIntervention::Reset(const WorldState& s) {
     schedules_[i].Reset();
     if (s.arrived[i]) schedules_[i].Stop();
     motion_[i].setZero();
-    traces_[i] = InterventionTrace{};
-    Record(i);
+    headings_[i] = EscapeHeading{};
   }
   override_steps_ = 0;
 }
@@ -63,7 +64,7 @@ void TeamIntervention::Observe(const WorldState& s) {
 }
 
 bool TeamIntervention::Override(int i, const WorldState& s, const VisitMemory& memory, Eigen::Vector3d* action) {
-  EscapeHeading& heading = traces_[i].heading;
+  EscapeHeading& heading = headings_[i];
   heading.dead_end = false;
   if (s.arrived[i] || !schedules_[i].active()) return false;
   ++override_steps_;
@@ -84,7 +85,6 @@ bool TeamIntervention::Diagnose(int i, const WorldState& s, const VisitMemory& m
   motion_[i] = decay * motion_[i] + (1.0 - decay) * moved;
   if (s.arrived[i]) {
     schedules_[i].Stop();
-    Record(i);
     return false;
   }
   const Eigen::Vector3d to_goal = s.goal[i] - s.position[i];
@@ -108,9 +108,8 @@ bool TeamIntervention::Diagnose(int i, const WorldState& s, const VisitMemory& m
   if (triggered && config_.enabled) {
     const EscapeContext context{i, s, memory, motion_[i]};
     for (EscapeStrategy* strategy : strategies_)
-      if (strategy->Start(context, &traces_[i].heading)) break;
+      if (strategy->Start(context, &headings_[i])) break;
   }
-  Record(i);
   return triggered;
 }
 

@@ -318,7 +318,7 @@ void NavEnv::RecordAgent(int i, bool triggered) {
   const Eigen::Vector3d to_goal = state_.goal[i] - state_.position[i];
   const double d = to_goal.norm();
   info.local_optima_triggered[i] = triggered ? 1 : 0;
-  const InterventionTrace& trace = intervention_.trace(i);
+  const InterventionTrace trace = intervention_.trace(i);
   info.local_optima[i] = trace.flags;
   info.dead_end[i] = trace.heading.dead_end ? 1 : 0;
   info.collisions[i] = state_.collided[i];

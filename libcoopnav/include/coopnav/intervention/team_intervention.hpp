@@ -63,8 +63,8 @@ class TeamIntervention {
   // strategy's heading. True if the diagnosis triggered at this step.
   bool Diagnose(int i, const WorldState& state, const VisitMemory& memory, const Eigen::Vector2d& moved);
 
-  // Agent i's trace.
-  const InterventionTrace& trace(int i) const { return traces_[i]; }
+  // Agent i's trace, read from its diagnosis, schedule and heading.
+  InterventionTrace trace(int i) const;
   // The scored escape's candidates last chosen for agent i.
   const EscapeChoice& escape(int i) const;
   // Agent i's sensed map; nullptr without a planner.
@@ -73,8 +73,6 @@ class TeamIntervention {
   int override_steps() const { return override_steps_; }
 
  private:
-  void Record(int i);
-
   InterventionConfig config_;
   int window_;
   SimConfig sim_;
@@ -84,7 +82,7 @@ class TeamIntervention {
   std::vector<DiagnosisMonitor> diagnoses_;         // (N)
   std::vector<OverrideSchedule> schedules_;         // (N)
   std::vector<Eigen::Vector2d> motion_;             // (N) decayed mean displacement per step, m
-  std::vector<InterventionTrace> traces_;           // (N)
+  std::vector<EscapeHeading> headings_;             // (N) the heading each override flies
   int override_steps_ = 0;
 };
 

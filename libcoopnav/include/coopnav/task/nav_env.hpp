@@ -114,7 +114,7 @@ class NavEnv {
   // The agent's own map of its returns (with intervention.planner; nullptr without).
   const SensedMap* sensed_map(int agent) const { return intervention_.sensed_map(agent); }
   // The agent's intervention after the last step: diagnosis, schedule, heading.
-  const InterventionTrace& intervention(int agent) const { return intervention_.trace(agent); }
+  InterventionTrace intervention(int agent) const { return intervention_.trace(agent); }
   const SimConfig& sim_config() const { return sim_; }
   const TaskConfig& task_config() const { return task_; }
   // Agent-steps with the override since the last Reset (the rate: AgentStepRate, task/metrics.hpp).
