@@ -44,8 +44,6 @@ class TeamIntervention {
   TeamIntervention(TeamIntervention&&) noexcept;
   TeamIntervention& operator=(TeamIntervention&&) noexcept;
 
-  const InterventionConfig& config() const { return config_; }
-
   // Sizes every per-agent buffer for `num_agents` agents over the horizontal bounds (a new scenario).
   void Resize(int num_agents, const Eigen::Vector2d& bounds_min, const Eigen::Vector2d& bounds_max);
   // An episode's start: every diagnosis, schedule, motion and strategy reset (stopped for an
