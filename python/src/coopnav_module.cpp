@@ -462,8 +462,9 @@ class TeamPolicy {
     path_ = path == "builtin" ? BuiltinPolicyDir() : path;
     team_ = EvalTeam::FromRun(path_, path == "builtin" ? "builtin" : "masac");
     trained_ = team_->trained();
-    obs_.history.assign(static_cast<std::size_t>(num_agents()), ObsMatrix(window(), kObsDim));
-    obs_.current.resize(num_agents(), kObsDim);
+    const int width = ObservationLayout(trained_->task().obs).dim();
+    obs_.history.assign(static_cast<std::size_t>(num_agents()), ObsMatrix(window(), width));
+    obs_.current.resize(num_agents(), width);
   }
 
   int num_agents() const { return trained_->num_agents(); }

@@ -449,3 +449,28 @@ TEST_CASE("rl.actor_polyak keeps an averaged actor that the deterministic policy
   bad.actor_polyak = 1.5f;
   CHECK_THROWS_WITH(bad.Validate("cfg.json"), Catch::Contains("/actor_polyak"));
 }
+
+TEST_CASE("A learner file records a non-paper observation layout and another layout refuses it", "[rl][masac][layout]") {
+  const coopnav::MasacConfig cfg = TinyConfig(true);
+  coopnav::ObsLayout wide;
+  wide.Append("extra", 4, -1.0f, 1.0f);
+  coopnav::Rng r1(1), r2(2), r3(3);
+  coopnav::MasacLearner paper(cfg, 2, r1), guided(cfg, 2, r2, wide), guided_too(cfg, 2, r3, wide);
+  CHECK(guided.obs_layout().dim() == 37);
+  const std::string dir = std::string(COOPNAV_BINARY_DIR) + "/";
+  const std::string paper_path = dir + "rl_layout_paper.safetensors", wide_path = dir + "rl_layout_wide.safetensors";
+  paper.Save(paper_path);
+  guided.Save(wide_path);
+  // The paper layout writes no layout key (its files are what they were); the other records itself.
+  CHECK(coopnav::nn::LoadSafetensors(paper_path).metadata.count("obs_layout") == 0);
+  CHECK(coopnav::nn::LoadSafetensors(wide_path).metadata.at("obs_layout") == wide.Describe());
+  guided_too.Load(wide_path);
+  CHECK(coopnav::nn::HashParameters(guided_too.policy(1).network()) == coopnav::nn::HashParameters(guided.policy(1).network()));
+  CHECK_THROWS_WITH(paper.Load(wide_path),
+                    Catch::Contains("rl_layout_wide.safetensors: trained on the observation layout " + wide.Describe()) &&
+                        Catch::Contains("this config's layout is " + coopnav::ObsLayout::Paper().Describe()));
+  CHECK_THROWS_WITH(guided.Load(paper_path), Catch::Contains("trained on the observation layout " +
+                                                             coopnav::ObsLayout::Paper().Describe()));
+  std::remove(paper_path.c_str());
+  std::remove(wide_path.c_str());
+}

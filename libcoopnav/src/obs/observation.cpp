@@ -14,16 +14,7 @@ std::array<int, kMappoObsDim> MappoObsIndices() {
   return idx;
 }
 
-const char* ObsFieldName(int index) {
-  if (index < 0 || index >= kObsDim) return "?";
-  if (index < kObsVelocityBegin) return "goal";
-  if (index < kObsLidarBegin) return "velocity";
-  if (index < kObsLidarDeltaBegin) return "lidar";
-  if (index < kObsPrevActionBegin) return "lidar_delta";
-  if (index < kObsMemoryBegin) return "prev_action";
-  if (index < kObsOmegaBegin) return "memory";
-  return "omega";
-}
+ObsLayout ObservationLayout(const ObsConfig&) { return ObsLayout::Paper(); }
 
 SectorReadings EncodeLidar(const SectorReadings& reading, double log_scale) {
   if (log_scale <= 0.0) return reading;
@@ -67,33 +58,41 @@ Eigen::VectorXf CriticInput(const ObsMatrix& obs, const Eigen::MatrixX3d& joint_
   COOPNAV_THROW_UNLESS(joint_action.rows() == obs.rows(),
                        "CriticInput: " << obs.rows() << " observations but " << joint_action.rows() << " actions");
   const Eigen::Index n = obs.rows();
-  Eigen::VectorXf x(n * kObsDim + n * kActionDim);
-  x.head(n * kObsDim) = GlobalState(obs);
+  const Eigen::Index d = obs.cols();
+  Eigen::VectorXf x(n * d + n * kActionDim);
+  x.head(n * d) = GlobalState(obs);
   for (Eigen::Index i = 0; i < n; ++i)
-    x.segment<kActionDim>(n * kObsDim + i * kActionDim) = joint_action.row(i).transpose().cast<float>();
+    x.segment<kActionDim>(n * d + i * kActionDim) = joint_action.row(i).transpose().cast<float>();
   return x;
 }
 
-ObservationWindow::ObservationWindow(int length) : length_(length) {
+ObservationWindow::ObservationWindow(int length, int width) : length_(length), width_(width) {
   COOPNAV_THROW_UNLESS(length >= 1, "observation window length must be >= 1, got " << length);
-  ring_.assign(length, Observation::Zero());
+  COOPNAV_THROW_UNLESS(width >= 1, "observation window width must be >= 1, got " << width);
+  ring_.setZero(length, width);
 }
 
-void ObservationWindow::Reset(const Observation& first) {
-  for (auto& o : ring_) o = first;
+void ObservationWindow::Reset(const Eigen::Ref<const Eigen::VectorXf>& first) {
+  COOPNAV_THROW_UNLESS(first.size() == width_,
+                       "ObservationWindow: expected an observation of " << width_ << " entries, got " << first.size());
+  ring_.rowwise() = first.transpose();
   head_ = 0;
 }
 
-void ObservationWindow::Push(const Observation& obs) {
-  ring_[head_] = obs;  // overwrite the oldest; it becomes the newest
+void ObservationWindow::Push(const Eigen::Ref<const Eigen::VectorXf>& obs) {
+  COOPNAV_THROW_UNLESS(obs.size() == width_,
+                       "ObservationWindow: expected an observation of " << width_ << " entries, got " << obs.size());
+  ring_.row(head_) = obs.transpose();  // overwrite the oldest; it becomes the newest
   head_ = (head_ + 1) % length_;
 }
 
 void ObservationWindow::Ordered(ObsMatrix* out) const {
-  out->resize(length_, kObsDim);
-  for (int r = 0; r < length_; ++r) out->row(r) = ring_[(head_ + r) % length_].transpose();
+  out->resize(length_, width_);
+  for (int r = 0; r < length_; ++r) out->row(r) = ring_.row((head_ + r) % length_);
 }
 
-const Observation& ObservationWindow::newest() const { return ring_[(head_ + length_ - 1) % length_]; }
+Eigen::Map<const Eigen::VectorXf> ObservationWindow::newest() const {
+  return Eigen::Map<const Eigen::VectorXf>(ring_.row((head_ + length_ - 1) % length_).data(), width_);
+}
 
 }  // namespace coopnav

@@ -9,9 +9,10 @@
 namespace coopnav {
 
 void FillTrajectoryWindow(const RlMatrix& observations, int agent, int t, int window, RlMatrix* out, int row) {
+  const Eigen::Index d = out->cols();  // d_obs
   for (int k = 0; k < window; ++k) {
     const int src = std::max(0, t - (window - 1 - k));
-    out->row(row + k) = observations.block(src, agent * kObsDim, 1, kObsDim);
+    out->row(row + k) = observations.block(src, agent * d, 1, d);
   }
 }
 
@@ -21,11 +22,11 @@ int ArrivalGap(const EpisodeTrajectory& tr) {
   return *hi - *lo;
 }
 
-void CheckTrajectory(const EpisodeTrajectory& tr, int num_agents) {
-  COOPNAV_THROW_UNLESS(tr.length() > 0 && tr.observations.cols() == num_agents * kObsDim &&
+void CheckTrajectory(const EpisodeTrajectory& tr, int num_agents, int obs_dim) {
+  COOPNAV_THROW_UNLESS(tr.length() > 0 && tr.observations.cols() == num_agents * obs_dim &&
                            tr.actions.rows() == tr.observations.rows() && tr.actions.cols() == num_agents * kActionDim &&
                            static_cast<int>(tr.arrival_step.size()) == num_agents,
-                       "EpisodeTrajectory: expected (T x " << num_agents * kObsDim << ") observations, (T x "
+                       "EpisodeTrajectory: expected (T x " << num_agents * obs_dim << ") observations, (T x "
                            << num_agents * kActionDim << ") actions and " << num_agents << " arrival steps, got ("
                            << tr.observations.rows() << " x " << tr.observations.cols() << "), ("
                            << tr.actions.rows() << " x " << tr.actions.cols() << "), " << tr.arrival_step.size());
@@ -37,7 +38,8 @@ void CheckTrajectory(const EpisodeTrajectory& tr, int num_agents) {
 
 // ---- CoopDemoBuffer ---------------------------------------------------------------------------
 
-CoopDemoBuffer::CoopDemoBuffer(const MasacConfig& config, int num_agents) : config_(config), num_agents_(num_agents) {
+CoopDemoBuffer::CoopDemoBuffer(const MasacConfig& config, int num_agents, int obs_dim)
+    : config_(config), num_agents_(num_agents), obs_dim_(obs_dim) {
   config_.Validate();
 }
 
@@ -70,7 +72,7 @@ int CoopDemoBuffer::PairOccupancy(int scenario_id, int pair_id) const {
 }
 
 bool CoopDemoBuffer::Add(const EpisodeTrajectory& tr) {
-  CheckTrajectory(tr, num_agents_);
+  CheckTrajectory(tr, num_agents_, obs_dim_);
   const double score = Score(tr);
   const int copies = Copies(tr);
   const int size = tr.length() * copies;
@@ -158,14 +160,16 @@ void CoopDemoBuffer::SampleSteps(int m, Rng& rng, std::vector<std::pair<int, int
 
 // ---- IndividualDemoBuffer ---------------------------------------------------------------------
 
-IndividualDemoBuffer::IndividualDemoBuffer(int capacity) : capacity_(capacity) {
+IndividualDemoBuffer::IndividualDemoBuffer(int capacity, int obs_dim) : capacity_(capacity), obs_dim_(obs_dim) {
   COOPNAV_THROW_UNLESS(capacity > 0, "IndividualDemoBuffer: capacity: expected > 0, got " << capacity);
 }
 
 bool IndividualDemoBuffer::Add(const RlMatrix& observations, const RlMatrix& actions) {
   const int len = static_cast<int>(observations.rows());
-  COOPNAV_THROW_UNLESS(len > 0 && actions.rows() == len && observations.cols() == kObsDim && actions.cols() == kActionDim,
-                       "IndividualDemoBuffer::Add: expected (T x 33) observations and (T x 3) actions");
+  COOPNAV_THROW_UNLESS(len > 0 && actions.rows() == len && observations.cols() == obs_dim_ && actions.cols() == kActionDim,
+                       "IndividualDemoBuffer::Add: expected (T x " << obs_dim_ << ") observations and (T x 3) actions, got ("
+                           << len << " x " << observations.cols() << ") and (" << actions.rows() << " x "
+                           << actions.cols() << ")");
   if (len > capacity_) return false;
   std::size_t drop = 0;
   while (occupancy_ + len > capacity_) occupancy_ -= static_cast<int>(obs_[drop++].rows());
@@ -190,14 +194,14 @@ void IndividualDemoBuffer::SampleSteps(int m, Rng& rng, std::vector<std::pair<in
 
 // ---- DemoBuffers ------------------------------------------------------------------------------
 
-DemoBuffers::DemoBuffers(const MasacConfig& config, int num_agents, int window)
-    : config_(config), num_agents_(num_agents), window_(window), coop_(config, num_agents) {
-  for (int i = 0; i < num_agents; ++i) individual_.emplace_back(config.ind_capacity);
+DemoBuffers::DemoBuffers(const MasacConfig& config, int num_agents, int window, int obs_dim)
+    : config_(config), num_agents_(num_agents), window_(window), obs_dim_(obs_dim), coop_(config, num_agents, obs_dim) {
+  for (int i = 0; i < num_agents; ++i) individual_.emplace_back(config.ind_capacity, obs_dim);
 }
 
 DemoOutcome DemoBuffers::OnEpisodeEnd(const EpisodeTrajectory& tr, const StageInfo& stage) {
   if (!config_.demo_buffers) return DemoOutcome::kDisabled;
-  CheckTrajectory(tr, num_agents_);
+  CheckTrajectory(tr, num_agents_, obs_dim_);
   const int arrived = static_cast<int>(std::count_if(tr.arrival_step.begin(), tr.arrival_step.end(), [](int s) { return s >= 0; }));
   if (arrived == num_agents_) {
     if (ArrivalGap(tr) > config_.tau_gap) return DemoOutcome::kCoopGapTooLarge;
@@ -208,7 +212,7 @@ DemoOutcome DemoBuffers::OnEpisodeEnd(const EpisodeTrajectory& tr, const StageIn
   const int i = static_cast<int>(std::find_if(tr.arrival_step.begin(), tr.arrival_step.end(), [](int s) { return s >= 0; }) -
                                  tr.arrival_step.begin());
   const int len = tr.arrival_step[static_cast<std::size_t>(i)] + 1;  // its steps up to and including arrival
-  const RlMatrix obs = tr.observations.block(0, i * kObsDim, len, kObsDim);
+  const RlMatrix obs = tr.observations.block(0, i * obs_dim_, len, obs_dim_);
   const RlMatrix act = tr.actions.block(0, i * kActionDim, len, kActionDim);
   return individual_[static_cast<std::size_t>(i)].Add(obs, act) ? DemoOutcome::kIndividualStored
                                                                  : DemoOutcome::kNoArrival;
@@ -230,7 +234,7 @@ void DemoBuffers::SampleBc(Rng& rng, BcBatch* batch) const {
     const std::size_t k = static_cast<std::size_t>(i);
     individual_[k].SampleSteps(m, rng, &ind_steps_);
     const int mi = static_cast<int>(ind_steps_.size());
-    EnsureShape(&batch->windows[k], (mc + mi) * window_, kObsDim);
+    EnsureShape(&batch->windows[k], (mc + mi) * window_, obs_dim_);
     EnsureShape(&batch->actions[k], mc + mi, kActionDim);
     EnsureShape(&batch->weights[k], mc + mi, 1);
     for (int r = 0; r < mc; ++r) {
@@ -271,7 +275,7 @@ void CoopDemoBuffer::LoadTensors(const nn::TensorMap& in, const std::string& pre
   for (std::size_t j = 0; j < entries.size(); ++j) {
     CoopEntry& e = entries[j];
     const std::string p = prefix + std::to_string(j) + ".";
-    detail::TensorMatrix(detail::NeedTensor(in, p + "observations", source), -1, num_agents_ * kObsDim, source + ": " + p + "observations", &e.observations);
+    detail::TensorMatrix(detail::NeedTensor(in, p + "observations", source), -1, num_agents_ * obs_dim_, source + ": " + p + "observations", &e.observations);
     detail::TensorMatrix(detail::NeedTensor(in, p + "actions", source), e.observations.rows(), num_agents_ * kActionDim, source + ": " + p + "actions", &e.actions);
     const std::vector<std::uint64_t> m = detail::UnpackU64(detail::NeedTensor(in, p + "meta", source), 5, source + ": " + p + "meta");
     e.score = detail::BitsDouble(m[0]);
@@ -300,7 +304,7 @@ void IndividualDemoBuffer::LoadTensors(const nn::TensorMap& in, const std::strin
   int occupancy = 0;
   for (std::size_t j = 0; j < count; ++j) {
     const std::string p = prefix + std::to_string(j) + ".";
-    detail::TensorMatrix(detail::NeedTensor(in, p + "observations", source), -1, kObsDim, source + ": " + p + "observations", &obs[j]);
+    detail::TensorMatrix(detail::NeedTensor(in, p + "observations", source), -1, obs_dim_, source + ": " + p + "observations", &obs[j]);
     detail::TensorMatrix(detail::NeedTensor(in, p + "actions", source), obs[j].rows(), kActionDim, source + ": " + p + "actions", &act[j]);
     occupancy += static_cast<int>(obs[j].rows());
   }

@@ -27,14 +27,14 @@ struct MasacLearner::Agent {
   std::string actor_step_name, alpha_step_name;  // "agent<i>.actor", "agent<i>.alpha" in messages
 };
 
-MasacLearner::MasacLearner(const MasacConfig& config, int num_agents, Rng& rng)
-    : config_(config), num_agents_(num_agents) {
+MasacLearner::MasacLearner(const MasacConfig& config, int num_agents, Rng& rng, const ObsLayout& layout)
+    : config_(config), num_agents_(num_agents), layout_(layout) {
   config_.Validate();
   // The nn kernels are chosen now (coopnav/nn/isa.hpp), so a bad COOPNAV_ISA stops a run before
   // it writes anything rather than at its first network evaluation.
   nn::KernelIsa();
   COOPNAV_THROW_UNLESS(num_agents >= 1, "MasacLearner: num_agents: expected >= 1, got " << num_agents);
-  const nn::MoeActorConfig actor_config = ActorNetworkConfig(config_);
+  const nn::MoeActorConfig actor_config = ActorNetworkConfig(config_, layout_.dim());
   nn::AdamConfig actor_adam;
   actor_adam.learning_rate = config_.actor_lr;
   actor_adam.max_grad_norm = config_.max_grad_norm;
@@ -57,7 +57,7 @@ MasacLearner::MasacLearner(const MasacConfig& config, int num_agents, Rng& rng)
     agents_.push_back(std::move(agent));
   }
   Rng critic_init = rng.Fork(2);
-  critic_ = TwinCritic(num_agents * kObsDim, num_agents * kActionDim, config_.critic_hidden, critic_init);
+  critic_ = TwinCritic(num_agents * layout_.dim(), num_agents * kActionDim, config_.critic_hidden, critic_init);
   critic_target_ = critic_;
   nn::AdamConfig critic_adam;
   critic_adam.learning_rate = config_.critic_lr;
@@ -186,12 +186,13 @@ void MasacLearner::ActorStep(int i, const ReplayBatch& batch, const BcBatch* bc,
 
 namespace {
 // The first NaN/Inf among the update's inputs, described; "" when all are finite.
-std::string NonFiniteInput(const ReplayBatch& batch, const BcBatch* bc, const UpdateNoise* noise, int window) {
+std::string NonFiniteInput(const ReplayBatch& batch, const BcBatch* bc, const UpdateNoise* noise, int window,
+                           const ObsLayout& obs) {
   using detail::Layout;
   std::string what;
   // The label is built only for a tensor that holds a non-finite value: a clean update allocates nothing.
   auto check = [&](const RlMatrix& m, const auto& label, Layout layout) {
-    if (what.empty() && !detail::AllFinite(m)) what = detail::DescribeNonFinite(m, label(), layout, window);
+    if (what.empty() && !detail::AllFinite(m)) what = detail::DescribeNonFinite(m, label(), layout, window, obs);
   };
   auto of_agent = [](const char* name, std::size_t i) {
     return [name, i] { return std::string(name) + " of agent " + std::to_string(i); };
@@ -226,7 +227,7 @@ UpdateStats MasacLearner::Update(const ReplayBatch& batch, const BcBatch* bc, co
   using namespace nn;
   const int b = batch.batch_size();
   COOPNAV_THROW_UNLESS(b > 0 && static_cast<int>(batch.windows.size()) == num_agents_ &&
-                           batch.state.cols() == num_agents_ * kObsDim &&
+                           batch.state.cols() == num_agents_ * layout_.dim() &&
                            batch.actions.cols() == num_agents_ * kActionDim,
                        "MasacLearner::Update: the batch does not match " << num_agents_ << " agents");
   UpdateStats stats;
@@ -235,7 +236,7 @@ UpdateStats MasacLearner::Update(const ReplayBatch& batch, const BcBatch* bc, co
   stats.gate_mean.resize(static_cast<std::size_t>(num_agents_));
   // Non-finite inputs: the update is skipped before anything (parameters, moments, RNG streams)
   // changes.
-  stats.nonfinite = NonFiniteInput(batch, bc, noise, config_.window);
+  stats.nonfinite = NonFiniteInput(batch, bc, noise, config_.window, layout_);
   if (!stats.nonfinite.empty()) {
     stats.skipped = true;
     return stats;
@@ -245,7 +246,7 @@ UpdateStats MasacLearner::Update(const ReplayBatch& batch, const BcBatch* bc, co
   ForEachAgent([&](int i) { NextActions(i, batch, noise); });
 
   // 2. Critic.
-  const int sd = num_agents_ * kObsDim, ad = num_agents_ * kActionDim;
+  const int sd = num_agents_ * layout_.dim(), ad = num_agents_ * kActionDim;
   EnsureShape(&next_input_, b, sd + ad);
   next_input_.leftCols(sd) = batch.next_state;
   EnsureShape(&target_, b, 1);
@@ -368,12 +369,27 @@ void MasacLearner::LoadStateTensors(const nn::TensorMap& tensors, const std::str
   critic_adam_->LoadStateTensors(tensors, "critic_adam.", source);
 }
 
+void RecordObsLayout(const ObsLayout& layout, nn::Metadata* metadata) {
+  if (!layout.is_paper()) (*metadata)["obs_layout"] = layout.Describe();
+}
+
+void CheckObsLayout(const nn::Metadata& metadata, const ObsLayout& layout, const std::string& source) {
+  const auto recorded = metadata.find("obs_layout");
+  const std::string file = recorded == metadata.end() ? ObsLayout::Paper().Describe() : recorded->second;
+  COOPNAV_THROW_UNLESS(file == layout.Describe(), source << ": trained on the observation layout " << file
+                                                         << ", but this config's layout is " << layout.Describe()
+                                                         << " (a policy reads only the observation it was trained on)");
+}
+
 void MasacLearner::Save(const std::string& path) const {
-  nn::SaveSafetensors(path, StateTensors(), {{"format", "coopnav.masac.v1"}, {"num_agents", std::to_string(num_agents_)}});
+  nn::Metadata metadata{{"format", "coopnav.masac.v1"}, {"num_agents", std::to_string(num_agents_)}};
+  RecordObsLayout(layout_, &metadata);
+  nn::SaveSafetensors(path, StateTensors(), metadata);
 }
 
 void MasacLearner::Load(const std::string& path) {
   const nn::SafetensorsContents c = nn::LoadSafetensors(path);
+  CheckObsLayout(c.metadata, layout_, path);
   LoadStateTensors(c.tensors, path);
 }
 

@@ -7,7 +7,9 @@
 
 namespace coopnav::detail {
 
-std::string DescribeNonFinite(const nn::Matrix& m, const std::string& name, Layout layout, int window) {
+std::string DescribeNonFinite(const nn::Matrix& m, const std::string& name, Layout layout, int window,
+                              const ObsLayout& obs) {
+  const int d = obs.dim();
   if (AllFinite(m)) return "";
   for (nn::Index r = 0; r < m.rows(); ++r) {
     for (nn::Index c = 0; c < m.cols(); ++c) {
@@ -22,17 +24,17 @@ std::string DescribeNonFinite(const nn::Matrix& m, const std::string& name, Layo
           break;
         case Layout::kWindows:
           s << "sample " << ri / window << ", window step " << ri % window << ", observation index " << c << " ("
-            << ObsFieldName(ci) << ")";
+            << obs.FieldName(ci) << ")";
           break;
         case Layout::kJointObs:
-          s << "sample " << r << ", agent " << ci / kObsDim << " observation index " << ci % kObsDim << " ("
-            << ObsFieldName(ci % kObsDim) << ")";
+          s << "sample " << r << ", agent " << ci / d << " observation index " << ci % d << " ("
+            << obs.FieldName(ci % d) << ")";
           break;
         case Layout::kJointActions:
           s << "sample " << r << ", agent " << ci / kActionDim << " action component " << ci % kActionDim;
           break;
         case Layout::kObs:
-          s << "agent " << r << " observation index " << c << " (" << ObsFieldName(ci) << ")";
+          s << "agent " << r << " observation index " << c << " (" << obs.FieldName(ci) << ")";
           break;
       }
       s << " = " << v;

@@ -7,6 +7,7 @@
 
 #include "coopnav/nn/optim.hpp"
 #include "coopnav/nn/tape.hpp"
+#include "coopnav/obs/layout.hpp"
 
 namespace coopnav::detail {
 
@@ -26,7 +27,9 @@ inline bool AllFinite(const nn::Matrix& m) { return (m.array() * 0.0f).sum() == 
 
 // "" when every entry of `m` is finite; otherwise e.g. "batch.state: sample 3, agent 1
 // observation index 4 (velocity) = nan". `window` is K for kWindows.
-std::string DescribeNonFinite(const nn::Matrix& m, const std::string& name, Layout layout = Layout::kPlain, int window = 1);
+// `obs`: the observation layout that names the columns of kWindows, kJointObs and kObs.
+std::string DescribeNonFinite(const nn::Matrix& m, const std::string& name, Layout layout = Layout::kPlain, int window = 1,
+                              const ObsLayout& obs = ObsLayout::Paper());
 
 // Calls `hook` (if set), then Adam's step unless `loss` or a gradient is non-finite. Returns ""
 // when the step was applied, otherwise what was non-finite, e.g. "critic loss = inf" or

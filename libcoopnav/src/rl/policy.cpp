@@ -15,9 +15,9 @@ constexpr float kLog2 = 0.693147180559945309f;
 float SoftplusScalar(float x) { return x > 0.0f ? x + std::log1p(std::exp(-x)) : std::log1p(std::exp(x)); }
 }  // namespace
 
-nn::MoeActorConfig ActorNetworkConfig(const MasacConfig& config) {
+nn::MoeActorConfig ActorNetworkConfig(const MasacConfig& config, int obs_dim) {
   nn::MoeActorConfig c;
-  c.obs_dim = kObsDim;
+  c.obs_dim = obs_dim;
   c.window = config.window;
   c.hidden = config.hidden;
   c.omega_dim = kObsOmegaSize;

@@ -41,14 +41,15 @@ namespace {
 
 // A NaN/Inf observation or reward is an error naming the scenario, step, agent and field: it
 // would otherwise reach the replay buffer and the learner.
-void CheckFiniteResult(const StepResult& r, const std::string& scenario, int step, const char* where) {
+void CheckFiniteResult(const StepResult& r, const ObsLayout& layout, const std::string& scenario, int step,
+                       const char* where) {
   const ObsMatrix& o = r.obs.current;
   if (!o.allFinite()) {
     for (Eigen::Index i = 0; i < o.rows(); ++i)
       for (Eigen::Index k = 0; k < o.cols(); ++k)
         COOPNAV_THROW_UNLESS(std::isfinite(o(i, k)), where << ": scenario " << scenario << ", step " << step
                                                            << ": observation of agent " << i << ", index " << k << " ("
-                                                           << ObsFieldName(static_cast<int>(k)) << "), is not finite ("
+                                                           << layout.FieldName(static_cast<int>(k)) << "), is not finite ("
                                                            << o(i, k) << ")");
   }
   for (std::size_t i = 0; i < r.info.reward_terms.size(); ++i) {
@@ -74,7 +75,7 @@ void CheckFiniteResult(const StepResult& r, const std::string& scenario, int ste
 }  // namespace
 
 NavEnv::NavEnv(const SimConfig& sim, const TaskConfig& task)
-    : sim_(sim), task_(task), intervention_(task.intervention, task.obs.memory.window, sim) {
+    : sim_(sim), task_(task), layout_(ObservationLayout(task.obs)), intervention_(task.intervention, task.obs.memory.window, sim) {
   COOPNAV_THROW_UNLESS(sim.lidar.num_sectors == kNumSectors,
                        "NavEnv: the observation needs " << kNumSectors << " LiDAR sectors, got "
                                                         << sim.lidar.num_sectors);
@@ -138,7 +139,7 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
     const Scenario& s = m.scenario();
     memory_.assign(n, VisitMemory(s.bounds_min.head<2>(), s.bounds_max.head<2>(), task_.obs.memory));
     intervention_.Resize(n, s.bounds_min.head<2>(), s.bounds_max.head<2>());
-    windows_.assign(n, ObservationWindow(task_.obs.history));
+    windows_.assign(n, ObservationWindow(task_.obs.history, layout_.dim()));
     RewardContext ctx;
     ctx.theta = task_.obs.theta;
     ctx.rho_target = task_.obs.memory.rho_target;
@@ -150,8 +151,8 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
     reward_inputs_.assign(n, AgentRewardInput{});
     command_.resize(n, kActionDim);
     StepResult& r = result_;
-    r.obs.current.resize(n, kObsDim);
-    r.obs.history.assign(n, ObsMatrix(task_.obs.history, kObsDim));
+    r.obs.current.resize(n, layout_.dim());
+    r.obs.history.assign(n, ObsMatrix(task_.obs.history, layout_.dim()));
     r.agent_rewards.setZero(n);
     r.terminated.assign(n, 0);
     r.truncated.assign(n, 0);
@@ -200,7 +201,7 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
   r.info.safety.assign(n, SafetyOutcome{});
   if (safety_) safety_->Reset(state_);
   BuildObservations();
-  CheckFiniteResult(r, current_model().scenario().name, 0, "NavEnv::Reset");
+  CheckFiniteResult(r, layout_, current_model().scenario().name, 0, "NavEnv::Reset");
   for (int i = 0; i < n; ++i) windows_[i].Reset(r.obs.current.row(i).transpose());
   for (int i = 0; i < n; ++i) windows_[i].Ordered(&r.obs.history[i]);
   return r.obs;
@@ -236,7 +237,7 @@ void NavEnv::BuildObservations() {
     }
     in.prev_action = state_.action[i];
     in.memory = memory_[i].Features(intervention_.trace(i).active);
-    result_.obs.current.row(i) = BuildObservation(in, scales, task_.obs.theta).transpose();
+    result_.obs.current.block<1, kObsDim>(i, 0) = BuildObservation(in, scales, task_.obs.theta).transpose();
   }
 }
 
@@ -362,7 +363,7 @@ const StepResult& NavEnv::FinishStep(const WorldModel& m) {
     r.truncated[i] = (state_.truncated && !state_.arrived[i]) ? 1 : 0;
   }
   BuildObservations();
-  CheckFiniteResult(r, m.scenario().name, state_.step, "NavEnv::Step");
+  CheckFiniteResult(r, layout_, m.scenario().name, state_.step, "NavEnv::Step");
   for (int i = 0; i < n; ++i) {
     windows_[i].Push(r.obs.current.row(i).transpose());
     windows_[i].Ordered(&r.obs.history[i]);

@@ -14,6 +14,10 @@ void LearnedPolicy::Act(const MultiAgentObs& obs, Rng& /*rng: each agent samples
   const int n = obs.num_agents();
   COOPNAV_THROW_UNLESS(n == learner_->num_agents(),
                        "LearnedPolicy: " << n << " agents in the observation, the policy was trained for " << learner_->num_agents());
+  COOPNAV_THROW_UNLESS(obs.current.cols() == learner_->obs_layout().dim(),
+                       "LearnedPolicy: observations of " << obs.current.cols() << " entries, the policy reads "
+                                                         << learner_->obs_layout().dim() << " ("
+                                                         << learner_->obs_layout().Describe() << ")");
   windows_.resize(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) windows_[i] = obs.history[i];
   learner_->Act(windows_, deterministic_, &actions_);

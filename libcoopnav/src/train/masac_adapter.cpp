@@ -2,7 +2,7 @@
 #include <fstream>
 
 #include "coopnav/core/error.hpp"
-#include "coopnav/obs/layout.hpp"
+#include "coopnav/obs/observation.hpp"
 #include "rl/tensor_io.hpp"
 #include "train/checkpoint.hpp"
 #include "train/learners.hpp"
@@ -11,15 +11,15 @@ namespace coopnav::detail {
 
 MasacAdapter::MasacAdapter(const TrainConfig& config, int num_agents, Rng& learner_rng, TrainLoop* loop,
                            std::function<int()> current_stage)
-    : learner(config.rl, num_agents, learner_rng),
-      replay(config.rl.replay_capacity, num_agents, config.rl.window),
-      demos(config.rl, num_agents, config.rl.window),
+    : learner(config.rl, num_agents, learner_rng, ObservationLayout(config.task.obs)),
+      replay(config.rl.replay_capacity, num_agents, config.rl.window, learner.obs_layout().dim()),
+      demos(config.rl, num_agents, config.rl.window, learner.obs_layout().dim()),
       config_(config),
       loop_(loop),
       current_stage_(std::move(current_stage)),
       acting_(this),
-      obs_now_(num_agents, kObsDim),
-      obs_next_(num_agents, kObsDim),
+      obs_now_(num_agents, learner.obs_layout().dim()),
+      obs_next_(num_agents, learner.obs_layout().dim()),
       stored_(num_agents, kActionDim) {}
 
 void MasacAdapter::Acting::Act(const MultiAgentObs& obs, Rng& rng, Eigen::MatrixX3d* actions) {
@@ -38,7 +38,7 @@ void MasacAdapter::BeginEpisode(int tag, int variant, int horizon, bool training
   trajectory_ = EpisodeTrajectory{};
   trajectory_.scenario_id = tag;
   trajectory_.pair_id = variant;
-  trajectory_.observations.resize(horizon, n * kObsDim);
+  trajectory_.observations.resize(horizon, n * learner.obs_layout().dim());
   trajectory_.actions.resize(horizon, n * kActionDim);
 }
 
@@ -57,8 +57,9 @@ void MasacAdapter::AfterStep(const NavEnv& env, const StepResult& r) {
   step.scenario_id = trajectory_.scenario_id;
   step.pair_id = trajectory_.pair_id;
   replay.Add(step);
+  const int d = learner.obs_layout().dim();
   for (int i = 0; i < learner.num_agents(); ++i) {
-    trajectory_.observations.block(t_, i * kObsDim, 1, kObsDim) = obs_now_.row(i);
+    trajectory_.observations.block(t_, i * d, 1, d) = obs_now_.row(i);
     trajectory_.actions.block(t_, i * kActionDim, 1, kActionDim) = stored_.row(i);
   }
   ++t_;
@@ -169,7 +170,9 @@ void MasacAdapter::AddCheckpoint(std::vector<std::pair<std::string, std::string>
   const nn::TensorMap learner_tensors = learner.StateTensors();
   // A non-finite network is never checkpointed: the last good checkpoint stays LATEST.
   RequireFinite(learner_tensors, loop_->run().dir(), "checkpoint", loop_->counters.episode);
-  const std::string learner_bytes = nn::EncodeSafetensors(learner_tensors);
+  nn::Metadata learner_metadata;
+  RecordObsLayout(learner.obs_layout(), &learner_metadata);
+  const std::string learner_bytes = nn::EncodeSafetensors(learner_tensors, learner_metadata);
   nn::TensorMap buffers;
   replay.SaveTensors("replay.", &buffers);
   demos.SaveTensors("demo.", &buffers);
@@ -184,8 +187,9 @@ void MasacAdapter::AddCheckpoint(std::vector<std::pair<std::string, std::string>
 void MasacAdapter::RestoreCheckpoint(const std::string& dir, const JsonView& v) {
   const std::string learner_bytes = ReadCheckedFile(dir, "learner.safetensors", v, "learner_fnv1a", std::size_t{4} << 30);
   const std::string buffer_bytes = ReadCheckedFile(dir, "buffers.safetensors", v, "buffers_fnv1a", std::size_t{16} << 30);
-  learner.LoadStateTensors(nn::DecodeSafetensors(learner_bytes, dir + "/learner.safetensors").tensors,
-                           dir + "/learner.safetensors");
+  const nn::SafetensorsContents learner_file = nn::DecodeSafetensors(learner_bytes, dir + "/learner.safetensors");
+  CheckObsLayout(learner_file.metadata, learner.obs_layout(), dir + "/learner.safetensors");
+  learner.LoadStateTensors(learner_file.tensors, dir + "/learner.safetensors");
   const nn::TensorMap buffers = nn::DecodeSafetensors(buffer_bytes, dir + "/buffers.safetensors").tensors;
   replay.LoadTensors(buffers, "replay.", dir + "/buffers.safetensors");
   demos.LoadTensors(buffers, "demo.", dir + "/buffers.safetensors");

@@ -289,7 +289,7 @@ std::unique_ptr<MasacLearner> LoadTrainedLearner(const std::string& path, TrainC
   const TrainConfig config = LoadTrainConfig(config_path);
   Rng rng(config.seed);
   const int n = NumAgents(config.curriculum, config.sim.uav.radius);
-  auto learner = std::make_unique<MasacLearner>(config.rl, n, rng);
+  auto learner = std::make_unique<MasacLearner>(config.rl, n, rng, ObservationLayout(config.task.obs));
   learner->Load(weights);
   if (config_out) *config_out = config;
   return learner;

@@ -13,6 +13,9 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <string>
+#include <string_view>
+#include <vector>
 
 namespace coopnav {
 
@@ -90,6 +93,37 @@ using MappoObservation = Eigen::Matrix<float, kMappoObsDim, 1>;
 using SectorReadings = Eigen::Matrix<float, kNumSectors, 1>;  // normalised, in [0, 1]
 using MemoryFeatures = Eigen::Matrix<float, kObsMemorySize, 1>;
 using Omega = Eigen::Vector4d;  // (dead, wall, narrow, open), each in [0, 1]
+
+// An observation layout at run time: the blocks of one agent's observation vector in index order.
+// The paper's blocks (kObsBlocks, indices 0-32) always come first, so their names and indices above
+// hold in every layout; an ObsConfig switch may append blocks after them (ObservationLayout,
+// obs/observation.hpp). Learners size their networks from dim(), and checkpoints record
+// Describe() and refuse another layout.
+class ObsLayout {
+ public:
+  // The paper's 33 entries (kObsBlocks).
+  ObsLayout();
+  static const ObsLayout& Paper();
+  // Adds a block after the last one (`name` must outlive the layout: a string literal); throws on
+  // an empty or duplicate name, size < 1 or low >= high.
+  void Append(const char* name, int size, float low, float high);
+
+  int dim() const { return dim_; }
+  const std::vector<ObsBlock>& blocks() const { return blocks_; }
+  bool is_paper() const { return dim_ == kObsDim; }
+  // The block named `name`, nullptr if the layout has none.
+  const ObsBlock* Find(std::string_view name) const;
+  // The name of the block holding `index` ("?" outside [0, dim())), for messages.
+  const char* FieldName(int index) const;
+  // "goal:3,velocity:3,...,omega:4" (names and sizes in order), what checkpoints record.
+  std::string Describe() const;
+  bool operator==(const ObsLayout& other) const { return Describe() == other.Describe(); }
+  bool operator!=(const ObsLayout& other) const { return !(*this == other); }
+
+ private:
+  std::vector<ObsBlock> blocks_;
+  int dim_ = 0;
+};
 
 // The observation indices MAPPO sees, in order.
 std::array<int, kMappoObsDim> MappoObsIndices();

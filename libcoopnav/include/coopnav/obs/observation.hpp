@@ -1,5 +1,6 @@
 // The observation builder (S6): one agent's 33-dim observation from its state, the K-step
 // sliding window the actor sees, MAPPO's 21-dim view and the centralised critic's global state.
+// An observation row is as wide as its layout (ObservationLayout): the paper's 33 entries first.
 #pragma once
 
 #include <Eigen/Core>
@@ -33,9 +34,13 @@ struct ObsConfig {
   MemoryConfig memory;
 };
 
+// The layout `config` produces: the paper's blocks (ObsLayout::Paper()).
+ObsLayout ObservationLayout(const ObsConfig& config);
+
 // Per-agent observation matrices are row-major so that row i is agent i's contiguous vector and
-// the whole (N, 33) block is the global state s = [o_1 || ... || o_N] in memory order.
-using ObsMatrix = Eigen::Matrix<float, Eigen::Dynamic, kObsDim, Eigen::RowMajor>;
+// the whole (N, d_obs) block is the global state s = [o_1 || ... || o_N] in memory order. d_obs is
+// the layout's dim() (33 for the paper's).
+using ObsMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // The normalisation scales of S6.
 struct ObsScales {
@@ -70,8 +75,8 @@ Observation BuildObservation(const AgentObsInput& input, const ObsScales& scales
 // MAPPO's view: indices 0-13 and 22-28.
 MappoObservation MappoView(const Observation& obs);
 
-// The centralised critic's state s_t = [o_1 || ... || o_N] (N * 33) and its input with the
-// joint action appended (N * 33 + N * 3), the layout the critic MLP of S9 expects.
+// The centralised critic's state s_t = [o_1 || ... || o_N] (N * d_obs) and its input with the
+// joint action appended (N * d_obs + N * 3), the layout the critic MLP of S9 expects.
 Eigen::VectorXf GlobalState(const ObsMatrix& obs);
 Eigen::VectorXf CriticInput(const ObsMatrix& obs, const Eigen::MatrixX3d& joint_action);
 
@@ -79,24 +84,28 @@ Eigen::VectorXf CriticInput(const ObsMatrix& obs, const Eigen::MatrixX3d& joint_
 // observation (S6), so the actor never sees zeros that no state produces.
 class ObservationWindow {
  public:
-  explicit ObservationWindow(int length = 16);
+  // `width`: d_obs, entries of one observation.
+  explicit ObservationWindow(int length = 16, int width = kObsDim);
   int length() const { return length_; }
-  void Reset(const Observation& first);
-  void Push(const Observation& obs);
-  // (K, 33), oldest first; row K-1 is the newest.
+  int width() const { return width_; }
+  // `first` and `obs`: (width) entries; throws on another size.
+  void Reset(const Eigen::Ref<const Eigen::VectorXf>& first);
+  void Push(const Eigen::Ref<const Eigen::VectorXf>& obs);
+  // (K, width), oldest first; row K-1 is the newest.
   void Ordered(ObsMatrix* out) const;
-  const Observation& newest() const;
+  Eigen::Map<const Eigen::VectorXf> newest() const;
 
  private:
   int length_;
+  int width_;
   int head_ = 0;  // index of the oldest entry
-  std::vector<Observation> ring_;
+  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> ring_;  // (K, width), row per entry
 };
 
 // What a policy sees each step.
 struct MultiAgentObs {
-  ObsMatrix current;             // (N, 33) newest observation per agent
-  std::vector<ObsMatrix> history;  // (N) each (K, 33), oldest first, last row = current
+  ObsMatrix current;             // (N, d_obs) newest observation per agent
+  std::vector<ObsMatrix> history;  // (N) each (K, d_obs), oldest first, last row = current
   int num_agents() const { return static_cast<int>(current.rows()); }
 };
 

@@ -82,7 +82,8 @@ struct CoopEntry {
 
 class CoopDemoBuffer {
  public:
-  CoopDemoBuffer(const MasacConfig& config, int num_agents);
+  // Episodes of `num_agents` agents with observations of `obs_dim` entries each.
+  CoopDemoBuffer(const MasacConfig& config, int num_agents, int obs_dim = kObsDim);
 
   // Applies the quotas and replacement; the caller has checked "all arrived, gap <= tau_gap".
   // Returns false if refused (nothing changed).
@@ -108,6 +109,7 @@ class CoopDemoBuffer {
 
   MasacConfig config_;
   int num_agents_;
+  int obs_dim_;
   std::vector<CoopEntry> entries_;
   std::vector<int> prefix_;  // cumulative transitions
   int occupancy_ = 0;
@@ -116,7 +118,7 @@ class CoopDemoBuffer {
 
 class IndividualDemoBuffer {
  public:
-  explicit IndividualDemoBuffer(int capacity);
+  explicit IndividualDemoBuffer(int capacity, int obs_dim = kObsDim);
 
   // observations (T x d_obs), actions (T x A) of one agent; evicts the oldest trajectories until
   // it fits. A trajectory longer than the capacity is refused (returns false).
@@ -133,13 +135,14 @@ class IndividualDemoBuffer {
 
  private:
   int capacity_;
+  int obs_dim_;
   std::vector<RlMatrix> obs_, act_;  // oldest first
   int occupancy_ = 0;
 };
 
 class DemoBuffers {
  public:
-  DemoBuffers(const MasacConfig& config, int num_agents, int window);
+  DemoBuffers(const MasacConfig& config, int num_agents, int window, int obs_dim = kObsDim);
 
   // Routes a finished episode by the paper's rules (Algorithm 1).
   DemoOutcome OnEpisodeEnd(const EpisodeTrajectory& trajectory, const StageInfo& stage);
@@ -157,14 +160,14 @@ class DemoBuffers {
 
  private:
   MasacConfig config_;
-  int num_agents_, window_;
+  int num_agents_, window_, obs_dim_;
   CoopDemoBuffer coop_;
   std::vector<IndividualDemoBuffer> individual_;
   mutable std::vector<std::pair<int, int>> coop_steps_, ind_steps_;
 };
 
 // Writes agent `agent`'s K-window ending at step t of `observations` (T x N*d_obs) into rows
-// [row, row + K) of `out`, padded at the start with the first observation (SPEC S6).
+// [row, row + K) of `out` (d_obs columns), padded at the start with the first observation (SPEC S6).
 void FillTrajectoryWindow(const RlMatrix& observations, int agent, int t, int window, RlMatrix* out, int row);
 
 }  // namespace coopnav

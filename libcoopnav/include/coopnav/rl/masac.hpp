@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "coopnav/nn/optim.hpp"
+#include "coopnav/obs/layout.hpp"
 #include "coopnav/rl/config.hpp"
 #include "coopnav/rl/critic.hpp"
 #include "coopnav/rl/policy.hpp"
@@ -70,10 +71,18 @@ struct UpdateStats {
   bool skipped = false;
 };
 
+// The observation layout a learner file records in its metadata: nothing for the paper's (files of
+// the paper layout stay byte for byte what they were), else "obs_layout" = ObsLayout::Describe().
+void RecordObsLayout(const ObsLayout& layout, nn::Metadata* metadata);
+// Throws unless the layout `metadata` records (the paper's when it records none) is `layout`: a
+// policy trained on one observation cannot read another. The message names `source` and both.
+void CheckObsLayout(const nn::Metadata& metadata, const ObsLayout& layout, const std::string& source);
+
 class MasacLearner {
  public:
-  // Networks are initialised from forks of `rng`; each agent's stream is a fork too.
-  MasacLearner(const MasacConfig& config, int num_agents, Rng& rng);
+  // Networks are initialised from forks of `rng`; each agent's stream is a fork too. The actors
+  // read observations of `layout` (d_obs = layout.dim()); the critic the N of them and the actions.
+  MasacLearner(const MasacConfig& config, int num_agents, Rng& rng, const ObsLayout& layout = ObsLayout::Paper());
   ~MasacLearner();
   MasacLearner(const MasacLearner&) = delete;
   MasacLearner& operator=(const MasacLearner&) = delete;
@@ -90,11 +99,14 @@ class MasacLearner {
   // All learner state: actors, critic, target, log-alphas, Adam moments and steps, RNG streams.
   nn::TensorMap StateTensors() const;
   void LoadStateTensors(const nn::TensorMap& tensors, const std::string& source);
+  // A learner file: StateTensors with the format, the team size and the layout (RecordObsLayout).
+  // Load refuses a file of another layout (CheckObsLayout) before reading any tensor.
   void Save(const std::string& path) const;
   void Load(const std::string& path);
 
   int num_agents() const { return num_agents_; }
   const MasacConfig& config() const { return config_; }
+  const ObsLayout& obs_layout() const { return layout_; }
   SquashedGaussianPolicy& policy(int agent);
   TwinCritic& critic() { return critic_; }
   TwinCritic& critic_target() { return critic_target_; }
@@ -120,6 +132,7 @@ class MasacLearner {
 
   MasacConfig config_;
   int num_agents_;
+  ObsLayout layout_;
   std::vector<std::unique_ptr<Agent>> agents_;
   TwinCritic critic_;
   TwinCritic critic_target_;

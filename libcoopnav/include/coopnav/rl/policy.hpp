@@ -11,12 +11,14 @@
 
 #include "coopnav/core/rng.hpp"
 #include "coopnav/nn/moe_actor.hpp"
+#include "coopnav/obs/layout.hpp"
 #include "coopnav/rl/config.hpp"
 
 namespace coopnav {
 
-// The actor network's configuration as MasacConfig describes it (d_obs 33, omega 4, A 3).
-nn::MoeActorConfig ActorNetworkConfig(const MasacConfig& config);
+// The actor network's configuration as MasacConfig describes it, for observations of `obs_dim`
+// entries (the paper's 33 by default; omega at indices 29-32 in every layout), omega 4, A 3.
+nn::MoeActorConfig ActorNetworkConfig(const MasacConfig& config, int obs_dim = kObsDim);
 
 // The tape results of one policy evaluation on a batch of B windows.
 struct PolicySample {

@@ -107,6 +107,8 @@ class NavEnv {
   // as example_trajectory_probe).
   const EscapeChoice& escape(int agent) const { return intervention_.escape(agent); }
   const MultiAgentObs& observations() const { return result_.obs; }
+  // The blocks of every observation row (ObservationLayout of the task's obs config).
+  const ObsLayout& obs_layout() const { return layout_; }
   const StepResult& last_step() const { return result_; }
   // LiDAR sectors of the previous step, the other half of the frame delta (S6).
   const RowMatrixXf& previous_sectors() const { return prev_sectors_; }
@@ -135,6 +137,7 @@ class NavEnv {
 
   SimConfig sim_;
   TaskConfig task_;
+  ObsLayout layout_;
   std::vector<std::unique_ptr<WorldModel>> models_;
   int current_ = -1;
   WorldState state_;
