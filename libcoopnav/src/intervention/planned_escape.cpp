@@ -98,7 +98,9 @@ std::optional<double> MapPlanner::PlanBearing(SensedMap* map, const Eigen::Vecto
     if ((path_[k] - position).norm() > config_.lookahead) break;
     if (LineClear(*map, position, path_[k])) aim = k;
   }
-  const Eigen::Vector2d to = (aim + 1 == path_.size() ? goal : path_[aim]) - position;
+  aim_ = aim;
+  aim_point_ = aim + 1 == path_.size() ? goal : path_[aim];
+  const Eigen::Vector2d to = aim_point_ - position;
   if (to.squaredNorm() < 1e-12) return std::atan2(goal.y() - position.y(), goal.x() - position.x());
   return std::atan2(to.y(), to.x());
 }

@@ -39,6 +39,10 @@ class MapPlanner {
                                     const float* ranges, int num_rays, double lidar_range, bool replan = false);
   // The last plan, cell centres from the UAV's cell to the goal's (empty when none).
   const std::vector<Eigen::Vector2d>& path() const { return path_; }
+  // The point the last PlanBearing aimed at, path()[aim()] (the goal itself for the last index);
+  // meaningful while path() is not empty (the path guide, task/path_guide.hpp, reads them).
+  std::size_t aim() const { return aim_; }
+  const Eigen::Vector2d& aim_point() const { return aim_point_; }
 
  private:
   void BuildCostField(const SensedMap& map);
@@ -55,6 +59,8 @@ class MapPlanner {
   detail::GridSearchScratch search_;  // the A*'s buffers, reused by every plan
   std::vector<int> cells_;            // the last plan's cells
   std::vector<Eigen::Vector2d> path_;
+  std::size_t aim_ = 0;                                  // index into path_ of the last aim
+  Eigen::Vector2d aim_point_ = Eigen::Vector2d::Zero();  // m, the point itself
   int steps_since_plan_ = 0;
 };
 
