@@ -26,11 +26,14 @@ struct BlockRange {
 // its 8 (RayCaster::Sectors): sector k holds the rays i with 2 pi i / num_rays in
 // [2 pi k / num_sectors, 2 pi (k + 1) / num_sectors), i.e. from ceil(k num_rays / num_sectors),
 // sector 0 starting at +x, counter-clockwise, world frame; reading = min(range, min ray) / range.
-// With 500 rays the sectors hold 20 or 21 rays (24 sectors) where they cannot split evenly.
+// With 500 rays and 24 sectors a sector holds 20 or 21 rays (500 / 24 is not whole), as the 8
+// of S4 hold 62 or 63.
 
 // The default count: the fewest of 8, 16, 24, 32 sectors that read a 1.4 m door 2 m ahead open
-// at every lateral offset within +-0.3 m and every rotation tried (test/obs/guided_blocks_test.cpp,
-// "the door measurement"); 8 never do, 16 only at some rotations.
+// at every lateral offset within +-0.3 m and every heading tried (4680 scenes; 8 sectors: none,
+// 16: 2772, 24: all; test/obs/guided_blocks_test.cpp, "The door measurement"). Seen past both
+// faces of its 0.2 m jambs the door spans 34.7-35.3 degrees there: a sector fits in it at every
+// alignment only if narrower than half that (24 sectors: 15 degrees; 20: 18, 4640 scenes of 4680).
 inline constexpr int kDefaultFineSectors = 24;
 inline constexpr BlockRange kFineLidarRange{0.0f, 1.0f};
 inline constexpr int FineLidarWidth(int num_sectors) { return num_sectors; }

@@ -1,7 +1,8 @@
 // The path guide (ours, beyond the paper): the guided observation's path block
 // (obs/guided_blocks.hpp) read off the planner follower's map and plan. Per UAV, the planned
 // escape's sensed map and planner (PlannedEscape, intervention/planned_escape.hpp: SensedMap and
-// MapPlanner), built from that UAV's own LiDAR scans only, integrated and replanned exactly as
+// MapPlanner), built from that UAV's own LiDAR scans only (and, with planner.skip_teammates, the
+// teammates' positions whose returns stay off the map), integrated and replanned exactly as
 // PlannerFollowerPolicy does (task/policy.hpp), and read instead of flown.
 //
 //   PathGuide guide(GuideConfig{}, model.config());
