@@ -235,6 +235,8 @@ class BatchEnv {
   int num_envs() const { return static_cast<int>(slots_.size()); }
   int num_agents() const { return slots_.front()->num_agents(); }
   int window() const { return config_.task.obs.history; }
+  // d_obs: the config's observation layout (33 for the paper's).
+  int obs_dim() const { return ObservationLayout(config_.task.obs).dim(); }
   int num_variants() const { return slots_.front()->num_variants(); }
   std::string config_json() const { return EnvConfigToJson(config_); }
   const WorldModel& model() const { return slots_.front()->model(); }
@@ -347,11 +349,11 @@ class BatchEnv {
   }
 
  private:
-  std::vector<py::ssize_t> ObsShape() const { return {num_envs(), num_agents(), window(), kObsDim}; }
-  py::ssize_t ObsStride() const { return static_cast<py::ssize_t>(num_agents()) * window() * kObsDim; }
+  std::vector<py::ssize_t> ObsShape() const { return {num_envs(), num_agents(), window(), obs_dim()}; }
+  py::ssize_t ObsStride() const { return static_cast<py::ssize_t>(num_agents()) * window() * obs_dim(); }
 
   void WriteObs(const MultiAgentObs& o, float* out) const {
-    const py::ssize_t block = static_cast<py::ssize_t>(window()) * kObsDim;
+    const py::ssize_t block = static_cast<py::ssize_t>(window()) * obs_dim();
     for (int i = 0; i < o.num_agents(); ++i) std::memcpy(out + block * i, o.history[i].data(), sizeof(float) * block);
   }
 
@@ -469,6 +471,7 @@ class TeamPolicy {
 
   int num_agents() const { return trained_->num_agents(); }
   int window() const { return trained_->task().obs.history; }
+  int obs_dim() const { return ObservationLayout(trained_->task().obs).dim(); }
   const std::string& path() const { return path_; }
   const std::string& name() const { return team_->name(); }
   const std::string& algorithm() const { return trained_->algorithm(); }
@@ -483,12 +486,13 @@ class TeamPolicy {
   // history: (agents, K, 33) float32/float64, oldest first; returns (agents, 3) float32 actions.
   FloatArray Act(const py::object& history_in, bool deterministic) {
     const int n = num_agents(), k = window();
-    const py::array history = FloatInput(history_in, {n, k, kObsDim}, "history", "(agents, K, 33)");
+    const int d = obs_dim();
+    const py::array history = FloatInput(history_in, {n, k, d}, "history", "(agents, K, d_obs)");
     const py::buffer_info info = history.request();
     for (int i = 0; i < n; ++i) {
       for (int t = 0; t < k; ++t)
-        for (int c = 0; c < kObsDim; ++c) {
-          const double v = At(history, info, (static_cast<py::ssize_t>(i) * k + t) * kObsDim + c);
+        for (int c = 0; c < d; ++c) {
+          const double v = At(history, info, (static_cast<py::ssize_t>(i) * k + t) * d + c);
           COOPNAV_THROW_UNLESS(std::isfinite(v), "history: agent " << i << " step " << t << " feature " << c << " is " << v
                                                                    << " (must be finite)");
           obs_.history[i](t, c) = static_cast<float>(v);

@@ -523,3 +523,23 @@ TEST_CASE("curriculum.variety flies generated mazes of the reached stage types o
     CHECK(std::string(e.what()).find("generated:basic:9-1") != std::string::npos);
   }
 }
+
+TEST_CASE("A team trains on the guided observation, its policy records the layout, and a paper config refuses it", "[train][trainer][guided]") {
+  const std::string dir = TempDir("guided");
+  TrainConfig c = TinyConfig(dir);
+  c.task.obs.guide.emplace();
+  c.task.obs.scan.emplace();
+  c.task.obs.teammates.emplace();
+  Trainer trainer(c, dir + "/run");
+  const TrainRunSummary s = trainer.Run();
+  CHECK(s.updates > 0);
+  const std::string layout = ObservationLayout(c.task.obs).Describe();
+  CHECK(nn::LoadSafetensors(dir + "/run/policy.safetensors").metadata.at("obs_layout") == layout);
+  TrainConfig loaded;
+  auto learner = LoadTrainedLearner(dir + "/run", &loaded);
+  CHECK(learner->obs_layout().Describe() == layout);
+  CHECK(loaded.task.obs.scan->sectors == kDefaultFineSectors);
+  Rng rng(1);
+  MasacLearner paper(c.rl, 2, rng);
+  CHECK_THROWS_WITH(paper.Load(dir + "/run/policy.safetensors"), Catch::Contains("trained on the observation layout " + layout));
+}

@@ -14,7 +14,14 @@ std::array<int, kMappoObsDim> MappoObsIndices() {
   return idx;
 }
 
-ObsLayout ObservationLayout(const ObsConfig&) { return ObsLayout::Paper(); }
+ObsLayout ObservationLayout(const ObsConfig& config) {
+  ObsLayout layout = ObsLayout::Paper();
+  if (config.guide) layout.Append("guide", kPathGuideWidth, kPathGuideRange.low, kPathGuideRange.high);
+  if (config.scan) layout.Append("scan", FineLidarWidth(config.scan->sectors), kFineLidarRange.low, kFineLidarRange.high);
+  if (config.teammates)
+    layout.Append("teammates", TeammatesWidth(config.teammates->count), kTeammatesRange.low, kTeammatesRange.high);
+  return layout;
+}
 
 SectorReadings EncodeLidar(const SectorReadings& reading, double log_scale) {
   if (log_scale <= 0.0) return reading;

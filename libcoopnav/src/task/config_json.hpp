@@ -19,6 +19,23 @@ void Serialize(Archive* a, MemoryConfig* c) {
 }
 
 template <typename Archive>
+void Serialize(Archive* a, GuideObsConfig* c) {
+  a->Visit("cell", &c->cell, 0.05, 10.0, "m, edge of a sensed-map cell");
+  a->Visit("lookahead", &c->lookahead, 0.1, 100.0, "m, the look-ahead point's distance along the path");
+  a->Visit("every", &c->every, 1, 1000, "steps between replans");
+}
+
+template <typename Archive>
+void Serialize(Archive* a, ScanObsConfig* c) {
+  a->Visit("sectors", &c->sectors, 1, 4096, "sectors of the fine scan (<= the LiDAR's rays)");
+}
+
+template <typename Archive>
+void Serialize(Archive* a, TeammatesObsConfig* c) {
+  a->Visit("count", &c->count, 1, 64, "nearest teammates in the block");
+}
+
+template <typename Archive>
 void Serialize(Archive* a, ObsConfig* c) {
   a->Visit("theta", &c->theta, 0.0, 1.0, "normalised occlusion threshold of omega and kappa");
   a->Visit("history", &c->history, 1, 1024, "K, observations in the actor's window (S6)");
@@ -26,6 +43,9 @@ void Serialize(Archive* a, ObsConfig* c) {
   a->Visit("lidar_log_r0", &c->lidar_log_r0, 0.0, 1000.0, "m, log scale of the sector readings; 0 = d / R (S6)");
   a->Visit("passage_half_width", &c->passage_half_width, 0.0, 100.0, "m, sectors as passage readings; 0 = off");
   a->VisitSection("memory", &c->memory, "the visitation memory");
+  a->VisitOptional("guide", &c->guide, "the sensed-map path's look-ahead block; absent = off");
+  a->VisitOptional("scan", &c->scan, "the fine-sector scan block; absent = off");
+  a->VisitOptional("teammates", &c->teammates, "the nearest teammates' block; absent = off");
 }
 
 template <typename Archive>

@@ -80,6 +80,14 @@ NavEnv::NavEnv(const SimConfig& sim, const TaskConfig& task)
                        "NavEnv: the observation needs " << kNumSectors << " LiDAR sectors, got "
                                                         << sim.lidar.num_sectors);
   if (task.safety.enabled) safety_ = std::make_unique<SafetyFilter>(task.safety, sim);
+  if (task.obs.guide) {
+    GuideConfig guide;
+    guide.planner.cell = task.obs.guide->cell;
+    guide.planner.lookahead = task.obs.guide->lookahead;
+    guide.planner.every = task.obs.guide->every;
+    guide_ = std::make_unique<PathGuide>(guide, sim);
+  }
+  if (task.obs.scan) CheckFineLidarSectors(task.obs.scan->sectors, sim.lidar.num_rays);
 }
 
 const Eigen::MatrixX3d& NavEnv::buffer_actions() const {
@@ -139,6 +147,7 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
     const Scenario& s = m.scenario();
     memory_.assign(n, VisitMemory(s.bounds_min.head<2>(), s.bounds_max.head<2>(), task_.obs.memory));
     intervention_.Resize(n, s.bounds_min.head<2>(), s.bounds_max.head<2>());
+    if (guide_) guide_->Resize(n, s.bounds_min.head<2>(), s.bounds_max.head<2>());
     windows_.assign(n, ObservationWindow(task_.obs.history, layout_.dim()));
     RewardContext ctx;
     ctx.theta = task_.obs.theta;
@@ -200,6 +209,7 @@ const MultiAgentObs& NavEnv::Reset(std::uint64_t seed, int scenario, int variant
   r.info.proposed_actions.setZero();
   r.info.safety.assign(n, SafetyOutcome{});
   if (safety_) safety_->Reset(state_);
+  if (guide_) guide_->Reset(state_);
   BuildObservations();
   CheckFiniteResult(r, layout_, current_model().scenario().name, 0, "NavEnv::Reset");
   for (int i = 0; i < n; ++i) windows_[i].Reset(r.obs.current.row(i).transpose());
@@ -238,7 +248,18 @@ void NavEnv::BuildObservations() {
     in.prev_action = state_.action[i];
     in.memory = memory_[i].Features(intervention_.trace(i).active);
     result_.obs.current.block<1, kObsDim>(i, 0) = BuildObservation(in, scales, task_.obs.theta).transpose();
+    if (!layout_.is_paper()) BuildGuidedBlocks(i, s, result_.obs.current.row(i).data());
   }
+}
+
+void NavEnv::BuildGuidedBlocks(int i, const Scenario& s, float* row) {
+  if (const ObsBlock* b = layout_.Find("guide"))
+    EncodePathGuide(guide_->reading(i), guide_->lookahead(), s.diagonal(), row + b->begin);
+  if (const ObsBlock* b = layout_.Find("scan"))
+    FineLidarProfile(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays, sim_.lidar.range, b->size, row + b->begin);
+  if (const ObsBlock* b = layout_.Find("teammates"))
+    NearestTeammates(i, state_.position, state_.velocity, task_.obs.teammates->count, TeammateScalesFor(sim_),
+                     row + b->begin);
 }
 
 // One step in named stages (in the spirit of MuJoCo's mj_step1 / mj_step2): the policy's
@@ -298,6 +319,7 @@ void NavEnv::SimulateStep(const WorldModel& m) {
   prev_sectors_ = state_.lidar_sectors;
   m.Step(command_, &state_);
   intervention_.Observe(state_);
+  if (guide_) guide_->Update(state_);
   if (task_.obs.passage_half_width > 0.0) {
     prev_passages_.swap(passages_);
     ComputePassages();

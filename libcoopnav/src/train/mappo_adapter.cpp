@@ -1,7 +1,7 @@
 #include <cmath>
 
 #include "coopnav/core/error.hpp"
-#include "coopnav/obs/layout.hpp"
+#include "coopnav/obs/observation.hpp"
 #include "train/checkpoint.hpp"
 #include "train/learners.hpp"
 
@@ -15,7 +15,12 @@ MappoAdapter::MappoAdapter(const MappoTrainConfig& config, int num_agents, Rng& 
       acting_(this),
       obs_now_(num_agents, kObsDim),
       obs_next_(num_agents, kObsDim),
-      active_(static_cast<std::size_t>(num_agents)) {}
+      active_(static_cast<std::size_t>(num_agents)) {
+  const ObsLayout layout = ObservationLayout(config.task.obs);
+  COOPNAV_THROW_UNLESS(layout.is_paper(), "MAPPO reads the paper's observation (its 21-entry view of S6); obs "
+                                              << layout.Describe() << " adds blocks it has no view of (obs.guide, "
+                                              << "obs.scan, obs.teammates: MASAC only)");
+}
 
 void MappoAdapter::Acting::Act(const MultiAgentObs& obs, Rng& /*rng: the learner's acting stream*/,
                                Eigen::MatrixX3d* actions) {

@@ -4,13 +4,34 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <vector>
 
+#include "coopnav/obs/guided_blocks.hpp"
 #include "coopnav/obs/layout.hpp"
 #include "coopnav/obs/memory.hpp"
 #include "coopnav/obs/omega.hpp"
 
 namespace coopnav {
+
+// The guided observation (ours, beyond S6; docs/task.md, "Guided observation"): blocks appended
+// after index 32, each present section one block, in this order.
+// "guide" (kPathGuideWidth): the look-ahead point and remaining length of the cheapest path to the
+// goal on the UAV's own sensed map (task/path_guide.hpp), the planner follower's planner with
+// these three settings.
+struct GuideObsConfig {
+  double cell = 0.25;      // m, edge of a sensed-map cell
+  double lookahead = 2.0;  // m, how far along the path the look-ahead point lies (the block's scale)
+  int every = 5;           // steps between replans
+};
+// "scan" (sectors entries): the horizontal scan min-pooled into finer sectors (FineLidarProfile).
+struct ScanObsConfig {
+  int sectors = kDefaultFineSectors;
+};
+// "teammates" (7 count entries): the nearest teammates' relative position and velocity (NearestTeammates).
+struct TeammatesObsConfig {
+  int count = 1;
+};
 
 struct ObsConfig {
   double theta = kDefaultOcclusionThreshold;  // normalised occlusion threshold of omega and kappa
@@ -32,9 +53,14 @@ struct ObsConfig {
   // way it is, not as its frame. omega and kappa keep the nearest returns.
   double passage_half_width = 0.0;
   MemoryConfig memory;
+  // The guided observation's blocks; absent = off (the paper's 33 entries).
+  std::optional<GuideObsConfig> guide;
+  std::optional<ScanObsConfig> scan;
+  std::optional<TeammatesObsConfig> teammates;
 };
 
-// The layout `config` produces: the paper's blocks (ObsLayout::Paper()).
+// The layout `config` produces: the paper's blocks (ObsLayout::Paper()), then "guide", "scan" and
+// "teammates" when their sections are present.
 ObsLayout ObservationLayout(const ObsConfig& config);
 
 // Per-agent observation matrices are row-major so that row i is agent i's contiguous vector and

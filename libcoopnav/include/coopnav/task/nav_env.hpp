@@ -28,6 +28,7 @@
 #include "coopnav/env/world.hpp"
 #include "coopnav/obs/observation.hpp"
 #include "coopnav/task/config.hpp"
+#include "coopnav/task/path_guide.hpp"
 #include "coopnav/intervention/team_intervention.hpp"
 
 namespace coopnav {
@@ -113,6 +114,8 @@ class NavEnv {
   // LiDAR sectors of the previous step, the other half of the frame delta (S6).
   const RowMatrixXf& previous_sectors() const { return prev_sectors_; }
   const VisitMemory& memory(int agent) const { return memory_[agent]; }
+  // The path guide of the observation's "guide" block (obs.guide; nullptr without).
+  const PathGuide* guide() const { return guide_.get(); }
   // The agent's own map of its returns (with intervention.planner; nullptr without).
   const SensedMap* sensed_map(int agent) const { return intervention_.sensed_map(agent); }
   // The agent's intervention after the last step: diagnosis, schedule, heading.
@@ -133,6 +136,7 @@ class NavEnv {
   void RecordAgent(int agent, bool triggered);
   const StepResult& FinishStep(const WorldModel& m);
   void BuildObservations();
+  void BuildGuidedBlocks(int agent, const Scenario& s, float* row);  // the blocks after index 32
   void ComputePassages();  // passages_ from the current scan (obs.passage_half_width > 0)
 
   SimConfig sim_;
@@ -145,6 +149,7 @@ class NavEnv {
   RowMatrixXf passages_, prev_passages_;  // (N, 8) with obs.passage_half_width > 0 (PassageSectors)
   std::vector<Eigen::Vector2d> passage_points_;
   std::vector<VisitMemory> memory_;
+  std::unique_ptr<PathGuide> guide_;  // obs.guide
   // The monitors, escapes and sensed maps, and the override and release rules (S8).
   TeamIntervention intervention_;
   std::vector<ObservationWindow> windows_;
