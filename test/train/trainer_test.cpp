@@ -543,3 +543,39 @@ TEST_CASE("A team trains on the guided observation, its policy records the layou
   MasacLearner paper(c.rl, 2, rng);
   CHECK_THROWS_WITH(paper.Load(dir + "/run/policy.safetensors"), Catch::Contains("trained on the observation layout " + layout));
 }
+
+TEST_CASE("rl.warmup_policy follower flies the warm-up with the planner follower, whose joint arrivals fill the cooperative demo buffer", "[train][trainer][warmup]") {
+  // The tiny arena (12 x 12 m, one box, 40 steps): the follower reaches both goals, uniform
+  // actions do not.
+  auto run = [](const char* name, WarmupPolicy warmup) {
+    const std::string dir = TempDir(name);
+    TrainConfig c = TinyConfig(dir);
+    c.episodes = 3;
+    c.rl.warmup_steps = 1000;  // every step of the 3 episodes
+    c.rl.warmup_policy = warmup;
+    c.sim.max_steps = 60;
+    Trainer trainer(c, dir + "/run");
+    trainer.Run();
+    std::ifstream csv(dir + "/run/episodes.csv");
+    std::string header, row;
+    std::getline(csv, header);
+    std::vector<std::string> names, last;
+    for (std::stringstream h(header); std::getline(h, row, ',');) names.push_back(row);
+    int arrived = 0;
+    while (std::getline(csv, row)) {
+      last.clear();
+      for (std::stringstream r(row); std::getline(r, header, ',');) last.push_back(header);
+      arrived += std::stoi(last[static_cast<std::size_t>(std::find(names.begin(), names.end(), "all_arrived") - names.begin())]);
+    }
+    const int coop = std::stoi(last[static_cast<std::size_t>(std::find(names.begin(), names.end(), "coop_occupancy") - names.begin())]);
+    return std::make_pair(arrived, coop);
+  };
+  const auto follower = run("warmup_follower", WarmupPolicy::kFollower);
+  const auto random = run("warmup_random", WarmupPolicy::kRandom);
+  CHECK(follower.first == 3);
+  CHECK(follower.second > 0);
+  CHECK(random.first == 0);
+  CHECK(random.second == 0);
+  CHECK(ParseTrainConfig(R"({"rl": {"warmup_policy": "follower"}})", "t").rl.warmup_policy == WarmupPolicy::kFollower);
+  CHECK_THROWS_WITH(ParseTrainConfig(R"({"rl": {"warmup_policy": "greedy"}})", "t.json"), Catch::Contains("warmup_policy"));
+}

@@ -23,7 +23,10 @@ void Serialize(Archive* a, MasacConfig* c) {
   a->Visit("num_experts", &c->num_experts, 1, 64, "N_e");
   a->Visit("moe", &c->moe, "mixture of experts; false: single head, no gate");
   a->Visit("critic_hidden", &c->critic_hidden, 1, 65536, "both hidden layers of each Q network");
-  a->Visit("warmup_steps", &c->warmup_steps, 0, 1000000000, "T_warm, env steps of random actions");
+  a->Visit("warmup_steps", &c->warmup_steps, 0, 1000000000, "T_warm, env steps of warm-up actions");
+  a->VisitEnum("warmup_policy", &c->warmup_policy,
+               EnumNames<WarmupPolicy>{{"random", WarmupPolicy::kRandom}, {"follower", WarmupPolicy::kFollower}},
+               "who flies the warm-up steps: uniform actions, or the planner follower");
   a->Visit("update_interval", &c->update_interval, 1, 1000000, "T_update, env steps between update bursts");
   a->Visit("updates_per_interval", &c->updates_per_interval, 0, 1000000, "gradient steps per burst");
   a->Visit("batch_size", &c->batch_size, 1, 1000000, "replay minibatch");

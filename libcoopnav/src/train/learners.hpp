@@ -54,16 +54,21 @@ class MasacAdapter final : public TrainLearner {
   Rng sample_rng{0};  // replay and demo minibatches
 
  private:
-  // Warm-up: RandomPolicy while training env steps < rl.warmup_steps; then the learned actors.
+  // Warm-up: the rl.warmup_policy (RandomPolicy, or the planner follower) while training env
+  // steps < rl.warmup_steps; then the learned actors.
   class Acting final : public Policy {
    public:
-    explicit Acting(MasacAdapter* owner) : owner_(owner), learned_(&owner->learner, /*deterministic=*/false) {}
+    explicit Acting(MasacAdapter* owner);
     std::string name() const override { return learned_.name(); }
+    void Reset(int num_agents) override { warmup_->Reset(num_agents); }
     void Act(const MultiAgentObs& obs, Rng& rng, Eigen::MatrixX3d* actions) override;
+    void ActInWorld(const WorldModel& model, const WorldState& state, const MultiAgentObs& obs, Rng& rng,
+                    Eigen::MatrixX3d* actions) override;
 
    private:
+    bool WarmingUp() const;
     MasacAdapter* owner_;
-    RandomPolicy warmup_;
+    std::unique_ptr<Policy> warmup_;
     LearnedPolicy learned_;
   };
   void AppendParamTrace() const;

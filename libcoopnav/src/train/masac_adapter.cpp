@@ -22,9 +22,30 @@ MasacAdapter::MasacAdapter(const TrainConfig& config, int num_agents, Rng& learn
       obs_next_(num_agents, learner.obs_layout().dim()),
       stored_(num_agents, kActionDim) {}
 
+MasacAdapter::Acting::Acting(MasacAdapter* owner)
+    : owner_(owner), learned_(&owner->learner, /*deterministic=*/false) {
+  if (owner->config_.rl.warmup_policy == WarmupPolicy::kFollower)
+    warmup_ = std::make_unique<PlannerFollowerPolicy>();
+  else
+    warmup_ = std::make_unique<RandomPolicy>();
+}
+
+bool MasacAdapter::Acting::WarmingUp() const {
+  return owner_->training_ && owner_->loop_->counters.env_steps < owner_->config_.rl.warmup_steps;
+}
+
 void MasacAdapter::Acting::Act(const MultiAgentObs& obs, Rng& rng, Eigen::MatrixX3d* actions) {
-  if (owner_->training_ && owner_->loop_->counters.env_steps < owner_->config_.rl.warmup_steps) {
-    warmup_.Act(obs, rng, actions);
+  if (WarmingUp()) {
+    warmup_->Act(obs, rng, actions);
+  } else {
+    Timed(&owner_->loop_->timing.acting, [&] { learned_.Act(obs, rng, actions); });
+  }
+}
+
+void MasacAdapter::Acting::ActInWorld(const WorldModel& model, const WorldState& state, const MultiAgentObs& obs,
+                                      Rng& rng, Eigen::MatrixX3d* actions) {
+  if (WarmingUp()) {
+    warmup_->ActInWorld(model, state, obs, rng, actions);
   } else {
     Timed(&owner_->loop_->timing.acting, [&] { learned_.Act(obs, rng, actions); });
   }

@@ -8,6 +8,14 @@
 
 namespace coopnav {
 
+// Who flies the training steps before rl.warmup_steps.
+enum class WarmupPolicy : int {
+  kRandom = 0,    // uniform actions (S10)
+  kFollower = 1,  // the planner follower (task/policy.hpp; ours): its episodes fill the replay and,
+                  // arrived together, the cooperative demonstration buffer, so graded BC starts
+                  // from a planner's flights (a warm start by behaviour cloning)
+};
+
 struct MasacConfig {
   // ---- networks (S9) ----
   int window = 16;          // K, observations per actor input
@@ -18,6 +26,7 @@ struct MasacConfig {
 
   // ---- training schedule (S10) ----
   int warmup_steps = 3000;         // T_warm: uniformly random actions before this many env steps
+  WarmupPolicy warmup_policy = WarmupPolicy::kRandom;  // who flies the warm-up steps
   int update_interval = 50;        // T_update: env steps between update bursts
   int updates_per_interval = 50;   // gradient steps per burst (1 per env step on average)
   int batch_size = 128;            // replay minibatch
