@@ -26,16 +26,22 @@ __all__ = ["ParallelEnv", "VecEnv", "Policy", "Box", "Error", "EpisodeRecord", "
            "COLLISION_TYPES", "STEP_INFO_FIELDS", "LOCAL_OPTIMA_FLAGS"]
 
 
-def _obs_bounds():
-    """Per-index ranges of one observation, from the library's blocks (OBS_BLOCKS: name, first
-    index, size, low, high; coopnav/obs/layout.hpp)."""
-    low, high = np.empty(OBS_DIM, dtype=np.float32), np.empty(OBS_DIM, dtype=np.float32)
-    for _, begin, size, lo, hi in OBS_BLOCKS:
+def _obs_bounds(blocks=OBS_BLOCKS):
+    """Per-index ranges of one observation, from the blocks of its layout (name, first index,
+    size, low, high; OBS_BLOCKS is the paper's, coopnav/obs/layout.hpp; an environment's own,
+    guided blocks included, are its core's obs_blocks)."""
+    dim = sum(size for _, _, size, _, _ in blocks)
+    low, high = np.empty(dim, dtype=np.float32), np.empty(dim, dtype=np.float32)
+    for _, begin, size, lo, hi in blocks:
         low[begin:begin + size], high[begin:begin + size] = lo, hi
     return low, high
 
 
-_OBS_LOW, _OBS_HIGH = _obs_bounds()
+def _window_space(core):
+    """The (K, d_obs) observation space of `core`'s config."""
+    low, high = _obs_bounds(core.obs_blocks)
+    shape = (core.window, core.obs_dim)
+    return _box(np.broadcast_to(low, shape), np.broadcast_to(high, shape), shape)
 
 
 class Box:
@@ -134,8 +140,7 @@ class ParallelEnv:
         self._seed = 0 if seed is None else int(seed)
         self._seeded = False
         self._obs = None
-        shape = (self._core.window, OBS_DIM)
-        self._observation_space = _box(np.broadcast_to(_OBS_LOW, shape), np.broadcast_to(_OBS_HIGH, shape), shape)
+        self._observation_space = _window_space(self._core)
         self._action_space = _box(-1.0, 1.0, (3,))
 
     @property
@@ -282,9 +287,7 @@ class VecEnv:
         self.possible_agents = _agent_names(self.num_agents)
         self._seed = 0 if seed is None else int(seed)
         self._seeded = False
-        shape = (self._core.window, OBS_DIM)
-        self.single_observation_space = _box(np.broadcast_to(_OBS_LOW, shape), np.broadcast_to(_OBS_HIGH, shape),
-                                             shape)
+        self.single_observation_space = _window_space(self._core)
         self.single_action_space = _box(-1.0, 1.0, (3,))
 
     @property
@@ -293,7 +296,7 @@ class VecEnv:
 
     @property
     def observation_shape(self):
-        return (self.num_envs, self.num_agents, self._core.window, OBS_DIM)
+        return (self.num_envs, self.num_agents, self._core.window, self._core.obs_dim)
 
     @property
     def action_shape(self):

@@ -611,6 +611,17 @@ PYBIND11_MODULE(_coopnav, m) {
       .def_property_readonly("num_envs", &BatchEnv::num_envs)
       .def_property_readonly("num_agents", &BatchEnv::num_agents)
       .def_property_readonly("window", &BatchEnv::window)
+      .def_property_readonly("obs_dim", &BatchEnv::obs_dim)
+      .def_property_readonly(
+          "obs_blocks",
+          [](const BatchEnv& b) {
+            py::list blocks;
+            const ObsLayout layout = ObservationLayout(ParseEnvConfig(b.config_json(), "config").task.obs);
+            for (const ObsBlock& k : layout.blocks())
+              blocks.append(py::make_tuple(k.name, k.begin, k.size, k.low, k.high));
+            return py::tuple(blocks);
+          },
+          "(name, first index, size, low, high) of every block of this config's observation layout")
       .def_property_readonly("num_variants", &BatchEnv::num_variants)
       .def_property_readonly("config_json", &BatchEnv::config_json)
       .def_property_readonly("scenario_name", [](const BatchEnv& b) { return b.model().scenario().name; })

@@ -132,3 +132,21 @@ def test_spaces_are_gymnasium_boxes_when_gymnasium_is_present():
         return
     space = coopnav.ParallelEnv("maze_01").action_space("uav_0")
     assert isinstance(space, gymnasium.spaces.Box)
+
+
+def test_guided_observation_spaces_follow_the_layout():
+    """obs.guide / scan / teammates append blocks after the paper's 33 (docs/task.md, "Guided
+    observation"): the spaces, the windows and the global state grow with them."""
+    config = {"obs": {"guide": {}, "scan": {"sectors": 16}, "teammates": {}}}
+    env = coopnav.ParallelEnv("maze_05", config=config, seed=3)
+    obs, _ = env.reset()
+    dim = coopnav.OBS_DIM + 4 + 16 + 7
+    space = env.observation_space("uav_0")
+    assert space.shape == (16, dim)
+    for a in env.agents:
+        assert obs[a].shape == (16, dim)
+        assert np.all(obs[a] >= space.low) and np.all(obs[a] <= space.high)
+    assert env.state().shape == (2 * dim,)
+    vec = coopnav.VecEnv("maze_05", 2, config=config, seed=1)
+    vobs, _ = vec.reset()
+    assert vobs.shape == (2, 2, 16, dim) == vec.observation_shape
