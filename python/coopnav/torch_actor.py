@@ -91,7 +91,7 @@ def _team_files(path):
 def load_team(path="builtin", averaged=True):
     """The team's actors from a MASAC policy/learner file (names agent<i>.actor.*; with
     rl.actor_polyak > 0 also agent<i>.actor_avg.*, which deterministic acting flies in C++ and
-    is taken here unless averaged=False). Sizes from the config's rl section."""
+    is taken here unless averaged=False). Sizes from the config's rl section, d_obs from the weights."""
     weights, config_path = _team_files(path)
     with open(config_path, encoding="utf-8") as f:
         rl = json.load(f).get("rl", {})
@@ -102,7 +102,9 @@ def load_team(path="builtin", averaged=True):
     actors = []
     for i in range(num_agents):
         prefix = f"agent{i}.actor_avg." if averaged and f"agent{i}.actor_avg.proj.weight" in tensors else f"agent{i}.actor."
-        actor = MoeActor(hidden=int(rl.get("hidden", 128)), num_experts=int(rl.get("num_experts", 4)),
+        # d_obs from the input projection (the guided observation's layouts are wider than 33).
+        obs_dim = int(tensors[prefix + "proj.weight"].shape[1])
+        actor = MoeActor(obs_dim=obs_dim, hidden=int(rl.get("hidden", 128)), num_experts=int(rl.get("num_experts", 4)),
                          use_moe=bool(rl.get("moe", True)))
         state = {k[len(prefix):]: torch.from_numpy(v) for k, v in tensors.items() if k.startswith(prefix)}
         actor.load_state_dict(state, strict=True)
