@@ -356,6 +356,12 @@ class Policy:
         return self._core.window
 
     @property
+    def obs_dim(self):
+        """d_obs, the entries of one observation the actors read (33, or wider with the guided
+        observation's blocks)."""
+        return self._core.obs_dim
+
+    @property
     def name(self):
         return self._core.name
 

@@ -685,6 +685,7 @@ PYBIND11_MODULE(_coopnav, m) {
       .def(py::init<const std::string&>(), py::arg("path"))
       .def_property_readonly("num_agents", &TeamPolicy::num_agents)
       .def_property_readonly("window", &TeamPolicy::window)
+      .def_property_readonly("obs_dim", &TeamPolicy::obs_dim)
       .def_property_readonly("path", &TeamPolicy::path)
       .def_property_readonly("name", &TeamPolicy::name)
       .def_property_readonly("algorithm", &TeamPolicy::algorithm)

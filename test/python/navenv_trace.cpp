@@ -8,7 +8,7 @@
 // coopnav.ParallelEnv.reset(seed=SEED)). ACTIONS.txt: one line per step of N*3 numbers (strtod, so
 // hex floats are exact). Stops when the episode ends or the actions run out.
 // Output: "reset" and then "step" lines of space-separated fields, in this order:
-//   obs (N, K, 33) | step only: reward team_reward agent_rewards(N) terminated(N) truncated(N) done
+//   obs (N, K, d_obs) | step only: reward team_reward agent_rewards(N) terminated(N) truncated(N) done
 //   reward_terms(N, terms) team_terms collisions(N, 3) arrived(N) intervention(N) triggered(N)
 //   dead_end(N) local_optima(N, 5) executed(N, 3) proposed(N, 3) safety corrected(N) feasible(N)
 //   correction(N)

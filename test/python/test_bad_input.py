@@ -67,9 +67,10 @@ def test_bad_scenario_config_policy_and_history(tmp_path):
     with pytest.raises(coopnav.Error, match="no trained policy here"):
         coopnav.Policy.load(str(tmp_path))
     policy = coopnav.Policy.load("builtin")
-    with pytest.raises(coopnav.Error, match=r"history: shape \(2, 16, 33\), expected \(2, 8, 33\)"):
-        policy.act(np.zeros((2, 16, 33), dtype=np.float32))
-    h = np.zeros((2, 8, 33), dtype=np.float32)
+    d = policy.obs_dim
+    with pytest.raises(coopnav.Error, match=rf"history: shape \(2, 16, {d}\), expected \(2, 8, {d}\)"):
+        policy.act(np.zeros((2, 16, d), dtype=np.float32))
+    h = np.zeros((2, 8, d), dtype=np.float32)
     h[1, 3, 5] = np.nan
     with pytest.raises(coopnav.Error, match="history: agent 1 step 3 feature 5 is nan"):
         policy.act(h)

@@ -45,11 +45,11 @@ def python_trace(scenario, config, seed, variant, actions):
     return names, lines
 
 
-def split_cpp_step(values, n, k):
-    """The fields of one C++ step line, in navenv_trace.cpp's order."""
+def split_cpp_step(values, n, k, d):
+    """The fields of one C++ step line, in navenv_trace.cpp's order (d: entries per observation)."""
     it = iter(values)
     take = lambda count: [next(it) for _ in range(count)]
-    f = {"obs": np.array(take(n * k * 33)).reshape(n, k, 33)}
+    f = {"obs": np.array(take(n * k * d)).reshape(n, k, d)}
     f["reward"], f["team_reward"] = take(2)
     f["agent_rewards"] = take(n)
     f["terminated"], f["truncated"] = take(n), take(n)
@@ -78,12 +78,12 @@ def test_parallel_env_equals_cpp_navenv_bit_for_bit(tmp_path, scenario, shipped,
     actions[::7] *= 0.05  # slow phases, so hover/repeat diagnoses and overrides fire
     cpp = cpp_trace(tmp_path, scenario, config, seed, variant, actions)
     names, py = python_trace(scenario, config, seed, variant, actions)
-    k = coopnav.ParallelEnv(scenario, config=config).observation_space("uav_0").shape[0]
+    k, d = coopnav.ParallelEnv(scenario, config=config).observation_space("uav_0").shape
     assert cpp[0] == py[0], "reset observations differ"
     assert len(cpp) == len(py) > 100
     seen = {"intervention": 0, "corrected": 0, "collision": 0}
     for t, (line, row) in enumerate(zip(cpp[1:], py[1:]), start=1):
-        c = split_cpp_step(line, n, k)
+        c = split_cpp_step(line, n, k, d)
         assert row["reward"] == c["reward"], f"step {t}: r_t"
         for a in row["live"]:
             i = names.index(a)

@@ -98,7 +98,7 @@ def test_policy_act_shapes_and_gate_weights():
     env = policy.make_env("maze_02", seed=1)
     env.reset()
     history = env.team_history()
-    assert history.shape == (2, 8, 33)
+    assert history.shape == (2, 8, policy.obs_dim)
     a = policy.act(history)
     assert a.shape == (2, 3) and a.dtype == np.float32 and np.all(np.abs(a) <= 1)
     g = policy.gate_weights
@@ -126,7 +126,7 @@ def test_torch_actor_matches_the_cpp_actor():
         a = policy.act(env.team_history())
         env.step({x: a[i] for i, x in enumerate(env.possible_agents) if x in env.agents})
         windows.append(env.team_history().copy())
-    windows += [rng.uniform(-1, 1, size=(2, 8, 33)).astype(np.float32) for _ in range(10)]
+    windows += [rng.uniform(-1, 1, size=(2, 8, policy.obs_dim)).astype(np.float32) for _ in range(10)]
     worst = 0.0
     with torch.no_grad():
         for h in windows:
