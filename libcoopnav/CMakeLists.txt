@@ -2,6 +2,12 @@ include(${PROJECT_SOURCE_DIR}/cmake/CoopnavFlags.cmake)
 
 # Every module lives in src/<module>/; new files are picked up without editing this list.
 file(GLOB_RECURSE coopnav_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+# A partial library, for a sanitizer build of a few test programs only (test/fuzz/configure.sh
+# leaves out `experiment`, which neither its tests nor the fuzz targets link). Empty: every module.
+set(COOPNAV_EXCLUDE_MODULES "" CACHE STRING "Library modules (src/<module>) not to compile: only for a build of test programs that do not use them")
+foreach(module IN LISTS COOPNAV_EXCLUDE_MODULES)
+  list(FILTER coopnav_sources EXCLUDE REGEX "/src/${module}/")
+endforeach()
 
 # Built-in scenarios compiled into the library.
 file(GLOB scenario_json CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/data/scenarios/*.json)

@@ -13,6 +13,9 @@ foreach(dir IN LISTS module_dirs)
   if(IS_DIRECTORY ${dir})
     get_filename_component(module ${dir} NAME)
     file(GLOB sources CONFIGURE_DEPENDS ${dir}/*_test.cpp)
+    if(module IN_LIST COOPNAV_EXCLUDE_MODULES)
+      set(sources "")  # the library was built without that module (libcoopnav/CMakeLists.txt)
+    endif()
     if(sources)
       add_executable(coopnav_test_${module} ${sources})
       coopnav_target_flags(coopnav_test_${module})
@@ -23,6 +26,17 @@ foreach(dir IN LISTS module_dirs)
                                  ${CMAKE_CURRENT_SOURCE_DIR})
       target_compile_definitions(coopnav_test_${module} PRIVATE
         COOPNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COOPNAV_BINARY_DIR="${PROJECT_BINARY_DIR}")
+      # One precompiled header for every test program (same flags, so one is compiled and the
+      # others reuse it): Catch2 and Eigen are parsed once instead of in each of the 66 files.
+      # Nothing in test/ defines a macro before including them (catch_main.cpp, which defines
+      # CATCH_CONFIG_MAIN, is its own target without it).
+      if(NOT coopnav_test_pch_owner)
+        set(coopnav_test_pch_owner coopnav_test_${module})
+        target_precompile_headers(coopnav_test_${module} PRIVATE
+          <catch2/catch.hpp> <Eigen/Dense> <algorithm> <cmath> <filesystem> <fstream> <string> <vector>)
+      else()
+        target_precompile_headers(coopnav_test_${module} REUSE_FROM ${coopnav_test_pch_owner})
+      endif()
       catch_discover_tests(coopnav_test_${module} TEST_PREFIX "${module}:"
                            PROPERTIES TIMEOUT 600)
     endif()
@@ -41,12 +55,16 @@ endif()
 foreach(module nn rl train)
   add_test(NAME isa:${module}_tests_portable COMMAND coopnav_test_${module})
   set_tests_properties(isa:${module}_tests_portable PROPERTIES ENVIRONMENT COOPNAV_ISA=x86-64-v3 TIMEOUT 600)
+  if(module STREQUAL "train")
+    set_tests_properties(isa:${module}_tests_portable PROPERTIES COST 9)  # seconds; see scripts.cmake
+  endif()
 endforeach()
 if(COOPNAV_BUILD_APPS)
   add_test(NAME isa:determinism_trace_portable COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/determinism_trace.sh ${PROJECT_BINARY_DIR}/apps ${PROJECT_SOURCE_DIR})
   set_tests_properties(isa:determinism_trace_portable PROPERTIES ENVIRONMENT COOPNAV_ISA=x86-64-v3 TIMEOUT 600)
   if(COOPNAV_AVX512_KERNELS)
     add_test(NAME isa:avx512_only_in_kernels COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/isa_dispatch_check.sh $<TARGET_FILE:coopnav-train> $<TARGET_FILE:coopnav-bench>)
+    set_tests_properties(isa:avx512_only_in_kernels PROPERTIES COST 10)
   endif()
 endif()
 

@@ -6,7 +6,8 @@
 #   test/fuzz/run_fuzzers.sh [SECONDS=60] [TARGET...]     TARGET: scenario train_config safetensors
 # Environment: FUZZ_BUILD_DIR (default build-fuzz), FUZZ_WORK (default $FUZZ_BUILD_DIR/fuzz-work),
 # FUZZ_JOBS (targets fuzzed at once, default 1; the CI step uses one per core), FUZZ_NICE
-# (niceness of the build and the fuzzers, default 19), FUZZ_BUILD_JOBS (default 2).
+# (niceness of the build and the fuzzers, default 19), FUZZ_BUILD_JOBS (default 2), FUZZ_SKIP_BUILD
+# (1: the targets are built already; neither configure nor build).
 # A crash leaves the input as $FUZZ_WORK/<target>/crash-*; the script exits 1 if any target crashed.
 set -uo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -33,13 +34,21 @@ for t in "${targets[@]}"; do
 done
 
 start=$SECONDS
-# Keeps the unit test programs defined if the build directory has them (test/ci_sanitized.sh), so
-# the two scripts never reconfigure each other's build; only the fuzz targets are built here.
-tests=$(grep -s '^COOPNAV_BUILD_TESTS:BOOL=' "$build/CMakeCache.txt" | cut -d= -f2 || true)
-nice -n "$nice" bash test/fuzz/configure.sh "$build" "${tests:-OFF}" || exit 2
-nice -n "$nice" cmake --build "$build" -j "${FUZZ_BUILD_JOBS:-2}" \
-  --target coopnav_fuzz_scenario coopnav_fuzz_train_config coopnav_fuzz_safetensors || exit 2
-echo "[fuzz] build: $((SECONDS - start)) s"
+if [ "${FUZZ_SKIP_BUILD:-0}" = 1 ]; then
+  # The caller built the targets (test/ci_sanitized.sh, which runs two copies of this script at
+  # once: two concurrent configures of one build directory would race).
+  for t in "${targets[@]}"; do
+    [ -x "$build/test/fuzz/coopnav_fuzz_$t" ] || { echo "[fuzz] FUZZ_SKIP_BUILD=1 but $build/test/fuzz/coopnav_fuzz_$t is not built" >&2; exit 2; }
+  done
+else
+  # Keeps the unit test programs defined if the build directory has them (test/ci_sanitized.sh), so
+  # the two scripts never reconfigure each other's build; only the fuzz targets are built here.
+  tests=$(grep -s '^COOPNAV_BUILD_TESTS:BOOL=' "$build/CMakeCache.txt" | cut -d= -f2 || true)
+  nice -n "$nice" bash test/fuzz/configure.sh "$build" "${tests:-OFF}" || exit 2
+  nice -n "$nice" cmake --build "$build" -j "${FUZZ_BUILD_JOBS:-2}" \
+    --target coopnav_fuzz_scenario coopnav_fuzz_train_config coopnav_fuzz_safetensors || exit 2
+  echo "[fuzz] build: $((SECONDS - start)) s"
+fi
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:allocator_may_return_null=0}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}"
