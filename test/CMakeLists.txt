@@ -6,7 +6,8 @@ include(${PROJECT_SOURCE_DIR}/cmake/CoopnavFlags.cmake)
 add_library(coopnav_catch_main OBJECT catch_main.cpp)
 target_link_libraries(coopnav_catch_main PUBLIC Catch2::Catch2)
 
-# Test names must not contain ";" or square brackets: CMake list parsing would split or merge them.
+# Test names must not contain ";" or square brackets: CMake list parsing would split or merge them
+# (each half of a split name became a ctest test that matched no test case and passed).
 # One test program per module: test/<module>/*_test.cpp -> coopnav_test_<module>.
 file(GLOB module_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir IN LISTS module_dirs)
@@ -37,7 +38,9 @@ foreach(dir IN LISTS module_dirs)
       else()
         target_precompile_headers(coopnav_test_${module} REUSE_FROM ${coopnav_test_pch_owner})
       endif()
-      catch_discover_tests(coopnav_test_${module} TEST_PREFIX "${module}:"
+      # --warn NoTests: a test whose name matches no test case fails instead of passing with
+      # nothing run (a name with ";" was split in two such tests, see the note above).
+      catch_discover_tests(coopnav_test_${module} TEST_PREFIX "${module}:" EXTRA_ARGS --warn NoTests
                            PROPERTIES TIMEOUT 600)
     endif()
   endif()

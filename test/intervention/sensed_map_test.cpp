@@ -91,7 +91,7 @@ TEST_CASE("SensedMap: a scan's returns mark their cells, rays without a return m
   CHECK_FALSE((map.Occupied({2.9, 0.1}) || map.Occupied({3.1, 0.1})));
 }
 
-TEST_CASE("SensedMap: a wall seen at a grazing angle has no gaps; the plan goes round its open end", "[intervention][sensed_map]") {
+TEST_CASE("SensedMap: a wall seen at a grazing angle has no gaps, the plan goes round its open end", "[intervention][sensed_map]") {
   // maze_02's first wall (x = 6.9..7.1 from y = 0.1 to 13) seen from 1 m beside it: its far end
   // returns lie up to a metre apart. Goal beyond the wall, nearer its closed south end.
   PlannedMap map({0.0, 0.0}, {20.0, 20.0}, PlanConfig());
@@ -156,7 +156,7 @@ TEST_CASE("SensedMap: the planned escape flies round the end of a wall across th
   }
 }
 
-TEST_CASE("SensedMap: a UAV its returns enclose has no path; the way through a door is found", "[intervention][sensed_map]") {
+TEST_CASE("SensedMap: a UAV its returns enclose has no path, the way through a door is found", "[intervention][sensed_map]") {
   const Eigen::Vector2d p(0.0, 0.0), goal(6.0, 0.0);
   SECTION("enclosed") {
     std::vector<Segment> ring;
@@ -243,7 +243,7 @@ TEST_CASE("SensedMap follows its path between replans and replans every `every` 
   CHECK(*bearing > std::atan2(1.5, 3.0));
 }
 
-TEST_CASE("NavEnv: a planner builds each agent's map from its scans; the planned escape gets greedy through maze_02 sooner", "[intervention][sensed_map]") {
+TEST_CASE("NavEnv: a planner builds each agent's map from its scans, the planned escape gets greedy through maze_02 sooner", "[intervention][sensed_map]") {
   TaskConfig task;
   task.intervention.diagnosis.stall = true;
   task.intervention.schedule.sight_beyond_range = true;

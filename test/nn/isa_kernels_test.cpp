@@ -421,7 +421,7 @@ TEST_CASE("Batch-1 LSTM inference on the packed weights equals the tape's LSTM b
   }
 }
 
-TEST_CASE("Every writer of a Parameter gives it a version no other contents had; copies keep it", "[nn][isa][lstm]") {
+TEST_CASE("Every writer of a Parameter gives it a version no other contents had, copies keep it", "[nn][isa][lstm]") {
   Rng rng(33);
   Lstm lstm(5, 4, rng);
   const Lstm& read = lstm;

@@ -249,7 +249,7 @@ TEST_CASE("Actor rejects inputs of the wrong size", "[nn][actor]") {
   REQUIRE_THROWS_WITH(MoeActor(bad, rng), Catch::Contains("num_experts"));
 }
 
-TEST_CASE("Mlp inference equals the tape forward; the critic's shapes build", "[nn][modules]") {
+TEST_CASE("Mlp inference equals the tape forward, the critic's shapes build", "[nn][modules]") {
   Rng rng(10);
   // Centralised critic (SPEC S9) for 3 agents: MLP(3*33 + 3*3 -> 128 -> 128 -> 1).
   Mlp critic({3 * 33 + 3 * 3, 128, 128, 1}, rng);

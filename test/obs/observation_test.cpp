@@ -47,7 +47,7 @@ TEST_CASE("The goal vector's z is divided by d_max (S6) unless a height scale is
   CHECK(o[2] == Approx(-1.0f / 2.4f));
 }
 
-TEST_CASE("lidar_log encodes indices 6-21 as log(1 + c d/R) / log(1 + c); omega keeps d/R", "[obs][observation]") {
+TEST_CASE("lidar_log encodes indices 6-21 as log(1 + c d/R) / log(1 + c), omega keeps d/R", "[obs][observation]") {
   // Hand-computed with c = R / r0 = 12 / 0.5 = 24: log1p(24 * 0.025) / log1p(24) = 0.470004 /
   // 3.218876 = 0.146015 (0.3 m, body contact); 0.25 (3 m) -> 1.945910 / 3.218876 = 0.604531.
   SectorReadings r;
@@ -142,7 +142,7 @@ TEST_CASE("MappoView picks indices 0-13 and 22-28", "[obs][observation]") {
   for (int i = 0; i < kMappoObsDim; ++i) CHECK(m[i] == static_cast<float>(expected[i]));
 }
 
-TEST_CASE("GlobalState concatenates the agents' observations; CriticInput appends the joint action",
+TEST_CASE("GlobalState concatenates the agents' observations, CriticInput appends the joint action",
           "[obs][observation]") {
   ObsMatrix obs(2, kObsDim);
   for (int i = 0; i < kObsDim; ++i) {

@@ -239,7 +239,7 @@ TEST_CASE("Recurrent MAPPO without a shared actor acts each agent with its own L
   }
 }
 
-TEST_CASE("A recurrent update reads the windows the team acted on; checkpoints round-trip", "[rl][mappo][recurrent]") {
+TEST_CASE("A recurrent update reads the windows the team acted on, checkpoints round-trip", "[rl][mappo][recurrent]") {
   // A real rollout acted by the recurrent learner; one epoch, one minibatch: the update's first
   // forward pass must give back the acting log-probabilities (approx_kl ~ 0, nothing clipped),
   // which holds only if every rebuilt window is the one the agent saw, boundaries included.

@@ -114,7 +114,7 @@ TEST_CASE("NavEnv: the same seed gives identical rollouts for 1000 steps, differ
   CHECK(a != c);
 }
 
-TEST_CASE("NavEnv: bad actions are errors; out-of-range actions are clipped", "[task][nav_env]") {
+TEST_CASE("NavEnv: bad actions are errors, out-of-range actions are clipped", "[task][nav_env]") {
   NavEnv env;
   env.Reset(1, "maze_01", 0);
   const int n = env.num_agents();
@@ -365,7 +365,7 @@ TEST_CASE("goal_z_by_height divides observation index 2 by the volume's height, 
   }
 }
 
-TEST_CASE("RunRollouts over a pool spreads episodes over its members; a pool of one is the single-scenario call", "[task][rollout]") {
+TEST_CASE("RunRollouts over a pool spreads episodes over its members, a pool of one is the single-scenario call", "[task][rollout]") {
   NavEnv env;
   const int a = env.ScenarioIndex("maze_01");
   const int b = env.ScenarioIndex("maze_03");
@@ -443,7 +443,7 @@ TEST_CASE("NavEnv: the approach flies a visible goal's bearing until the policy'
   CHECK(releases > 0);
 }
 
-TEST_CASE("obs.passage_half_width puts passage readings at indices 6-21; omega keeps the nearest returns", "[task][nav_env]") {
+TEST_CASE("obs.passage_half_width puts passage readings at indices 6-21, omega keeps the nearest returns", "[task][nav_env]") {
   TaskConfig plain, passage;
   plain.intervention.enabled = passage.intervention.enabled = false;
   passage.obs.passage_half_width = 0.35;

@@ -712,7 +712,7 @@ TEST_CASE("NavEnv reports proposed and executed actions and stores the configure
   CHECK(corrected > 0);
 }
 
-TEST_CASE("Safety config: bad values name their JSON pointer; the config round-trips", "[task][safety]") {
+TEST_CASE("Safety config: bad values name their JSON pointer, the config round-trips", "[task][safety]") {
   const std::vector<std::pair<std::string, std::string>> bad = {
       {R"({"safety": {"gamma": 0}})", "/safety/gamma"},
       {R"({"safety": {"gamma": 2}})", "/safety/gamma"},

@@ -83,7 +83,7 @@ TEST_CASE("Bad chains of bases are errors naming the file and the base", "[train
                       Catch::Contains("bad_field.json (base ") && Catch::Contains("/rl/hidden"));
 }
 
-TEST_CASE("An error in a base names the chain from the file passed; a base that is a directory says so", "[train][config][base][malformed]") {
+TEST_CASE("An error in a base names the chain from the file passed, a base that is a directory says so", "[train][config][base][malformed]") {
   const std::string d = Dir("chain_errors");
   Write(d + "/common/root.json", R"({"rl": {"hidden": 32, "hidden": 48}})");
   Write(d + "/common/mid.json", R"({"base": "root.json"})");
