@@ -15,6 +15,18 @@ set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
+# phase NAME CMD...: runs CMD and prints "[run] NAME: W s wall, C s CPU" (CPU of CMD and its
+# children, user + system), so that a slow run says which part was slow and whether it waited.
+TIMEFORMAT="%R %U %S"
+phase() {
+  local name="$1" t rc=0
+  shift
+  { t=$( { time "$@" 1>&3 2>&4; } 2>&1 ); } 3>&1 4>&2 || rc=$?
+  [ $rc -eq 0 ] || t=$(printf '%s\n' "$t" | tail -1)
+  read -r wall user sys <<<"$t"
+  awk -v n="$name" -v w="$wall" -v u="$user" -v s="$sys" 'BEGIN { printf "[run] %s: %.0f s wall, %.0f s CPU\n", n, w, u + s }'
+  return $rc
+}
 build_dir="${BUILD_DIR:-build}"
 jobs="${JOBS:-$(nproc)}"
 mode="${1:-build}"
@@ -34,7 +46,7 @@ missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
-if [ ${#missing[@]} -gt 0 ]; then
+install_missing() {
   echo "[setup] installing: ${missing[*]}"
   if [ "$(id -u)" -ne 0 ]; then
     echo "[setup] need root to install packages (run as root or with sudo)" >&2
@@ -43,6 +55,9 @@ if [ ${#missing[@]} -gt 0 ]; then
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends "${missing[@]}"
+}
+if [ ${#missing[@]} -gt 0 ]; then
+  phase install install_missing
 fi
 
 # shellcheck disable=SC2086
@@ -50,20 +65,20 @@ cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release ${COOPNAV_CMAKE_A
 targets=()  # all
 # The demo needs the library and the apps scripts/demo.sh calls: about half the build.
 [ "$mode" = demo ] && targets=(--target coopnav-inspect coopnav-train coopnav-eval)
-cmake --build "$build_dir" -j "$jobs" "${targets[@]}"
+phase build cmake --build "$build_dir" -j "$jobs" "${targets[@]}"
 
 case "$mode" in
   build) ;;
   test)
-    ctest --test-dir "$build_dir" --output-on-failure -j "$jobs"
+    phase ctest ctest --test-dir "$build_dir" --output-on-failure -j "$jobs"
     # coopnav-experiment under mpirun -n 2 against a one-process run of the smoke plan, built
     # with MPI beside this build (docs/experiments.md, "MPI"); about a minute.
-    bash test/ci_mpi.sh "$build_dir" "$build_dir-mpi"
-    # One clang ASan + UBSan build: the core, nn, obs and env tests under the sanitizers, then a
-    # short libFuzzer run of each loader, one target per core (docs/reliability.md, sections 1
+    phase mpi bash test/ci_mpi.sh "$build_dir" "$build_dir-mpi"
+    # One clang ASan + UBSan build: the core, nn, obs and env tests under the sanitizers and a
+    # short libFuzzer run of each loader, one process per core (docs/reliability.md, sections 1
     # and 3). Fails on any test failure or finding.
     if [ "$fuzz_seconds" != 0 ]; then
-      FUZZ_BUILD_DIR="$build_dir-fuzz" JOBS="$jobs" bash test/ci_sanitized.sh "$fuzz_seconds"
+      FUZZ_BUILD_DIR="$build_dir-fuzz" JOBS="$jobs" phase sanitized bash test/ci_sanitized.sh "$fuzz_seconds"
     fi
     ;;
   demo)

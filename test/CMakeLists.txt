@@ -9,6 +9,11 @@ target_link_libraries(coopnav_catch_main PUBLIC Catch2::Catch2)
 # Test names must not contain ";" or square brackets: CMake list parsing would split or merge them
 # (each half of a split name became a ctest test that matched no test case and passed).
 # One test program per module: test/<module>/*_test.cpp -> coopnav_test_<module>.
+set_source_files_properties(
+  env/allocation_test.cpp nn/steady_state_test.cpp                # operator new replaced
+  nn/isa_kernels_test.cpp train/mappo_trainer_test.cpp experiment/runner_test.cpp
+  intervention/sensed_map_test.cpp intervention/team_intervention_test.cpp
+  PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 file(GLOB module_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir IN LISTS module_dirs)
   if(IS_DIRECTORY ${dir})
@@ -40,6 +45,12 @@ foreach(dir IN LISTS module_dirs)
       endif()
       # --warn NoTests: a test whose name matches no test case fails instead of passing with
       # nothing run (a name with ";" was split in two such tests, see the note above).
+      # Unity build (batches of 8 files): a module's test files share one compile of the
+      # templates they instantiate (about 45 % less compile time with the header above). Left
+      # out: the two files that replace the global operator new to count allocations, and the
+      # files whose file-local helpers share a name with another file's (kPi, Lines, kData, a
+      # using-directive); a new clash is a compile error, fixed by a name or by this list.
+      set_target_properties(coopnav_test_${module} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
       catch_discover_tests(coopnav_test_${module} TEST_PREFIX "${module}:" EXTRA_ARGS --warn NoTests
                            PROPERTIES TIMEOUT 600)
     endif()
