@@ -18,8 +18,8 @@ using namespace coopnav;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
+constexpr double kPiRad = 3.14159265358979323846;
+constexpr double kDeg = kPiRad / 180.0;
 
 // ---- The door measurement --------------------------------------------------------------------
 // A UAV at the origin; 2 m ahead along `heading` (the wall's normal) the near face of a 0.2 m
@@ -63,8 +63,8 @@ DoorScene ScanDoor(double offset, double heading) {
 std::vector<char> RayTargets(double offset, double heading, int num_rays, double reach) {
   std::vector<char> target(num_rays, 0);
   for (int i = 0; i < num_rays; ++i) {
-    const double delta = std::remainder(2 * kPi * i / num_rays - heading, 2 * kPi);
-    if (std::abs(delta) >= 0.5 * kPi) continue;
+    const double delta = std::remainder(2 * kPiRad * i / num_rays - heading, 2 * kPiRad);
+    if (std::abs(delta) >= 0.5 * kPiRad) continue;
     const double lateral = 2.0 * std::tan(delta) - offset;  // from the door's middle
     if (std::abs(lateral) < 0.7)
       target[i] = 1;
@@ -224,7 +224,7 @@ TEST_CASE("The door scene of the measurement is where the ray targets say", "[ob
       const std::vector<char> targets = RayTargets(offset, heading, 500, 7.0);
       int door = 0, wall = 0;
       for (int i = 0; i < 500; ++i) {
-        const double delta = std::remainder(2 * kPi * i / 500 - heading, 2 * kPi);
+        const double delta = std::remainder(2 * kPiRad * i / 500 - heading, 2 * kPiRad);
         const double lateral = 2.0 * std::tan(delta) - offset;
         INFO("offset " << offset << " heading " << heading << " ray " << i);
         if (targets[i] == 1 && std::abs(lateral) < 0.6) {  // clear of the jambs

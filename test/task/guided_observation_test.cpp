@@ -43,7 +43,7 @@ TEST_CASE("obs.guide, obs.scan and obs.teammates append their blocks after the p
   CHECK_THROWS_WITH(NavEnv(sim, too_fine), Catch::Contains(std::to_string(sim.lidar.num_rays)));
 }
 
-TEST_CASE("The guided blocks hold what their encoders compute from the state; the first 33 entries are the paper's", "[task][guided]") {
+TEST_CASE("The guided blocks hold what their encoders compute from the state, and the first 33 entries are the paper's", "[task][guided]") {
   const SimConfig sim;
   NavEnv paper(sim, TaskConfig{}), guided(sim, GuidedTask());
   const std::string maze = "maze_05";
