@@ -9,7 +9,8 @@ WorldModel::Step under uniform random actions on maze_05, default sim config) an
 script's worker on the same core, which times on maze_05 with uniform random actions:
 - vec16: coopnav.VecEnv with 16 environments, one thread (team-steps/s = environment steps
   summed over the 16), with the intervention off (the simulator plus the observation and the
-  rewards: the nearest to what coopnav-bench env times) and with the task defaults (random
+  rewards: the nearest to what coopnav-bench env times), the same with the guided observation's
+  blocks ("guided_off"), and with the task defaults (random
   actions trigger the local-optima override most of the time, and its escape scoring dominates);
 - parallel: coopnav.ParallelEnv single steps per second (dict in, five dicts out), the same two
   configurations.
@@ -25,6 +26,9 @@ import tempfile
 import time
 
 OFF = {"intervention": {"enabled": False}}
+# The same with the guided observation's three blocks (docs/task.md, "Guided observation"): what
+# the path guide, the fine scan and the teammates block add to a step.
+GUIDED_OFF = {"intervention": {"enabled": False}, "obs": {"guide": {}, "scan": {}, "teammates": {}}}
 
 
 def worker(seconds):
@@ -41,7 +45,7 @@ def worker(seconds):
         return done / (time.perf_counter() - start)
 
     out = {}
-    for label, config in (("off", OFF), ("defaults", None)):
+    for label, config in (("off", OFF), ("guided_off", GUIDED_OFF), ("defaults", None)):
         vec = coopnav.VecEnv("maze_05", 16, config=config, seed=1)
         vec.reset()
         actions = np.random.default_rng(1).uniform(-1, 1, size=(64,) + vec.action_shape)
@@ -95,6 +99,7 @@ def main():
         print(f"round {r + 1}/{args.rounds}: " + "  ".join(f"{k} {v:,.0f}" for k, v in row.items()), file=sys.stderr)
     result = {k: statistics.median(row[k] for row in rows) for k in rows[0]}
     result["vec16_off_over_bench"] = result["vec16_off_team_steps_per_s"] / result["coopnav_bench_env_team_steps_per_s"]
+    result["vec16_guided_off_over_off"] = result["vec16_guided_off_team_steps_per_s"] / result["vec16_off_team_steps_per_s"]
     result["rounds"] = args.rounds
     for k, v in result.items():
         print(f"{k:40s} {v:,.3f}" if isinstance(v, float) and v < 10 else f"{k:40s} {v:,.0f}")

@@ -236,7 +236,8 @@ class BatchEnv {
   int num_agents() const { return slots_.front()->num_agents(); }
   int window() const { return config_.task.obs.history; }
   // d_obs: the config's observation layout (33 for the paper's).
-  int obs_dim() const { return ObservationLayout(config_.task.obs).dim(); }
+  const ObsLayout& obs_layout() const { return slots_.front()->env().obs_layout(); }
+  int obs_dim() const { return obs_layout().dim(); }
   int num_variants() const { return slots_.front()->num_variants(); }
   std::string config_json() const { return EnvConfigToJson(config_); }
   const WorldModel& model() const { return slots_.front()->model(); }
@@ -471,7 +472,7 @@ class TeamPolicy {
 
   int num_agents() const { return trained_->num_agents(); }
   int window() const { return trained_->task().obs.history; }
-  int obs_dim() const { return ObservationLayout(trained_->task().obs).dim(); }
+  int obs_dim() const { return static_cast<int>(obs_.current.cols()); }
   const std::string& path() const { return path_; }
   const std::string& name() const { return team_->name(); }
   const std::string& algorithm() const { return trained_->algorithm(); }
@@ -616,8 +617,7 @@ PYBIND11_MODULE(_coopnav, m) {
           "obs_blocks",
           [](const BatchEnv& b) {
             py::list blocks;
-            const ObsLayout layout = ObservationLayout(ParseEnvConfig(b.config_json(), "config").task.obs);
-            for (const ObsBlock& k : layout.blocks())
+            for (const ObsBlock& k : b.obs_layout().blocks())
               blocks.append(py::make_tuple(k.name, k.begin, k.size, k.low, k.high));
             return py::tuple(blocks);
           },

@@ -88,6 +88,11 @@ NavEnv::NavEnv(const SimConfig& sim, const TaskConfig& task)
     guide_ = std::make_unique<PathGuide>(guide, sim);
   }
   if (task.obs.scan) CheckFineLidarSectors(task.obs.scan->sectors, sim.lidar.num_rays);
+  const auto begin = [this](const char* name) {
+    const ObsBlock* b = layout_.Find(name);
+    return b ? b->begin : -1;
+  };
+  guided_ = {begin("guide"), begin("scan"), begin("teammates")};
 }
 
 const Eigen::MatrixX3d& NavEnv::buffer_actions() const {
@@ -253,13 +258,13 @@ void NavEnv::BuildObservations() {
 }
 
 void NavEnv::BuildGuidedBlocks(int i, const Scenario& s, float* row) {
-  if (const ObsBlock* b = layout_.Find("guide"))
-    EncodePathGuide(guide_->reading(i), guide_->lookahead(), s.diagonal(), row + b->begin);
-  if (const ObsBlock* b = layout_.Find("scan"))
-    FineLidarProfile(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays, sim_.lidar.range, b->size, row + b->begin);
-  if (const ObsBlock* b = layout_.Find("teammates"))
+  if (guided_.guide >= 0) EncodePathGuide(guide_->reading(i), guide_->lookahead(), s.diagonal(), row + guided_.guide);
+  if (guided_.scan >= 0)
+    FineLidarProfile(state_.lidar_ranges.row(i).data(), sim_.lidar.num_rays, sim_.lidar.range, task_.obs.scan->sectors,
+                     row + guided_.scan);
+  if (guided_.teammates >= 0)
     NearestTeammates(i, state_.position, state_.velocity, task_.obs.teammates->count, TeammateScalesFor(sim_),
-                     row + b->begin);
+                     row + guided_.teammates);
 }
 
 // One step in named stages (in the spirit of MuJoCo's mj_step1 / mj_step2): the policy's

@@ -142,6 +142,9 @@ class NavEnv {
   SimConfig sim_;
   TaskConfig task_;
   ObsLayout layout_;
+  struct GuidedBlocks {
+    int guide = -1, scan = -1, teammates = -1;  // first index of each block in layout_, -1 if absent
+  } guided_;
   std::vector<std::unique_ptr<WorldModel>> models_;
   int current_ = -1;
   WorldState state_;
