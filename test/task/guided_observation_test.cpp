@@ -31,7 +31,11 @@ TEST_CASE("obs.guide, obs.scan and obs.teammates append their blocks after the p
   CHECK(layout.Describe() == ObsLayout::Paper().Describe() + ",guide:4,scan:16,teammates:14");
   CHECK(layout.dim() == 33 + 4 + 16 + 14);
   CHECK(task.obs.guide->lookahead == 3.0);
-  CHECK(task.obs.guide->cell == 0.25);  // the follower's planner defaults
+  // The guide section's defaults are the follower's planner's (NavEnv maps these three onto FollowerPlanner()).
+  CHECK(GuideObsConfig{}.cell == FollowerPlanner().cell);
+  CHECK(GuideObsConfig{}.lookahead == FollowerPlanner().lookahead);
+  CHECK(GuideObsConfig{}.every == FollowerPlanner().every);
+  CHECK(task.obs.guide->cell == 0.25);
   // Absent sections are off, and null switches one off in a patch.
   CHECK(ObservationLayout(ParseTaskConfig("{}", "test").obs).is_paper());
   const TaskConfig patched = PatchTaskConfig(task, R"({"obs": {"scan": null}})", "patch");
